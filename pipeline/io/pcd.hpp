@@ -1,0 +1,20 @@
+#pragma once
+/// Reading and writing surface points with normals as PCD (x y z normal_x normal_y normal_z).
+#include "grasp/types.hpp"
+
+#include <string>
+
+namespace fcgrasp {
+
+/// Reads a PCD file (DATA ascii, binary or binary_compressed) holding x y z normal_x normal_y
+/// normal_z (other fields ignored). Normals are normalized to unit length. Strict, for
+/// `fcgrasp grasp`: throws InputError(path, ...) for a missing file, a malformed header, missing
+/// fields, a data section shorter than the header claims, any NaN/Inf coordinate or normal
+/// ("point 17 has a non-finite normal"), a normal of length < 1e-6, or fewer than 4 points.
+SurfacePoints read_surface_points_pcd(const std::string& path);
+
+/// Writes points and normals as a binary PCD (lossless float32). Throws InputError(path, ...) if
+/// the file cannot be written. Written to a temporary name and renamed, so no half-written file.
+void write_surface_points_pcd(const std::string& path, const SurfacePoints& points);
+
+}  // namespace fcgrasp

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs fcgrasp's build and test dependencies from Debian 12 packages.
+# Run as root (no sudo); a no-op when everything is already present.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config git
+  libeigen3-dev libpcl-dev libopencv-dev libembree-dev libtbb-dev
+  libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libqhull-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+
+if [ "$(id -u)" -ne 0 ]; then
+  echo "install_deps: missing packages: ${missing[*]}; run this script as root" >&2
+  exit 2
+fi
+
+echo "install_deps: installing ${missing[*]}" >&2
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
