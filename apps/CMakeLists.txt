@@ -1,6 +1,6 @@
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-add_executable(fcgrasp main.cpp)
+add_executable(fcgrasp main.cpp cmd_grasp.cpp cmd_verify.cpp cmd_bench.cpp cmd_sample.cpp grasp_json.cpp)
 target_link_libraries(fcgrasp PRIVATE grasp pipeline CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
 fcgrasp_set_warnings(fcgrasp)
 install(TARGETS fcgrasp RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

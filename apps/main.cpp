@@ -1,1 +1,57 @@
-int main() { return 0; }
+// build/bin/fcgrasp: parse, run, catch, exit code (0 ok, 1 internal, 2 bad input, 3 verify
+// failed, 130 interrupted).
+#include "apps/commands.hpp"
+#include "grasp/error.hpp"
+
+#include <csignal>
+#include <iostream>
+#include <map>
+
+namespace fcgrasp {
+std::atomic<bool> g_interrupted{false};
+}
+
+namespace {
+
+void on_sigint(int) { fcgrasp::g_interrupted = true; }
+
+int fail(const std::string& subject, const std::string& message, int code) {
+    std::cerr << "fcgrasp: error: " << subject << ": " << message << std::endl;
+    return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"fcgrasp: 4-fingered force-closure grasps from surface points (Niparnan & Sudsang)"};
+    app.require_subcommand(1);
+    app.set_version_flag("--version", "fcgrasp 0.1.0");
+    std::map<CLI::App*, fcgrasp::Command> commands;
+    for (auto add : {fcgrasp::add_grasp_command, fcgrasp::add_verify_command,
+                     fcgrasp::add_bench_command, fcgrasp::add_sample_command}) {
+        const std::size_t before = app.get_subcommands({}).size();
+        fcgrasp::Command run = add(app);
+        commands[app.get_subcommands({})[before]] = std::move(run);
+    }
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        return fail("usage", std::string(e.what()) + " (see fcgrasp --help)", 2);
+    }
+    std::signal(SIGINT, on_sigint);
+    try {
+        for (auto& [sub, run] : commands)
+            if (sub->parsed()) return run();
+        return fail("usage", "no command given", 2);
+    } catch (const fcgrasp::InputError& e) {
+        return fail(e.subject(), e.message(), 2);
+    } catch (const std::exception& e) {
+        return fail("internal", e.what(), 1);
+    }
+}

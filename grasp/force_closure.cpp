@@ -1,0 +1,379 @@
+#include "grasp/force_closure.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "grasp/error.hpp"
+
+namespace fcgrasp {
+
+namespace {
+
+constexpr int kDim = 6;       // wrench space
+constexpr int kContacts = 4;  // fingers
+constexpr int kLpRows = 7;    // W λ = 0 (6 rows) and Σ λ = 1
+constexpr double kPi = 3.14159265358979323846;
+
+// Rank: a pivoted Gram–Schmidt residual below this fraction of the largest wrench norm counts as 0.
+constexpr double kRankRelTol = 1e-9;
+// Simplex: smallest admissible pivot, reduced-cost optimality threshold, phase-1 feasibility.
+constexpr double kPivotTol = 1e-12;
+constexpr double kCostTol = 1e-12;
+constexpr double kFeasTol = 1e-10;
+// Ratios closer than this are ties (Bland's lowest index decides); a ratio below it is degenerate.
+constexpr double kTieTol = 1e-15;
+constexpr int kDegenerateRunLimit = 25;
+
+// Scratch space that lives on the stack for the default cone sizes (16 edges: ~1,400 doubles) and
+// only falls back to the heap for unusually fine cones, so the hot path does not allocate.
+class Scratch {
+  public:
+    explicit Scratch(std::size_t n) {
+        if (n > inline_.size()) {
+            heap_.resize(n);
+            data_ = heap_.data();
+        } else {
+            data_ = inline_.data();
+        }
+    }
+    Scratch(const Scratch&) = delete;
+    Scratch& operator=(const Scratch&) = delete;
+    double* data() { return data_; }
+
+  private:
+    std::array<double, 2048> inline_;
+    std::vector<double> heap_;
+    double* data_ = nullptr;
+};
+
+std::string format_value(double value) {
+    std::ostringstream out;
+    out << value;
+    return out.str();
+}
+
+void validate(const ForceClosureParams& params) {
+    if (!(params.half_angle_deg > 0.0 && params.half_angle_deg < 90.0)) {
+        throw InputError("half_angle_deg",
+                         "= " + format_value(params.half_angle_deg) + " must be in (0, 90)");
+    }
+    if (params.cone_edges < 3) {
+        throw InputError("cone_edges", "= " + std::to_string(params.cone_edges) + " must be >= 3");
+    }
+}
+
+// Tangent direction for the cone edges of contact `i`. It is taken from the grasp itself (the
+// direction to the first other contact that is not nearly along the normal) rather than from a
+// fixed axis, so the linearized cones - and hence the rank, the margin and ε - are invariant under
+// rigid motions and uniform scaling of the grasp.
+Eigen::Vector3d tangent_of(const std::array<Eigen::Vector3d, 4>& positions, int i,
+                           const Eigen::Vector3d& n) {
+    for (int k = 1; k < kContacts; ++k) {
+        const Eigen::Vector3d d = positions[(i + k) % kContacts] - positions[i];
+        const Eigen::Vector3d t = d - d.dot(n) * n;
+        const double tn = t.norm();
+        if (tn > 0.2 * d.norm() && tn > 0.0) return t / tn;
+    }
+    int axis = 0;
+    n.cwiseAbs().minCoeff(&axis);
+    return n.cross(Eigen::Vector3d::Unit(axis)).normalized();
+}
+
+// Writes the 4·edges primitive wrenches (f, (x - c) × f / L), 6 consecutive doubles each.
+void build_wrenches(const std::array<Eigen::Vector3d, 4>& positions,
+                    const std::array<Eigen::Vector3d, 4>& normals, const WrenchFrame& frame,
+                    double half_angle_deg, int edges, double* out) {
+    const double theta = half_angle_deg * kPi / 180.0;
+    const double ct = std::cos(theta);
+    const double st = std::sin(theta);
+    const double inv_length = 1.0 / frame.length;
+    for (int i = 0; i < kContacts; ++i) {
+        const double nn = normals[i].norm();
+        if (!(nn > 0.0) || !std::isfinite(nn)) {
+            throw InputError("normals", "contact " + std::to_string(i) + " has no direction");
+        }
+        const Eigen::Vector3d n = normals[i] / nn;
+        const Eigen::Vector3d t1 = tangent_of(positions, i, n);
+        const Eigen::Vector3d t2 = n.cross(t1);
+        const Eigen::Vector3d r = (positions[i] - frame.center) * inv_length;
+        for (int k = 0; k < edges; ++k) {
+            const double phi = 2.0 * kPi * k / edges;
+            const Eigen::Vector3d f = ct * n + st * (std::cos(phi) * t1 + std::sin(phi) * t2);
+            const Eigen::Vector3d tau = r.cross(f);
+            double* w = out + kDim * (i * edges + k);
+            w[0] = f.x();
+            w[1] = f.y();
+            w[2] = f.z();
+            w[3] = tau.x();
+            w[4] = tau.y();
+            w[5] = tau.z();
+        }
+    }
+}
+
+// Rank of the 6 x m matrix whose columns are `w` by Gram–Schmidt with column pivoting (the same
+// rank-revealing pivot order as a column-pivoted QR); `work` holds 6·m doubles.
+int wrench_rank(const double* w, int m, double* work) {
+    std::copy(w, w + kDim * m, work);
+    std::array<std::array<double, kDim>, kDim> q{};
+    double first = 0.0;
+    int rank = 0;
+    for (int step = 0; step < kDim; ++step) {
+        int best = -1;
+        double best_norm2 = 0.0;
+        for (int j = 0; j < m; ++j) {
+            const double* c = work + kDim * j;
+            double s = 0.0;
+            for (int d = 0; d < kDim; ++d) s += c[d] * c[d];
+            if (s > best_norm2) {
+                best_norm2 = s;
+                best = j;
+            }
+        }
+        const double norm = std::sqrt(best_norm2);
+        if (step == 0) first = norm;
+        if (best < 0 || !(norm > kRankRelTol * first)) break;
+        std::array<double, kDim>& qs = q[step];
+        const double* c = work + kDim * best;
+        for (int d = 0; d < kDim; ++d) qs[d] = c[d];
+        // Second orthogonalization pass against earlier directions keeps q orthonormal to
+        // working precision, so later residual norms stay meaningful near the threshold.
+        for (int p = 0; p < step; ++p) {
+            double dot = 0.0;
+            for (int d = 0; d < kDim; ++d) dot += q[p][d] * qs[d];
+            for (int d = 0; d < kDim; ++d) qs[d] -= dot * q[p][d];
+        }
+        double qn = 0.0;
+        for (int d = 0; d < kDim; ++d) qn += qs[d] * qs[d];
+        qn = std::sqrt(qn);
+        if (!(qn > 0.0)) break;
+        for (int d = 0; d < kDim; ++d) qs[d] /= qn;
+        ++rank;
+        for (int j = 0; j < m; ++j) {
+            double* cj = work + kDim * j;
+            double dot = 0.0;
+            for (int d = 0; d < kDim; ++d) dot += qs[d] * cj[d];
+            for (int d = 0; d < kDim; ++d) cj[d] -= dot * qs[d];
+        }
+    }
+    return rank;
+}
+
+// Dense simplex tableau for
+//     max τ  s.t.  W μ + τ w̄ = 0,  Σ μ + τ = 1,  μ >= 0,  τ = τ⁺ - τ⁻ free,
+// which is the margin LP with λ = μ + t·1, τ = m·t and w̄ = W 1 / m (the substitution keeps the
+// τ column as well scaled as the wrenches). Columns: μ_0..μ_{m-1}, τ⁺, τ⁻, 7 artificials, rhs;
+// row 7 holds the reduced costs and, in the rhs column, minus the objective.
+class MarginLp {
+  public:
+    MarginLp(const double* w, int m, double* storage)
+        : m_(m), cols_(m + 2 + kLpRows + 1), rhs_(cols_ - 1), t_(storage) {
+        std::fill(t_, t_ + (kLpRows + 1) * cols_, 0.0);
+        for (int d = 0; d < kDim; ++d) {
+            double* row = t_ + d * cols_;
+            double mean = 0.0;
+            for (int j = 0; j < m; ++j) {
+                row[j] = w[kDim * j + d];
+                mean += row[j];
+            }
+            mean /= m;
+            row[m] = mean;
+            row[m + 1] = -mean;
+        }
+        double* sum_row = t_ + kDim * cols_;
+        for (int j = 0; j < m; ++j) sum_row[j] = 1.0;
+        sum_row[m] = 1.0;
+        sum_row[m + 1] = -1.0;
+        sum_row[rhs_] = 1.0;
+        for (int r = 0; r < kLpRows; ++r) {
+            at(r, first_artificial() + r) = 1.0;
+            basis_[r] = first_artificial() + r;
+        }
+    }
+
+    /// The optimum t* (= τ*/m), or -inf when no λ satisfies W λ = 0, Σ λ = 1.
+    double solve() {
+        // Phase 1: minimize the sum of the artificials.
+        double* cost = t_ + kLpRows * cols_;
+        for (int c = 0; c < cols_; ++c) {
+            double s = 0.0;
+            if (c < first_artificial() || c == rhs_) {
+                for (int r = 0; r < kLpRows; ++r) s -= at(r, c);
+            }
+            cost[c] = s;
+        }
+        if (!iterate(cols_ - 1)) return -std::numeric_limits<double>::infinity();
+        if (-cost[rhs_] > kFeasTol) return -std::numeric_limits<double>::infinity();
+        drive_out_artificials();
+
+        // Phase 2: minimize -τ⁺ + τ⁻ with artificials barred from entering.
+        std::fill(cost, cost + cols_, 0.0);
+        cost[m_] = -1.0;
+        cost[m_ + 1] = 1.0;
+        for (int r = 0; r < kLpRows; ++r) {
+            const double cb = cost_of(basis_[r]);
+            if (cb == 0.0) continue;
+            const double* row = t_ + r * cols_;
+            for (int c = 0; c < cols_; ++c) cost[c] -= cb * row[c];
+        }
+        iterate(first_artificial());
+        return cost[rhs_] / m_;
+    }
+
+  private:
+    int first_artificial() const { return m_ + 2; }
+    double& at(int r, int c) { return t_[r * cols_ + c]; }
+    double cost_of(int column) const {
+        if (column == m_) return -1.0;
+        if (column == m_ + 1) return 1.0;
+        return 0.0;
+    }
+
+    // Dantzig's rule (most negative reduced cost) normally takes ~20 pivots here. The LP is highly
+    // degenerate (six zero right-hand sides), so after a run of degenerate pivots the phase
+    // switches for good to Bland's rule (lowest-index entering column, lowest-index leaving basic
+    // variable among ties), which cannot cycle: the phase therefore terminates. The iteration cap
+    // only guards against tolerance-induced cycling; hitting it returns false.
+    bool iterate(int entering_limit) {
+        const int max_iterations = 50 * (cols_ + kLpRows);
+        bool bland = false;
+        int degenerate_run = 0;
+        for (int it = 0; it < max_iterations; ++it) {
+            const int e = bland ? bland_entering(entering_limit) : dantzig_entering(entering_limit);
+            if (e < 0) return true;
+            int leave = -1;
+            double best_ratio = 0.0;
+            for (int r = 0; r < kLpRows; ++r) {
+                const double a = at(r, e);
+                if (a <= kPivotTol) continue;
+                const double ratio = at(r, rhs_) / a;
+                if (leave < 0 || ratio < best_ratio - kTieTol ||
+                    (ratio <= best_ratio + kTieTol && basis_[r] < basis_[leave])) {
+                    leave = r;
+                    best_ratio = ratio;
+                }
+            }
+            // Unbounded cannot happen (Σ λ = 1 bounds t); treat a numerical artefact as optimal.
+            if (leave < 0) return true;
+            if (best_ratio <= kTieTol) {
+                if (++degenerate_run > kDegenerateRunLimit) bland = true;
+            } else {
+                degenerate_run = 0;
+            }
+            pivot(leave, e);
+        }
+        return false;
+    }
+
+    int dantzig_entering(int limit) const {
+        const double* cost = t_ + kLpRows * cols_;
+        int e = -1;
+        double most = -kCostTol;
+        for (int c = 0; c < limit; ++c) {
+            if (cost[c] < most) {
+                most = cost[c];
+                e = c;
+            }
+        }
+        return e;
+    }
+
+    int bland_entering(int limit) const {
+        const double* cost = t_ + kLpRows * cols_;
+        for (int c = 0; c < limit; ++c) {
+            if (cost[c] < -kCostTol) return c;
+        }
+        return -1;
+    }
+
+    void pivot(int r, int e) {
+        double* prow = t_ + r * cols_;
+        const double inv = 1.0 / prow[e];
+        for (int c = 0; c < cols_; ++c) prow[c] *= inv;
+        prow[e] = 1.0;
+        for (int k = 0; k <= kLpRows; ++k) {
+            if (k == r) continue;
+            double* row = t_ + k * cols_;
+            const double f = row[e];
+            if (f == 0.0) continue;
+            for (int c = 0; c < cols_; ++c) row[c] -= f * prow[c];
+            row[e] = 0.0;
+            // Round-off must not make a basic value negative: it would corrupt later ratio tests.
+            if (k < kLpRows && row[rhs_] < 0.0) row[rhs_] = 0.0;
+        }
+        basis_[r] = e;
+    }
+
+    // Artificials still basic after phase 1 sit at level 0; pivot them out on the largest entry of
+    // their row so phase 2 cannot raise them. A row without such an entry is redundant and stays.
+    void drive_out_artificials() {
+        for (int r = 0; r < kLpRows; ++r) {
+            if (basis_[r] < first_artificial()) continue;
+            int best = -1;
+            double best_abs = kPivotTol;
+            for (int c = 0; c < first_artificial(); ++c) {
+                const double a = std::abs(at(r, c));
+                if (a > best_abs) {
+                    best_abs = a;
+                    best = c;
+                }
+            }
+            if (best >= 0) {
+                at(r, rhs_) = 0.0;
+                pivot(r, best);
+            }
+        }
+    }
+
+    int m_;
+    int cols_;
+    int rhs_;
+    double* t_;
+    std::array<int, kLpRows> basis_{};
+};
+
+}  // namespace
+
+WrenchFrame WrenchFrame::of(const SurfacePoints& points) {
+    WrenchFrame frame;
+    if (points.positions.empty()) return frame;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& p : points.positions) sum += p;
+    frame.center = sum / static_cast<double>(points.positions.size());
+    double max_dist = 0.0;
+    for (const Eigen::Vector3d& p : points.positions) {
+        max_dist = std::max(max_dist, (p - frame.center).norm());
+    }
+    frame.length = max_dist > 0.0 ? max_dist : 1.0;
+    return frame;
+}
+
+ForceClosureResult test_force_closure(const std::array<Eigen::Vector3d, 4>& positions,
+                                      const std::array<Eigen::Vector3d, 4>& normals,
+                                      const WrenchFrame& frame, const ForceClosureParams& params) {
+    validate(params);
+    const int m = kContacts * params.cone_edges;
+    const int lp_cols = m + 2 + kLpRows + 1;
+    const std::size_t wrench_size = static_cast<std::size_t>(kDim) * m;
+    Scratch scratch(2 * wrench_size + static_cast<std::size_t>(kLpRows + 1) * lp_cols);
+    double* wrenches = scratch.data();
+    double* work = wrenches + wrench_size;
+
+    build_wrenches(positions, normals, frame, params.half_angle_deg, params.cone_edges, wrenches);
+
+    ForceClosureResult result;
+    result.rank = wrench_rank(wrenches, m, work);
+    MarginLp lp(wrenches, m, work + wrench_size);
+    result.margin = lp.solve();
+    result.force_closure = result.rank == kDim && result.margin > params.tolerance;
+    return result;
+}
+
+}  // namespace fcgrasp

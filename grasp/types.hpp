@@ -1,6 +1,7 @@
 #pragma once
 /// Value types shared by the search, the exact test and the ranking.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <array>
 #include <cstdint>

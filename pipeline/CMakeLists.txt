@@ -6,7 +6,8 @@ add_library(pipeline
     io/pcd.cpp
 )
 target_include_directories(pipeline PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(pipeline PUBLIC grasp PRIVATE ${PCL_LIBRARIES})
-target_include_directories(pipeline SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+# PCL is PUBLIC (its imported targets carry their include directories, as SYSTEM) so that tests
+# can write reference PCD files with PCL itself; the pipeline headers do not include PCL.
+target_link_libraries(pipeline PUBLIC grasp pcl_io pcl_common)
 target_compile_definitions(pipeline PRIVATE ${PCL_DEFINITIONS})
 fcgrasp_set_warnings(pipeline)

@@ -1,0 +1,215 @@
+// fcgrasp bench paper-tables: Tables I and II of the paper, re-measured beside the paper's figures.
+#include "apps/commands.hpp"
+#include "grasp/error.hpp"
+#include "grasp/planner.hpp"
+#include "pipeline/sources/mesh.hpp"
+#include "pipeline/sources/torus.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+namespace fcgrasp {
+namespace {
+
+struct PaperRow {
+    int points;
+    double first_s, total_s;
+    int solutions;
+};
+// Tables I and II of Niparnan & Sudsang: averages of 20 runs on a 2.4 GHz PC.
+const PaperRow kTorus[] = {{400, 0.225, 2.00, 290},
+                           {800, 0.341, 7.09, 975},
+                           {1200, 0.472, 14.40, 1870},
+                           {1600, 0.615, 23.06, 3000},
+                           {2000, 0.743, 32.82, 4322}};
+const PaperRow kDuck[] = {{400, 0.261, 2.65, 145},
+                          {800, 0.385, 9.46, 522},
+                          {1200, 0.583, 17.79, 951},
+                          {1600, 0.833, 39.65, 1450},
+                          {2000, 1.146, 46.49, 1903}};
+
+double median(std::vector<double> v) {
+    if (v.empty()) return std::nan("");
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double median_epsilon(const PlanResult& r) {
+    std::vector<double> e;
+    for (const auto& g : r.grasps) e.push_back(g.epsilon);
+    return median(e);
+}
+
+std::string fmt(double x, int precision = 3) {
+    if (!std::isfinite(x)) return "-";
+    std::ostringstream s;
+    if (x != 0.0 && std::abs(x) < 0.01)
+        s << std::setprecision(2) << std::scientific << x;
+    else
+        s << std::setprecision(precision) << std::fixed << x;
+    return s.str();
+}
+
+std::string machine() {
+    std::ifstream cpu("/proc/cpuinfo");
+    std::string line, model = "unknown CPU";
+    while (std::getline(cpu, line))
+        if (line.rfind("model name", 0) == 0) {
+            model = line.substr(line.find(':') + 2);
+            break;
+        }
+    return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " hardware threads";
+}
+
+/// Replaces the text between the section's markers in `path` (appending the section if absent).
+void write_section(const std::string& path, const std::string& name, const std::string& body) {
+    const std::string begin = "<!-- BEGIN " + name + " -->", end = "<!-- END " + name + " -->";
+    std::string text;
+    if (std::ifstream in(path); in) text.assign(std::istreambuf_iterator<char>(in), {});
+    const std::string section = begin + "\n" + body + end;
+    const auto b = text.find(begin), e = text.find(end);
+    if (b != std::string::npos && e != std::string::npos && e > b)
+        text.replace(b, e + end.size() - b, section);
+    else
+        text += (text.empty() || text.back() == '\n' ? "" : "\n") + section + "\n";
+    const std::string tmp = path + ".tmp";
+    {
+        std::ofstream out(tmp);
+        if (!out) throw InputError(path, "cannot write the benchmark file");
+        out << text;
+    }
+    std::filesystem::rename(tmp, path);
+}
+
+struct Options {
+    std::string table, output = "BENCHMARKS.md", duck = "samples/duck.ply";
+    int runs = 5, threads = 0;
+    std::vector<int> rows{400, 800, 1200, 1600, 2000};
+    std::vector<std::string> objects{"torus", "duck"};
+};
+
+}  // namespace
+
+Command add_bench_command(CLI::App& app) {
+    auto o = std::make_shared<Options>();
+    CLI::App* cmd = app.add_subcommand(
+        "bench", "Benchmarks; `bench paper-tables` reproduces Tables I and II of the paper and "
+                 "rewrites its section of BENCHMARKS.md");
+    cmd->add_option("table", o->table, "paper-tables")->required()->check(
+        CLI::IsMember({"paper-tables"}));
+    cmd->add_option("--runs", o->runs, "runs per row, each on a fresh sample")
+        ->capture_default_str()->check(CLI::PositiveNumber);
+    cmd->add_option("--threads", o->threads, "worker threads, 0 = all cores")
+        ->capture_default_str();
+    cmd->add_option("--rows", o->rows, "point counts")->capture_default_str();
+    cmd->add_option("--objects", o->objects, "torus and/or duck")->capture_default_str()->check(
+        CLI::IsMember({"torus", "duck"}));
+    cmd->add_option("--duck", o->duck, "the duck mesh (PLY, millimetres)")->capture_default_str();
+    cmd->add_option("--output", o->output, "Markdown file whose section is rewritten")
+        ->capture_default_str();
+
+    return [o]() {
+        std::ostringstream md;
+        const auto now = std::time(nullptr);
+        md << "Measured " << std::put_time(std::gmtime(&now), "%Y-%m-%d") << " on " << machine()
+           << ", " << (o->threads > 0 ? std::to_string(o->threads) : std::string("all"))
+           << " threads, Release build.\n"
+           << "Command: `build/bin/fcgrasp bench paper-tables --runs " << o->runs
+           << "`. Paper's parameters (θ = 10°, D = 4, m = 10, K = 8, cube scale 2); each run "
+              "draws a fresh sample (seed = run number). Figures are medians over the runs; the "
+              "paper's are means of 20 runs on a 2.4 GHz PC (1 core).\n\n"
+           << "- *first*: time to the first certified grasp; *to paper's count*: search time "
+              "until the first N grasps of the canonical order are known (`--max-grasps N`, N = "
+              "the paper's #sol); *full*: all distinct certified grasps, and the full run's time "
+              "(search, certificates, exact test and exact ε of the 100 best).\n"
+           << "- *random*: the baseline (`--method random`, exact test per random 4-set) given "
+              "the full run's time; ε100: median Ferrari–Canny ε (L1) of the 100 best grasps.\n\n";
+        TriangleMesh duck;
+        for (const std::string& object : o->objects) {
+            if (object == "duck" && duck.faces.empty()) duck = load_mesh(o->duck, 0.001);
+            const PaperRow* table = object == "torus" ? kTorus : kDuck;
+            md << "### " << (object == "torus" ? "Table I: torus (R = 0.1 m, r = 0.05 m)"
+                                                : "Table II: duck (LineMOD duck.ply)")
+               << "\n\n"
+               << "| points | paper first (s) | first (s) | paper total (s) | to paper's count "
+                  "(s) | paper total / ours | paper #sol | full #grasps | full time (s) | "
+                  "random #grasps, same time | ε100 ours | ε100 random |\n"
+               << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+            for (const int n : o->rows) {
+                const PaperRow* paper = nullptr;
+                for (int i = 0; i < 5; ++i)
+                    if (table[i].points == n) paper = &table[i];
+                std::vector<double> first, to_count, full_count, full_time, random_count, eps,
+                    eps_random;
+                for (int run = 1; run <= o->runs; ++run) {
+                    SurfacePoints points;
+                    if (object == "torus") {
+                        TorusParams tp;
+                        tp.count = n;
+                        tp.seed = run;
+                        points = sample_torus(tp);
+                    } else {
+                        MeshSampleParams mp;
+                        mp.count = n;
+                        mp.seed = run;
+                        points = sample_mesh_surface(duck, mp);
+                    }
+                    PlanParams plan;
+                    plan.search.threads = o->threads;
+                    plan.search.seed = run;
+                    plan.search.cancel = &g_interrupted;
+                    plan.output_grasps = 100;
+                    const PlanResult full = plan_grasps(points, plan);
+                    first.push_back(full.stats.first_grasp_s);
+                    full_count.push_back(full.stats.num_grasps);
+                    full_time.push_back(full.stats.total_s);
+                    eps.push_back(median_epsilon(full));
+                    if (paper) {
+                        SearchParams quick = plan.search;
+                        quick.max_grasps = paper->solutions;
+                        to_count.push_back(fc_grasp_search(points, quick).stats.search_s);
+                    }
+                    PlanParams random = plan;
+                    random.method = SearchMethod::kRandom;
+                    random.search.time_budget_s = std::max(full.stats.total_s, 1e-3);
+                    const PlanResult baseline = plan_grasps(points, random);
+                    random_count.push_back(baseline.stats.num_grasps);
+                    eps_random.push_back(median_epsilon(baseline));
+                    if (g_interrupted) {
+                        std::cerr << "fcgrasp: error: interrupted: nothing written" << std::endl;
+                        return 130;
+                    }
+                    std::cerr << "bench " << object << " " << n << " run " << run << ": "
+                              << full.stats.num_grasps << " grasps in " << full.stats.total_s
+                              << " s, random " << baseline.stats.num_grasps << std::endl;
+                }
+                const double ours_to_count = median(to_count);
+                md << "| " << n << " | " << (paper ? fmt(paper->first_s) : "-") << " | "
+                   << fmt(median(first), 4) << " | " << (paper ? fmt(paper->total_s, 2) : "-")
+                   << " | " << fmt(ours_to_count, 4) << " | "
+                   << (paper ? fmt(paper->total_s / ours_to_count, 0) + "×" : "-") << " | "
+                   << (paper ? std::to_string(paper->solutions) : "-") << " | "
+                   << static_cast<long long>(median(full_count)) << " | "
+                   << fmt(median(full_time), 2) << " | "
+                   << static_cast<long long>(median(random_count)) << " | "
+                   << fmt(median(eps), 4) << " | " << fmt(median(eps_random), 4) << " |\n";
+            }
+            md << "\n";
+        }
+        write_section(o->output, "paper-tables", md.str());
+        std::cerr << "fcgrasp bench: wrote the paper-tables section of " << o->output << std::endl;
+        return 0;
+    };
+}
+
+}  // namespace fcgrasp

@@ -1,0 +1,94 @@
+// fcgrasp grasp IN.pcd -o OUT.json: the search, certification, exact verification and ranking.
+#include "apps/commands.hpp"
+#include "apps/grasp_json.hpp"
+#include "grasp/error.hpp"
+#include "grasp/planner.hpp"
+#include "pipeline/io/pcd.hpp"
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+namespace fcgrasp {
+
+Command add_grasp_command(CLI::App& app) {
+    struct Options {
+        std::string input, output, method = "paper", enumeration = "direct";
+        double mu = 0.0;
+        PlanParams plan;
+        bool quiet = false;
+    };
+    auto o = std::make_shared<Options>();
+    SearchParams& s = o->plan.search;
+    CLI::App* cmd = app.add_subcommand(
+        "grasp", "Find force-closure grasps of points with inward normals (PCD with x y z "
+                 "normal_x normal_y normal_z) and write them, ranked by epsilon, as JSON");
+    cmd->add_option("input", o->input, "input PCD (ascii, binary or binary_compressed)")
+        ->required();
+    cmd->add_option("-o,--output", o->output, "output grasps JSON (fcgrasp.grasps/1)")->required();
+    auto* half = cmd->add_option("--half-angle-deg", s.half_angle_deg,
+                                 "friction cone half angle, degrees, in (0, 90)")
+                     ->capture_default_str();
+    CLI::Option* mu = cmd->add_option("--mu", o->mu,
+                                      "friction coefficient instead of the half angle (θ = atan μ)")
+                          ->excludes(half);
+    cmd->add_option("--depth", s.depth, "recursion depth D")->capture_default_str();
+    cmd->add_option("--subdivision", s.subdivision, "cells per side m")->capture_default_str();
+    cmd->add_option("--samples-per-cell", s.samples_per_cell, "random points K per cell")
+        ->capture_default_str();
+    cmd->add_option("--cube-scale", s.cube_scale,
+                    "initial cube side / longest side of the points' bounding box")
+        ->capture_default_str();
+    cmd->add_option("--seed", s.seed, "random seed")->capture_default_str();
+    cmd->add_option("--threads", s.threads, "worker threads, 0 = all cores")
+        ->capture_default_str();
+    cmd->add_option("--method", o->method, "paper (the grid search) or random (baseline)")
+        ->capture_default_str();
+    cmd->add_option("--enumeration", o->enumeration,
+                    "find_equilibrium_grasps: direct, range-search or brute-force")
+        ->capture_default_str();
+    cmd->add_option("--time-budget-s", s.time_budget_s, "stop after this many seconds, 0 = none")
+        ->capture_default_str();
+    cmd->add_option("--max-grasps", s.max_grasps,
+                    "stop after the first N grasps of the canonical order, 0 = all")
+        ->capture_default_str();
+    cmd->add_option("--max-tests", o->plan.max_tests, "random method: 4-sets to test")
+        ->capture_default_str();
+    cmd->add_option("--output-grasps", o->plan.output_grasps,
+                    "how many of the best grasps (by epsilon) to write, 0 = all")
+        ->capture_default_str();
+    cmd->add_flag("-q,--quiet", o->quiet, "no summary on stderr");
+
+    return [o, mu]() {
+        PlanParams& plan = o->plan;
+        if (mu->count() > 0) {
+            if (!(o->mu > 0.0) || !std::isfinite(o->mu))
+                throw InputError("mu", "= " + std::to_string(o->mu) + " must be > 0");
+            plan.search.half_angle_deg = std::atan(o->mu) * 180.0 / 3.14159265358979323846;
+        }
+        plan.method = parse_search_method(o->method);
+        plan.search.enumeration = parse_enumeration_method(o->enumeration);
+        plan.search.cancel = &g_interrupted;
+        plan.validate();
+        const SurfacePoints points = read_surface_points_pcd(o->input);
+        const PlanResult result = plan_grasps(points, plan);
+        if (g_interrupted) {
+            std::cerr << "fcgrasp: error: interrupted: stopped by Ctrl-C, nothing written"
+                      << std::endl;
+            return 130;
+        }
+        write_json_atomically(o->output, grasps_document(points, plan, result));
+        if (!o->quiet) {
+            const PlanStats& st = result.stats;
+            std::cerr << "fcgrasp grasp: " << points.size() << " points, " << st.num_grasps
+                      << " grasps found, " << result.grasps.size() << " written to " << o->output
+                      << " (" << st.failed_verification << " failed the exact test) in "
+                      << st.total_s << " s"
+                      << (st.stopped_early.empty() ? "" : ", stopped early: " + st.stopped_early)
+                      << std::endl;
+        }
+        return 0;
+    };
+}
+
+}  // namespace fcgrasp

@@ -1,0 +1,145 @@
+#include "apps/grasp_json.hpp"
+
+#include "grasp/error.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+namespace fcgrasp {
+namespace {
+
+nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+std::string describe_empty(const PlanResult& r, const PlanParams& params) {
+    const SearchStats& s = r.stats.search;
+    if (r.stats.num_grasps > 0)
+        return "every grasp found failed the exact force-closure test (" +
+               std::to_string(r.stats.failed_verification) + " of " +
+               std::to_string(r.stats.verified) + ")";
+    if (params.method == SearchMethod::kRandom)
+        return "none of the " + std::to_string(r.stats.random_tests) +
+               " random 4-sets tested is force closure; allow more tests or time";
+    if (s.cells_searched == 0 && s.cells_pruned > 0)
+        return "the inward normals of every cell crossed by 4 or more friction-cone axes lie in "
+               "one half-space, so the positive-spanning test pruned all " +
+               std::to_string(s.cells_pruned) +
+               " cells; a single view shows one side of an object: fuse more views";
+    if (s.cells_searched == 0)
+        return "no cell is crossed by 4 or more friction-cone axes; the points may be too few or "
+               "their normals may not point into the object";
+    return "no 4 friction cones met at a sampled point with positively spanning forces in the " +
+           std::to_string(s.cells_searched) +
+           " cells searched; try more samples per cell, a larger half angle or more points";
+}
+
+}  // namespace
+
+nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& params,
+                               const PlanResult& result) {
+    using nlohmann::json;
+    const PlanStats& st = result.stats;
+    const SearchParams& sp = params.search;
+    json doc;
+    doc["format"] = "fcgrasp.grasps/1";
+    doc["units"] = "m";
+    doc["parameters"] = {{"half_angle_deg", sp.half_angle_deg},
+                         {"depth", sp.depth},
+                         {"subdivision", sp.subdivision},
+                         {"samples_per_cell", sp.samples_per_cell},
+                         {"cube_scale", sp.cube_scale},
+                         {"seed", sp.seed},
+                         {"method", to_string(params.method)},
+                         {"enumeration", to_string(sp.enumeration)},
+                         {"time_budget_s", sp.time_budget_s},
+                         {"max_grasps", sp.max_grasps},
+                         {"max_tests", params.max_tests},
+                         {"output_grasps", params.output_grasps},
+                         {"verify_cone_edges", params.verify_cone_edges},
+                         {"quality_cone_edges", params.quality_cone_edges}};
+    json stats = {{"num_points", points.size()},
+                  {"num_grasps", st.num_grasps},
+                  {"num_output", result.grasps.size()},
+                  {"failed_certificate", st.failed_certificate},
+                  {"verified", st.verified},
+                  {"failed_verification", st.failed_verification},
+                  {"threads", sp.threads > 0 ? sp.threads : -1},
+                  {"first_grasp_s", st.first_grasp_s >= 0 ? json(st.first_grasp_s) : json()},
+                  {"search_s", st.search_s},
+                  {"verify_s", st.verify_s},
+                  {"rank_s", st.rank_s},
+                  {"total_s", st.total_s},
+                  {"ranking_exact", st.ranking_exact},
+                  {"stopped_early", st.stopped_early.empty() ? json() : json(st.stopped_early)}};
+    if (params.method == SearchMethod::kPaper) {
+        stats["cells_searched"] = st.search.cells_searched;
+        stats["cells_pruned"] = st.search.cells_pruned;
+        stats["cells_completed"] = st.search.cells_completed;
+        stats["top_level_cells"] = st.search.top_level_cells;
+        stats["raw_found"] = st.search.raw_found;
+        stats["initial_cube"] = {{"min_corner", vec(st.search.initial_cube.min_corner)},
+                                 {"side", st.search.initial_cube.side}};
+    } else {
+        stats["tests"] = st.random_tests;
+        stats["tests_per_s"] = st.random_tests_per_s;
+    }
+    doc["stats"] = stats;
+    doc["torque_reference"] = {{"center", vec(result.frame.center)},
+                               {"length", result.frame.length}};
+    const double cos_theta = std::cos(sp.half_angle_deg * 3.14159265358979323846 / 180.0);
+    json grasps = json::array();
+    for (const PlannedGrasp& g : result.grasps) {
+        json positions = json::array(), normals = json::array();
+        for (const std::uint32_t i : g.indices) {
+            positions.push_back(vec(points.positions[i]));
+            normals.push_back(vec(points.normals[i]));
+        }
+        json entry = {{"indices", g.indices},
+                      {"positions", positions},
+                      {"normals", normals},
+                      {"concurrency_point",
+                       g.certificate ? vec(g.certificate->point) : json()},
+                      {"epsilon", g.epsilon}};
+        if (g.certificate) {
+            const auto l = certificate_coefficients(points, g.indices, *g.certificate, cos_theta);
+            if (l) entry["certificate_lambda"] = {(*l)[0], (*l)[1], (*l)[2], (*l)[3]};
+        }
+        grasps.push_back(std::move(entry));
+    }
+    doc["grasps"] = std::move(grasps);
+    if (result.grasps.empty()) doc["reason"] = describe_empty(result, params);
+    return doc;
+}
+
+void write_json_atomically(const std::string& path, const nlohmann::json& doc) {
+    const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+    {
+        std::ofstream out(tmp);
+        if (!out) throw InputError(path, "cannot write the output file (does its folder exist?)");
+        out << doc.dump(1) << '\n';
+        if (!out.flush()) {
+            std::filesystem::remove(tmp);
+            throw InputError(path, "writing the output file failed");
+        }
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, path, ec);
+    if (ec) {
+        std::filesystem::remove(tmp);
+        throw InputError(path, "cannot move the output into place: " + ec.message());
+    }
+}
+
+nlohmann::json read_json(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw InputError(path, "cannot open the file");
+    try {
+        return nlohmann::json::parse(in);
+    } catch (const nlohmann::json::parse_error& e) {
+        throw InputError(path, std::string("not valid JSON: ") + e.what());
+    }
+}
+
+}  // namespace fcgrasp

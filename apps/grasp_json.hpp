@@ -1,0 +1,23 @@
+#pragma once
+/// The `fcgrasp.grasps/1` file: writing a plan's result and reading grasps back for `verify`.
+#include "grasp/planner.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace fcgrasp {
+
+/// The document for a finished plan: parameters, stats and the ranked grasps (metres).
+nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& params,
+                               const PlanResult& result);
+
+/// Writes `doc` to `path` via a temporary file and a rename, so no half-written file is left.
+/// Throws InputError(path, ...) if it cannot be written.
+void write_json_atomically(const std::string& path, const nlohmann::json& doc);
+
+/// Reads a JSON file; throws InputError(path, ...) if it is missing or not JSON.
+nlohmann::json read_json(const std::string& path);
+
+}  // namespace fcgrasp

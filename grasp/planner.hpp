@@ -1,0 +1,63 @@
+#pragma once
+/// Search → certificate check → exact verification → Ferrari–Canny ranking: the grasp stage.
+#include "grasp/force_closure.hpp"
+#include "grasp/random_baseline.hpp"
+#include "grasp/search.hpp"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace fcgrasp {
+
+enum class SearchMethod { kPaper, kRandom };
+const char* to_string(SearchMethod method);             ///< "paper" or "random"
+SearchMethod parse_search_method(const std::string& s);  ///< throws InputError("method", ...)
+
+struct PlanParams {
+    SearchMethod method = SearchMethod::kPaper;
+    SearchParams search;         ///< θ, seed, threads, time budget, max_grasps apply to both methods
+    std::uint64_t max_tests = 0;  ///< random method: 4-sets to test (0 = until the time budget)
+    /// How many of the best grasps (by ε) to return, 0 = all. Only they need the exact test and ε.
+    std::uint64_t output_grasps = 1000;
+    int verify_cone_edges = 16;  ///< inscribed cone edges of the exact test, >= 3
+    int quality_cone_edges = 8;  ///< inscribed cone edges of ε, >= 3
+    void validate() const;       ///< throws InputError naming the parameter
+};
+
+struct PlannedGrasp {
+    ContactIndices indices;                  ///< ascending
+    std::optional<Certificate> certificate;  ///< the paper's search only
+    double epsilon = 0.0;                    ///< Ferrari–Canny ε (L1, scaled torques)
+};
+
+struct PlanStats {
+    SearchStats search;                  ///< the paper's search (num_points, cells, stop, ...)
+    std::uint64_t num_grasps = 0;        ///< distinct grasps found and certified
+    std::uint64_t failed_certificate = 0;  ///< found but whose certificate did not re-check
+    std::uint64_t verified = 0;          ///< grasps given the exact test
+    std::uint64_t failed_verification = 0;  ///< of those, failed it (dropped, never hidden)
+    std::uint64_t random_tests = 0;      ///< random method: 4-sets tested
+    double random_tests_per_s = 0.0;
+    std::string stopped_early;           ///< "", "max_grasps", "time_budget", "interrupted"
+    /// True if the output is the exact top N by ε; false if the candidate cap of plan_grasps cut
+    /// the bound-ordered visit short (then it is the top N of the best 4N by the bound).
+    bool ranking_exact = true;
+    double first_grasp_s = -1.0, search_s = 0.0, verify_s = 0.0, rank_s = 0.0, total_s = 0.0;
+};
+
+struct PlanResult {
+    std::vector<PlannedGrasp> grasps;  ///< by ε descending, ties by indices; all pass the exact test
+    PlanStats stats;
+    WrenchFrame frame;  ///< torque reference used for the exact test and ε
+};
+
+/// Runs the chosen search and returns the best `output_grasps` grasps by exact ε, each confirmed by
+/// the exact force-closure test. Ranking is exact: grasps are visited in decreasing order of the
+/// cheap upper bound epsilon_upper_bound (>= ε) and the visit stops once the bound falls below the
+/// ε of the N-th best grasp found so far, so the returned set is the true top N by ε among the
+/// grasps that pass the exact test. The visit is capped at max(4N, N + 2000) grasps, after which
+/// the top N of those visited are returned and stats.ranking_exact says the ranking was cut.
+PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params);
+
+}  // namespace fcgrasp
