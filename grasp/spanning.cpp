@@ -1,6 +1,7 @@
 #include "grasp/spanning.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace fcgrasp {
 namespace {
@@ -21,15 +22,9 @@ bool all_on_one_side(const std::vector<Eigen::Vector3d>& vectors, const Eigen::V
     return true;
 }
 
-}  // namespace
-
-bool positively_spans(const std::vector<Eigen::Vector3d>& vectors, double tolerance) {
+/// The exact test on all pairs (see the header).
+bool pairs_test(const std::vector<Eigen::Vector3d>& vectors, double tolerance) {
     const std::size_t n = vectors.size();
-    if (n < 4) return false;  // fewer than 4 vectors never positively span R^3
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const auto& v : vectors) mean += v.normalized();
-    if (mean.norm() > 1e-9 && all_on_one_side(vectors, mean, tolerance)) return false;
-
     bool spans_space = false;
     for (std::size_t i = 0; i < n; ++i) {
         for (std::size_t j = i + 1; j < n; ++j) {
@@ -41,6 +36,37 @@ bool positively_spans(const std::vector<Eigen::Vector3d>& vectors, double tolera
     }
     // All vectors parallel: no pair defines a plane, and a line never positively spans R^3.
     return spans_space;
+}
+
+}  // namespace
+
+bool positively_spans(const std::vector<Eigen::Vector3d>& vectors, double tolerance) {
+    const std::size_t n = vectors.size();
+    if (n < 4) return false;  // fewer than 4 vectors never positively span R^3
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& v : vectors) mean += v.normalized();
+    if (mean.norm() > 1e-9 && all_on_one_side(vectors, mean, tolerance)) return false;
+    if (n <= 16) return pairs_test(vectors, tolerance);
+
+    // Quick exact acceptance: a superset of a positively spanning set spans too, so if the
+    // extreme vectors along 14 fixed directions (±axes, ±cube diagonals) span, all do.
+    static const Eigen::Vector3d kDirections[7] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 1},
+                                                   {1, 1, -1}, {1, -1, 1}, {-1, 1, 1}};
+    std::size_t best[14];
+    double score[14];
+    for (int d = 0; d < 14; ++d) score[d] = -std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+        const Eigen::Vector3d u = vectors[i].normalized();
+        for (int d = 0; d < 7; ++d) {
+            const double s = u.dot(kDirections[d]);
+            if (s > score[2 * d]) score[2 * d] = s, best[2 * d] = i;
+            if (-s > score[2 * d + 1]) score[2 * d + 1] = -s, best[2 * d + 1] = i;
+        }
+    }
+    std::vector<Eigen::Vector3d> extremes;
+    for (int d = 0; d < 14; ++d) extremes.push_back(vectors[best[d]]);
+    if (pairs_test(extremes, tolerance)) return true;
+    return pairs_test(vectors, tolerance);
 }
 
 }  // namespace fcgrasp

@@ -12,8 +12,9 @@ namespace fcgrasp {
 /// their convex hull, Section III-B). Exact method: the set of normals u with u·v >= 0 for all v
 /// (the dual cone) is non-trivial iff either all vectors lie in one plane, or it has an extreme
 /// ray, which is orthogonal to two of the vectors; so it suffices to test the planes spanned by
-/// pairs of vectors (O(n^2) for spanning sets thanks to early exits, O(n^3) worst case), after a
-/// cheap test of the half-space around the mean direction. Near-degenerate sets (a vector within
+/// pairs of vectors (O(n^2) for spanning sets thanks to early exits, O(n^3) worst case). Two exact
+/// shortcuts come first: all vectors in the half-space around their mean direction (not spanning),
+/// and, for n > 16, the extreme vectors along 14 fixed directions spanning (then so do all). Near-degenerate sets (a vector within
 /// `tolerance` of a separating plane) count as NOT spanning. Vectors need not be unit.
 bool positively_spans(const std::vector<Eigen::Vector3d>& vectors, double tolerance = 1e-12);
 
