@@ -1,6 +1,11 @@
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-add_executable(fcgrasp main.cpp cmd_grasp.cpp cmd_verify.cpp cmd_bench.cpp cmd_sample.cpp grasp_json.cpp)
-target_link_libraries(fcgrasp PRIVATE grasp pipeline CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
+# The commands as a library, so tests can use the grasp file reader and writer.
+add_library(apps cmd_grasp.cpp cmd_verify.cpp cmd_bench.cpp cmd_sample.cpp grasp_json.cpp)
+target_link_libraries(apps PUBLIC grasp pipeline CLI11::CLI11 nlohmann_json::nlohmann_json
+                      PRIVATE TBB::tbb)
+fcgrasp_set_warnings(apps)
+add_executable(fcgrasp main.cpp)
+target_link_libraries(fcgrasp PRIVATE apps)
 fcgrasp_set_warnings(fcgrasp)
 install(TARGETS fcgrasp RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

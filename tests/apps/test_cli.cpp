@@ -1,0 +1,192 @@
+// End-to-end tests of build/bin/fcgrasp: outputs, exit codes and error lines.
+#include "apps/grasp_json.hpp"
+#include "grasp/force_closure.hpp"
+#include "pipeline/io/pcd.hpp"
+#include "pipeline/sources/torus.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fcgrasp {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+    int code;
+    std::string err;  ///< stderr
+    std::string last_line() const {
+        std::istringstream s(err);
+        std::string line, last;
+        while (std::getline(s, line))
+            if (!line.empty()) last = line;
+        return last;
+    }
+};
+
+CliRun run_cli(const std::string& args) {
+    const fs::path err = fs::path(::testing::TempDir()) / "fcgrasp_stderr.txt";
+    const std::string cmd = std::string(FCGRASP_BINARY) + " " + args + " 2>" + err.string() +
+                            " >/dev/null";
+    const int status = std::system(cmd.c_str());
+    std::ifstream in(err);
+    std::stringstream text;
+    text << in.rdbuf();
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
+}
+
+class CliTest : public ::testing::Test {
+protected:
+    void SetUp() override {
+        dir_ = fs::path(::testing::TempDir()) /
+               ("fcgrasp_cli_" + std::string(::testing::UnitTest::GetInstance()
+                                                 ->current_test_info()
+                                                 ->name()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+        TorusParams tp;
+        tp.count = 300;
+        write_surface_points_pcd(path("torus.pcd"), sample_torus(tp));
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+    void write(const std::string& name, const std::string& text) const {
+        std::ofstream(path(name)) << text;
+    }
+    fs::path dir_;
+};
+
+TEST_F(CliTest, GraspWritesRankedVerifiedGrasps) {
+    const CliRun r = run_cli("grasp " + path("torus.pcd") + " -o " + path("g.json") +
+                      " --depth 2 --output-grasps 50 -q");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto doc = read_json(path("g.json"));
+    EXPECT_EQ(doc["format"], "fcgrasp.grasps/1");
+    EXPECT_EQ(doc["units"], "m");
+    EXPECT_EQ(doc["parameters"]["half_angle_deg"], 10.0);
+    const auto& grasps = doc["grasps"];
+    ASSERT_EQ(grasps.size(), 50u);
+    EXPECT_GE(doc["stats"]["num_grasps"].get<std::uint64_t>(), 50u);
+    ForceClosureParams fc;
+    WrenchFrame frame;
+    double previous = 1e9;
+    for (const auto& g : grasps) {
+        std::array<Eigen::Vector3d, 4> x, n;
+        for (int k = 0; k < 4; ++k) {
+            for (int a = 0; a < 3; ++a) {
+                x[k][a] = g["positions"][k][a].get<double>();
+                n[k][a] = g["normals"][k][a].get<double>();
+            }
+        }
+        EXPECT_TRUE(test_force_closure(x, n, frame, fc).force_closure);
+        const double eps = g["epsilon"].get<double>();
+        EXPECT_LE(eps, previous);
+        EXPECT_GT(eps, 0.0);
+        previous = eps;
+        EXPECT_TRUE(g["concurrency_point"].is_array());
+    }
+    EXPECT_EQ(run_cli("verify " + path("g.json")).code, 0);
+}
+
+TEST_F(CliTest, RandomMethodIsDeterministicForMaxTests) {
+    const std::string common = "grasp " + path("torus.pcd") + " --method random --max-tests 20000 -q";
+    ASSERT_EQ(run_cli(common + " --threads 1 -o " + path("a.json")).code, 0);
+    ASSERT_EQ(run_cli(common + " --threads 2 -o " + path("b.json")).code, 0);
+    const auto a = read_json(path("a.json")), b = read_json(path("b.json"));
+    EXPECT_EQ(a["grasps"], b["grasps"]);
+    EXPECT_EQ(a["stats"]["tests"], 20000);
+    EXPECT_GT(a["stats"]["num_grasps"].get<int>(), 0);
+}
+
+TEST_F(CliTest, VerifyFailsWithExit3OnABadGrasp) {
+    ASSERT_EQ(run_cli("grasp " + path("torus.pcd") + " -o " + path("g.json") +
+                  " --depth 1 --output-grasps 5 -q")
+                  .code,
+              0);
+    auto doc = read_json(path("g.json"));
+    // All four normals turned to +z: the cones then lie in one half-space.
+    for (auto& n : doc["grasps"][2]["normals"]) n = {0.0, 0.0, 1.0};
+    write_json_atomically(path("bad.json"), doc);
+    const CliRun r = run_cli("verify " + path("bad.json"));
+    EXPECT_EQ(r.code, 3);
+    EXPECT_NE(r.last_line().find("grasps[2]"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, HalfSpaceNormalsGiveAnEmptyListWithAReason) {
+    // A cap of a sphere (a single view of it): all inward normals within 60° of -z.
+    SurfacePoints cap;
+    for (int i = 0; i < 400; ++i) {
+        const double u = (i + 0.5) / 400.0, phi = 2.399963 * i;
+        const double z = 0.5 + 0.5 * u, r = std::sqrt(1 - z * z);
+        const Eigen::Vector3d p(r * std::cos(phi), r * std::sin(phi), z);
+        cap.positions.push_back(0.05 * p);
+        cap.normals.push_back(-p);
+    }
+    write_surface_points_pcd(path("cap.pcd"), cap);
+    ASSERT_EQ(run_cli("grasp " + path("cap.pcd") + " -o " + path("g.json") + " -q").code, 0);
+    const auto doc = read_json(path("g.json"));
+    EXPECT_TRUE(doc["grasps"].empty());
+    EXPECT_NE(doc["reason"].get<std::string>().find("half-space"), std::string::npos)
+        << doc["reason"];
+}
+
+TEST_F(CliTest, MuIsTheTangentOfTheHalfAngle) {
+    ASSERT_EQ(run_cli("grasp " + path("torus.pcd") + " -o " + path("g.json") +
+                  " --mu 0.5 --depth 1 --output-grasps 1 -q")
+                  .code,
+              0);
+    EXPECT_NEAR(read_json(path("g.json"))["parameters"]["half_angle_deg"].get<double>(),
+                std::atan(0.5) * 180 / M_PI, 1e-12);
+}
+
+struct BadCase {
+    std::string args;      ///< with {dir} for the test folder
+    std::string expected;  ///< part of the last stderr line
+};
+
+class CliBadInput : public CliTest, public ::testing::WithParamInterface<BadCase> {};
+
+TEST_P(CliBadInput, ExitsTwoWithOneLineNoOutput) {
+    write("nan.pcd",
+          "VERSION .7\nFIELDS x y z normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4\nTYPE F F F F F "
+          "F\nCOUNT 1 1 1 1 1 1\nWIDTH 4\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\nDATA "
+          "ascii\n0 0 0 1 0 0\n1 0 0 1 0 0\nnan 1 0 1 0 0\n0 0 1 1 0 0\n");
+    write("nonormals.pcd",
+          "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 4\nHEIGHT "
+          "1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\nDATA ascii\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
+    std::string args = GetParam().args;
+    for (std::size_t at; (at = args.find("{dir}")) != std::string::npos;)
+        args.replace(at, 5, dir_.string());
+    const CliRun r = run_cli(args + " -o " + path("out.json"));
+    EXPECT_EQ(r.code, 2) << r.err;
+    const std::string last = r.last_line();
+    EXPECT_EQ(last.rfind("fcgrasp: error: ", 0), 0u) << last;
+    EXPECT_NE(last.find(GetParam().expected), std::string::npos) << last;
+    EXPECT_FALSE(fs::exists(path("out.json")));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Grasp, CliBadInput,
+    ::testing::Values(BadCase{"grasp {dir}/missing.pcd", "missing.pcd"},
+                      BadCase{"grasp {dir}/nan.pcd", "nan.pcd"},
+                      BadCase{"grasp {dir}/nonormals.pcd", "normal_x"},
+                      BadCase{"grasp {dir}/torus.pcd --half-angle-deg 0", "half_angle_deg"},
+                      BadCase{"grasp {dir}/torus.pcd --half-angle-deg 90", "half_angle_deg"},
+                      BadCase{"grasp {dir}/torus.pcd --mu -1", "mu"},
+                      BadCase{"grasp {dir}/torus.pcd --depth 0", "depth"},
+                      BadCase{"grasp {dir}/torus.pcd --subdivision 1", "subdivision"},
+                      BadCase{"grasp {dir}/torus.pcd --samples-per-cell 0", "samples_per_cell"},
+                      BadCase{"grasp {dir}/torus.pcd --cube-scale 0.5", "cube_scale"},
+                      BadCase{"grasp {dir}/torus.pcd --method foo", "method"},
+                      BadCase{"grasp {dir}/torus.pcd --method random", "method"},
+                      BadCase{"grasp {dir}/torus.pcd --enumeration foo", "enumeration"},
+                      BadCase{"grasp {dir}/torus.pcd --mu 0.2 --half-angle-deg 10", "usage"},
+                      BadCase{"grasp {dir}/torus.pcd --depth x", "usage"}));
+
+}  // namespace
+}  // namespace fcgrasp
