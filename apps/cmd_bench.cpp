@@ -1,10 +1,4 @@
 // fcgrasp bench paper-tables: Tables I and II of the paper, re-measured beside the paper's figures.
-#include "apps/commands.hpp"
-#include "grasp/error.hpp"
-#include "grasp/planner.hpp"
-#include "pipeline/sources/mesh.hpp"
-#include "pipeline/sources/torus.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +10,12 @@
 #include <memory>
 #include <sstream>
 #include <thread>
+
+#include "apps/commands.hpp"
+#include "grasp/error.hpp"
+#include "grasp/planner.hpp"
+#include "pipeline/sources/mesh.hpp"
+#include "pipeline/sources/torus.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -103,17 +103,21 @@ struct Options {
 Command add_bench_command(CLI::App& app) {
     auto o = std::make_shared<Options>();
     CLI::App* cmd = app.add_subcommand(
-        "bench", "Benchmarks; `bench paper-tables` reproduces Tables I and II of the paper and "
-                 "rewrites its section of BENCHMARKS.md");
-    cmd->add_option("table", o->table, "paper-tables")->required()->check(
-        CLI::IsMember({"paper-tables"}));
+        "bench",
+        "Benchmarks; `bench paper-tables` reproduces Tables I and II of the paper and "
+        "rewrites its section of BENCHMARKS.md");
+    cmd->add_option("table", o->table, "paper-tables")
+        ->required()
+        ->check(CLI::IsMember({"paper-tables"}));
     cmd->add_option("--runs", o->runs, "runs per row, each on a fresh sample")
-        ->capture_default_str()->check(CLI::PositiveNumber);
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
     cmd->add_option("--threads", o->threads, "worker threads, 0 = all cores")
         ->capture_default_str();
     cmd->add_option("--rows", o->rows, "point counts")->capture_default_str();
-    cmd->add_option("--objects", o->objects, "torus and/or duck")->capture_default_str()->check(
-        CLI::IsMember({"torus", "duck"}));
+    cmd->add_option("--objects", o->objects, "torus and/or duck")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"torus", "duck"}));
     cmd->add_option("--duck", o->duck, "the duck mesh (PLY, millimetres)")->capture_default_str();
     cmd->add_option("--output", o->output, "Markdown file whose section is rewritten")
         ->capture_default_str();
@@ -138,8 +142,9 @@ Command add_bench_command(CLI::App& app) {
         for (const std::string& object : o->objects) {
             if (object == "duck" && duck.faces.empty()) duck = load_mesh(o->duck, 0.001);
             const PaperRow* table = object == "torus" ? kTorus : kDuck;
-            md << "### " << (object == "torus" ? "Table I: torus (R = 0.1 m, r = 0.05 m)"
-                                                : "Table II: duck (LineMOD duck.ply)")
+            md << "### "
+               << (object == "torus" ? "Table I: torus (R = 0.1 m, r = 0.05 m)"
+                                     : "Table II: duck (LineMOD duck.ply)")
                << "\n\n"
                << "| points | paper first (s) | first (s) | paper total (s) | to paper's count "
                   "(s) | paper total / ours | paper #sol | full #grasps | full time (s) | "
@@ -201,8 +206,8 @@ Command add_bench_command(CLI::App& app) {
                    << (paper ? std::to_string(paper->solutions) : "-") << " | "
                    << static_cast<long long>(median(full_count)) << " | "
                    << fmt(median(full_time), 2) << " | "
-                   << static_cast<long long>(median(random_count)) << " | "
-                   << fmt(median(eps), 4) << " | " << fmt(median(eps_random), 4) << " |\n";
+                   << static_cast<long long>(median(random_count)) << " | " << fmt(median(eps), 4)
+                   << " | " << fmt(median(eps_random), 4) << " |\n";
             }
             md << "\n";
         }

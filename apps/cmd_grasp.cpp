@@ -1,13 +1,13 @@
 // fcgrasp grasp IN.pcd -o OUT.json: the search, certification, exact verification and ranking.
+#include <cmath>
+#include <iostream>
+#include <memory>
+
 #include "apps/commands.hpp"
 #include "apps/grasp_json.hpp"
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
 #include "pipeline/io/pcd.hpp"
-
-#include <cmath>
-#include <iostream>
-#include <memory>
 
 namespace fcgrasp {
 
@@ -21,8 +21,9 @@ Command add_grasp_command(CLI::App& app) {
     auto o = std::make_shared<Options>();
     SearchParams& s = o->plan.search;
     CLI::App* cmd = app.add_subcommand(
-        "grasp", "Find force-closure grasps of points with inward normals (PCD with x y z "
-                 "normal_x normal_y normal_z) and write them, ranked by epsilon, as JSON");
+        "grasp",
+        "Find force-closure grasps of points with inward normals (PCD with x y z "
+        "normal_x normal_y normal_z) and write them, ranked by epsilon, as JSON");
     cmd->add_option("input", o->input, "input PCD (ascii, binary or binary_compressed)")
         ->required();
     cmd->add_option("-o,--output", o->output, "output grasps JSON (fcgrasp.grasps/1)")->required();
@@ -40,8 +41,7 @@ Command add_grasp_command(CLI::App& app) {
                     "initial cube side / longest side of the points' bounding box")
         ->capture_default_str();
     cmd->add_option("--seed", s.seed, "random seed")->capture_default_str();
-    cmd->add_option("--threads", s.threads, "worker threads, 0 = all cores")
-        ->capture_default_str();
+    cmd->add_option("--threads", s.threads, "worker threads, 0 = all cores")->capture_default_str();
     cmd->add_option("--method", o->method, "paper (the grid search) or random (baseline)")
         ->capture_default_str();
     cmd->add_option("--enumeration", o->enumeration,

@@ -1,12 +1,12 @@
 // fcgrasp sample: points with inward normals from a generated torus or a mesh, as PCD.
+#include <iostream>
+#include <memory>
+
 #include "apps/commands.hpp"
 #include "grasp/error.hpp"
 #include "pipeline/io/pcd.hpp"
 #include "pipeline/sources/mesh.hpp"
 #include "pipeline/sources/torus.hpp"
-
-#include <iostream>
-#include <memory>
 
 namespace fcgrasp {
 
@@ -19,20 +19,23 @@ Command add_sample_command(CLI::App& app) {
     };
     auto o = std::make_shared<Options>();
     CLI::App* cmd = app.add_subcommand(
-        "sample", "Sample points with inward normals from `torus` or a mesh file (PLY/OBJ/STL, "
-                  "by area, normals from the faces' winding) into a binary PCD");
+        "sample",
+        "Sample points with inward normals from `torus` or a mesh file (PLY/OBJ/STL, "
+        "by area, normals from the faces' winding) into a binary PCD");
     cmd->add_option("source", o->source, "torus, or a mesh file")->required();
     cmd->add_option("-o,--output", o->output, "output PCD")->required();
     cmd->add_option("--count", o->count, "number of points")->capture_default_str();
     cmd->add_option("--seed", o->seed, "random seed")->capture_default_str();
-    cmd->add_option("--units", o->units, "mesh units: m or mm")->capture_default_str()->check(
-        CLI::IsMember({"m", "mm"}));
+    cmd->add_option("--units", o->units, "mesh units: m or mm")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"m", "mm"}));
     cmd->add_option("--major-radius", o->torus.major_radius_m, "torus R, metres")
         ->capture_default_str();
     cmd->add_option("--minor-radius", o->torus.minor_radius_m, "torus r, metres")
         ->capture_default_str();
     return [o]() {
-        if (o->count < 4) throw InputError("count", "= " + std::to_string(o->count) + " must be >= 4");
+        if (o->count < 4)
+            throw InputError("count", "= " + std::to_string(o->count) + " must be >= 4");
         SurfacePoints points;
         if (o->source == "torus") {
             o->torus.count = o->count;

@@ -1,12 +1,12 @@
 // fcgrasp verify GRASPS.json: re-checks every grasp of a file with the exact test.
+#include <cmath>
+#include <iostream>
+#include <memory>
+
 #include "apps/commands.hpp"
 #include "apps/grasp_json.hpp"
 #include "grasp/error.hpp"
 #include "grasp/force_closure.hpp"
-
-#include <cmath>
-#include <iostream>
-#include <memory>
 
 namespace fcgrasp {
 namespace {
@@ -34,8 +34,9 @@ Command add_verify_command(CLI::App& app) {
     auto path = std::make_shared<std::string>();
     auto edges = std::make_shared<int>(16);
     CLI::App* cmd = app.add_subcommand(
-        "verify", "Re-check every grasp of a fcgrasp.grasps/1 file with the exact force-closure "
-                  "test; exit 0 if all pass, 3 if any fails");
+        "verify",
+        "Re-check every grasp of a fcgrasp.grasps/1 file with the exact force-closure "
+        "test; exit 0 if all pass, 3 if any fails");
     cmd->add_option("grasps", *path, "grasps JSON")->required();
     cmd->add_option("--cone-edges", *edges, "edges of the inscribed linearized cones, >= 16")
         ->capture_default_str();
@@ -59,9 +60,9 @@ Command add_verify_command(CLI::App& app) {
         WrenchFrame frame;
         if (doc.contains("torque_reference")) {
             const auto& t = doc["torque_reference"];
-            frame.center = Eigen::Vector3d(t["center"][0].get<double>(),
-                                           t["center"][1].get<double>(),
-                                           t["center"][2].get<double>());
+            frame.center =
+                Eigen::Vector3d(t["center"][0].get<double>(), t["center"][1].get<double>(),
+                                t["center"][2].get<double>());
             frame.length = t["length"].get<double>();
         }
         std::size_t passed = 0;

@@ -2,7 +2,6 @@
 /// The subcommands of build/bin/fcgrasp. Each registers its options on the CLI11 app and returns
 /// the function that runs it (returning the exit code; errors are thrown as InputError).
 #include <CLI/CLI.hpp>
-
 #include <atomic>
 #include <functional>
 

@@ -1,12 +1,12 @@
 #include "apps/grasp_json.hpp"
 
-#include "grasp/error.hpp"
-
 #include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+
+#include "grasp/error.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -99,8 +99,7 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         json entry = {{"indices", g.indices},
                       {"positions", positions},
                       {"normals", normals},
-                      {"concurrency_point",
-                       g.certificate ? vec(g.certificate->point) : json()},
+                      {"concurrency_point", g.certificate ? vec(g.certificate->point) : json()},
                       {"epsilon", g.epsilon}};
         if (g.certificate) {
             const auto l = certificate_coefficients(points, g.indices, *g.certificate, cos_theta);

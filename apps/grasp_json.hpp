@@ -1,11 +1,10 @@
 #pragma once
 /// The `fcgrasp.grasps/1` file: writing a plan's result and reading grasps back for `verify`.
-#include "grasp/planner.hpp"
-
 #include <nlohmann/json.hpp>
-
 #include <string>
 #include <vector>
+
+#include "grasp/planner.hpp"
 
 namespace fcgrasp {
 

@@ -1,11 +1,11 @@
 // build/bin/fcgrasp: parse, run, catch, exit code (0 ok, 1 internal, 2 bad input, 3 verify
 // failed, 130 interrupted).
-#include "apps/commands.hpp"
-#include "grasp/error.hpp"
-
 #include <csignal>
 #include <iostream>
 #include <map>
+
+#include "apps/commands.hpp"
+#include "grasp/error.hpp"
 
 namespace fcgrasp {
 std::atomic<bool> g_interrupted{false};
@@ -23,7 +23,8 @@ int fail(const std::string& subject, const std::string& message, int code) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    CLI::App app{"fcgrasp: 4-fingered force-closure grasps from surface points (Niparnan & Sudsang)"};
+    CLI::App app{
+        "fcgrasp: 4-fingered force-closure grasps from surface points (Niparnan & Sudsang)"};
     app.require_subcommand(1);
     app.set_version_flag("--version", "fcgrasp 0.1.0");
     std::map<CLI::App*, fcgrasp::Command> commands;

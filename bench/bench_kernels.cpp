@@ -1,4 +1,8 @@
 // The hot kernels of the search and the ranking: `build/bin/bench_kernels`.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
 #include "grasp/certificate.hpp"
 #include "grasp/enumeration.hpp"
 #include "grasp/force_closure.hpp"
@@ -7,10 +11,6 @@
 #include "grasp/spanning.hpp"
 #include "grasp/traversal.hpp"
 #include "pipeline/sources/torus.hpp"
-
-#include <benchmark/benchmark.h>
-
-#include <random>
 
 namespace {
 
@@ -95,7 +95,8 @@ const OneGrasp& one_grasp() {
 void BM_CheckCertificate(benchmark::State& state) {
     const OneGrasp& g = one_grasp();
     const double c = std::cos(10.0 * M_PI / 180.0);
-    for (auto _ : state) benchmark::DoNotOptimize(check_certificate(torus(), g.indices, g.certificate, c));
+    for (auto _ : state)
+        benchmark::DoNotOptimize(check_certificate(torus(), g.indices, g.certificate, c));
 }
 BENCHMARK(BM_CheckCertificate);
 

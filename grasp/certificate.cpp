@@ -34,8 +34,8 @@ std::optional<Eigen::Vector4d> certificate_coefficients(const SurfacePoints& poi
     std::array<Eigen::Vector3d, 4> v;
     if (!directions(points, indices, certificate, cos_half_angle, v)) return std::nullopt;
     // Cofactors of [v0 v1 v2 v3]: λ0 v0 + λ1 v1 + λ2 v2 + λ3 v3 = 0 for any four vectors of R^3.
-    Eigen::Vector4d lambda(det3(v[1], v[2], v[3]), -det3(v[0], v[2], v[3]),
-                           det3(v[0], v[1], v[3]), -det3(v[0], v[1], v[2]));
+    Eigen::Vector4d lambda(det3(v[1], v[2], v[3]), -det3(v[0], v[2], v[3]), det3(v[0], v[1], v[3]),
+                           -det3(v[0], v[1], v[2]));
     if (lambda[0] < 0.0) lambda = -lambda;
     if (!(lambda.minCoeff() > 1e-12)) return std::nullopt;
     lambda /= lambda.sum();

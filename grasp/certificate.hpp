@@ -1,10 +1,9 @@
 #pragma once
 /// The certificate that comes with every grasp the search counts, and its exact re-check.
-#include "grasp/types.hpp"
-
 #include <Eigen/Core>
-
 #include <optional>
+
+#include "grasp/types.hpp"
 
 namespace fcgrasp {
 

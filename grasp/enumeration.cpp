@@ -1,11 +1,11 @@
 #include "grasp/enumeration.hpp"
 
-#include "grasp/error.hpp"
-#include "grasp/spanning.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+
+#include "grasp/error.hpp"
+#include "grasp/spanning.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -16,8 +16,8 @@ constexpr double kTwoPi = 2.0 * kPi;
 // positively_spanning_4 would accept; the exact test decides afterwards.
 constexpr double kPad = 1e-7;
 
-void emit(const std::vector<Eigen::Vector3d>& v, std::uint32_t a, std::uint32_t b,
-          std::uint32_t c, std::uint32_t d, std::vector<SpanningQuad>& out) {
+void emit(const std::vector<Eigen::Vector3d>& v, std::uint32_t a, std::uint32_t b, std::uint32_t c,
+          std::uint32_t d, std::vector<SpanningQuad>& out) {
     std::array<std::uint32_t, 4> q{a, b, c, d};
     std::sort(q.begin(), q.end());
     Eigen::Vector4d lambda;
@@ -102,7 +102,8 @@ AngleBox triangle_box(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
         if (tn < 1e-14) continue;  // a horizontal great circle: z is constant along the edge
         t /= tn;
         if (p.cross(t).dot(nrm) >= 0.0 && t.cross(q).dot(nrm) >= 0.0) z_hi = std::max(z_hi, t.z());
-        if (-p.cross(t).dot(nrm) >= 0.0 && -t.cross(q).dot(nrm) >= 0.0) z_lo = std::min(z_lo, -t.z());
+        if (-p.cross(t).dot(nrm) >= 0.0 && -t.cross(q).dot(nrm) >= 0.0)
+            z_lo = std::min(z_lo, -t.z());
     }
     // A pole inside the triangle (Section III-C's "south pole" case, and the north one) makes the
     // box span every α. Cramer's rule: e = x a + y b + z c with x, y, z >= 0.
@@ -115,7 +116,10 @@ AngleBox triangle_box(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
         const double z = a.dot(b.cross(pole)) / det;
         if (x >= -1e-9 && y >= -1e-9 && z >= -1e-9) {
             full_alpha = true;
-            if (sign > 0) z_hi = 1.0; else z_lo = -1.0;
+            if (sign > 0)
+                z_hi = 1.0;
+            else
+                z_lo = -1.0;
         }
     }
     AngleBox box;
@@ -147,9 +151,10 @@ AngleBox triangle_box(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
 /// A 2-level range tree (a merge-sort tree) over positions 0..n-1 of the (β, α)-sorted vectors:
 /// positions are β order, each node keeps its positions sorted by α.
 class RangeTree {
-public:
+  public:
     RangeTree(const std::vector<double>& alpha_by_pos, std::vector<std::uint32_t>& storage)
-        : alpha_(alpha_by_pos), n_(static_cast<std::uint32_t>(alpha_by_pos.size())),
+        : alpha_(alpha_by_pos),
+          n_(static_cast<std::uint32_t>(alpha_by_pos.size())),
           tree_(storage) {
         levels_ = 1;
         while ((1u << (levels_ - 1)) < n_) ++levels_;
@@ -178,7 +183,7 @@ public:
         if (lo < hi) query(0, 0, lo, hi, a_lo, a_hi, out);
     }
 
-private:
+  private:
     void query(int level, std::uint32_t start, std::uint32_t lo, std::uint32_t hi, double a_lo,
                double a_hi, std::vector<std::uint32_t>& out) const {
         const std::uint32_t width = 1u << (levels_ - 1 - level);
@@ -244,8 +249,7 @@ void range_search(const std::vector<Eigen::Vector3d>& v, EnumerationWorkspace& w
                 const AngleBox box = triangle_box(ni, nj, nk);
                 // Clip to vectors after the third one in the order.
                 const auto lo = static_cast<std::uint32_t>(
-                    std::lower_bound(beta.begin() + k + 1, beta.end(), box.beta_lo) -
-                    beta.begin());
+                    std::lower_bound(beta.begin() + k + 1, beta.end(), box.beta_lo) - beta.begin());
                 const auto hi = static_cast<std::uint32_t>(
                     std::upper_bound(beta.begin() + lo, beta.end(), box.beta_hi) - beta.begin());
                 if (lo >= hi) continue;
@@ -272,9 +276,12 @@ void range_search(const std::vector<Eigen::Vector3d>& v, EnumerationWorkspace& w
 
 const char* to_string(EnumerationMethod method) {
     switch (method) {
-        case EnumerationMethod::kRangeSearch: return "range-search";
-        case EnumerationMethod::kDirect: return "direct";
-        case EnumerationMethod::kBruteForce: return "brute-force";
+        case EnumerationMethod::kRangeSearch:
+            return "range-search";
+        case EnumerationMethod::kDirect:
+            return "direct";
+        case EnumerationMethod::kBruteForce:
+            return "brute-force";
     }
     return "?";
 }
@@ -291,9 +298,15 @@ void find_equilibrium_grasps(const std::vector<Eigen::Vector3d>& v, EnumerationM
                              EnumerationWorkspace& workspace, std::vector<SpanningQuad>& out) {
     if (v.size() < 4) return;
     switch (method) {
-        case EnumerationMethod::kRangeSearch: range_search(v, workspace, out); break;
-        case EnumerationMethod::kDirect: direct(v, workspace, out); break;
-        case EnumerationMethod::kBruteForce: brute_force(v, out); break;
+        case EnumerationMethod::kRangeSearch:
+            range_search(v, workspace, out);
+            break;
+        case EnumerationMethod::kDirect:
+            direct(v, workspace, out);
+            break;
+        case EnumerationMethod::kBruteForce:
+            brute_force(v, out);
+            break;
     }
 }
 

@@ -1,7 +1,6 @@
 #pragma once
 /// Section III-C: all 4-subsets of a set of unit vectors that positively span R^3.
 #include <Eigen/Core>
-
 #include <array>
 #include <cstdint>
 #include <string>
@@ -12,7 +11,7 @@ namespace fcgrasp {
 enum class EnumerationMethod {
     kRangeSearch,  ///< the paper's: (α, β) order, trihedron bounding boxes, orthogonal range search
     kDirect,       ///< every triple, then every later vector, with precomputed cross products
-    kBruteForce,   ///< plain enumeration of all 4-subsets: the test oracle
+    kBruteForce,  ///< plain enumeration of all 4-subsets: the test oracle
 };
 
 /// "range-search", "direct" or "brute-force".

@@ -9,7 +9,7 @@ namespace fcgrasp {
 /// `subject` names the file, stage or parameter; `message` says what is wrong and what would be
 /// right, e.g. subject "half_angle_deg", message "= 95 must be in (0, 90)".
 class InputError : public std::runtime_error {
-public:
+  public:
     InputError(std::string subject, std::string message)
         : std::runtime_error(subject + ": " + message),
           subject_(std::move(subject)),
@@ -17,7 +17,7 @@ public:
     const std::string& subject() const { return subject_; }
     const std::string& message() const { return message_; }
 
-private:
+  private:
     std::string subject_;
     std::string message_;
 };

@@ -1,6 +1,7 @@
 #include "grasp/force_closure.hpp"
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -23,13 +24,16 @@ constexpr double kPi = 3.14159265358979323846;
 
 // Rank: a pivoted Gram–Schmidt residual below this fraction of the largest wrench norm counts as 0.
 constexpr double kRankRelTol = 1e-9;
-// Simplex: smallest admissible pivot, reduced-cost optimality threshold, phase-1 feasibility.
+// Simplex tolerances (the data are O(1): unit forces, torques scaled by 1/L). Reduced costs above
+// -kCostTol count as optimal; round-off in them reaches ~1e-10 after many pivots.
 constexpr double kPivotTol = 1e-12;
-constexpr double kCostTol = 1e-12;
-constexpr double kFeasTol = 1e-10;
+constexpr double kCostTol = 1e-10;
+constexpr double kPhaseOneDone = 1e-13;  // sum of artificials at which phase 1 stops
+constexpr double kFeasTol = 1e-10;       // phase-1 optimum above this means infeasible
 // Ratios closer than this are ties (Bland's lowest index decides); a ratio below it is degenerate.
 constexpr double kTieTol = 1e-15;
 constexpr int kDegenerateRunLimit = 25;
+constexpr int kMaxBarred = 8;
 
 // Scratch space that lives on the stack for the default cone sizes (16 edges: ~1,400 doubles) and
 // only falls back to the heap for unusually fine cones, so the hot path does not allocate.
@@ -174,7 +178,7 @@ int wrench_rank(const double* w, int m, double* work) {
 class MarginLp {
   public:
     MarginLp(const double* w, int m, double* storage)
-        : m_(m), cols_(m + 2 + kLpRows + 1), rhs_(cols_ - 1), t_(storage) {
+        : w_(w), m_(m), cols_(m + 2 + kLpRows + 1), rhs_(cols_ - 1), t_(storage) {
         std::fill(t_, t_ + (kLpRows + 1) * cols_, 0.0);
         for (int d = 0; d < kDim; ++d) {
             double* row = t_ + d * cols_;
@@ -184,6 +188,7 @@ class MarginLp {
                 mean += row[j];
             }
             mean /= m;
+            mean_[d] = mean;
             row[m] = mean;
             row[m + 1] = -mean;
         }
@@ -209,7 +214,7 @@ class MarginLp {
             }
             cost[c] = s;
         }
-        if (!iterate(cols_ - 1)) return -std::numeric_limits<double>::infinity();
+        if (!iterate(cols_ - 1, true)) return -std::numeric_limits<double>::infinity();
         if (-cost[rhs_] > kFeasTol) return -std::numeric_limits<double>::infinity();
         drive_out_artificials();
 
@@ -223,11 +228,42 @@ class MarginLp {
             const double* row = t_ + r * cols_;
             for (int c = 0; c < cols_; ++c) cost[c] -= cb * row[c];
         }
-        iterate(first_artificial());
-        return cost[rhs_] / m_;
+        iterate(first_artificial(), false);
+        return refined_tau(cost[rhs_]) / m_;
     }
 
   private:
+    // τ of the final basis solved afresh from the original columns: the tableau value carries the
+    // round-off of every pivot, the 7 x 7 solve only its own.
+    double refined_tau(double tableau_tau) const {
+        Eigen::Matrix<double, kLpRows, kLpRows> basis;
+        for (int k = 0; k < kLpRows; ++k) {
+            const int c = basis_[k];
+            Eigen::Matrix<double, kLpRows, 1> column = Eigen::Matrix<double, kLpRows, 1>::Zero();
+            if (c < m_) {
+                for (int d = 0; d < kDim; ++d) column[d] = w_[kDim * c + d];
+                column[kDim] = 1.0;
+            } else if (c < m_ + 2) {
+                const double sign = c == m_ ? 1.0 : -1.0;
+                for (int d = 0; d < kDim; ++d) column[d] = sign * mean_[d];
+                column[kDim] = sign;
+            } else {
+                column[c - first_artificial()] = 1.0;
+            }
+            basis.col(k) = column;
+        }
+        const Eigen::FullPivLU<Eigen::Matrix<double, kLpRows, kLpRows>> lu(basis);
+        if (lu.rank() < kLpRows) return tableau_tau;
+        const Eigen::Matrix<double, kLpRows, 1> x =
+            lu.solve(Eigen::Matrix<double, kLpRows, 1>::Unit(kDim));
+        double tau = 0.0;
+        for (int k = 0; k < kLpRows; ++k) {
+            if (basis_[k] == m_) tau += x[k];
+            if (basis_[k] == m_ + 1) tau -= x[k];
+        }
+        return std::isfinite(tau) ? tau : tableau_tau;
+    }
+
     int first_artificial() const { return m_ + 2; }
     double& at(int r, int c) { return t_[r * cols_ + c]; }
     double cost_of(int column) const {
@@ -240,57 +276,68 @@ class MarginLp {
     // degenerate (six zero right-hand sides), so after a run of degenerate pivots the phase
     // switches for good to Bland's rule (lowest-index entering column, lowest-index leaving basic
     // variable among ties), which cannot cycle: the phase therefore terminates. The iteration cap
-    // only guards against tolerance-induced cycling; hitting it returns false.
-    bool iterate(int entering_limit) {
+    // only guards against tolerance-induced cycling; hitting it returns false. Phase 1 stops as
+    // soon as the artificials are gone, which saves a long tail of degenerate pivots.
+    bool iterate(int entering_limit, bool phase_one) {
+        const double* cost = t_ + kLpRows * cols_;
         const int max_iterations = 50 * (cols_ + kLpRows);
         bool bland = false;
         int degenerate_run = 0;
+        std::array<int, kMaxBarred> barred{};
+        int n_barred = 0;
         for (int it = 0; it < max_iterations; ++it) {
-            const int e = bland ? bland_entering(entering_limit) : dantzig_entering(entering_limit);
+            if (phase_one && -cost[rhs_] <= kPhaseOneDone) return true;
+            const int e = entering(entering_limit, bland, barred.data(), n_barred);
             if (e < 0) return true;
-            int leave = -1;
-            double best_ratio = 0.0;
-            for (int r = 0; r < kLpRows; ++r) {
-                const double a = at(r, e);
-                if (a <= kPivotTol) continue;
-                const double ratio = at(r, rhs_) / a;
-                if (leave < 0 || ratio < best_ratio - kTieTol ||
-                    (ratio <= best_ratio + kTieTol && basis_[r] < basis_[leave])) {
-                    leave = r;
-                    best_ratio = ratio;
-                }
+            const int leave = leaving_row(e);
+            if (leave < 0) {
+                // The LP is bounded, so a negative reduced cost on a column without a positive
+                // entry is round-off: bar the column until the basis changes.
+                if (n_barred == kMaxBarred) return true;
+                barred[n_barred++] = e;
+                continue;
             }
-            // Unbounded cannot happen (Σ λ = 1 bounds t); treat a numerical artefact as optimal.
-            if (leave < 0) return true;
-            if (best_ratio <= kTieTol) {
+            if (at(leave, rhs_) <= kTieTol * at(leave, e)) {
                 if (++degenerate_run > kDegenerateRunLimit) bland = true;
             } else {
                 degenerate_run = 0;
             }
             pivot(leave, e);
+            n_barred = 0;
         }
         return false;
     }
 
-    int dantzig_entering(int limit) const {
+    int entering(int limit, bool bland, const int* barred, int n_barred) const {
         const double* cost = t_ + kLpRows * cols_;
         int e = -1;
         double most = -kCostTol;
         for (int c = 0; c < limit; ++c) {
-            if (cost[c] < most) {
-                most = cost[c];
-                e = c;
+            if (!(cost[c] < most) || std::find(barred, barred + n_barred, c) != barred + n_barred) {
+                continue;
             }
+            if (bland) return c;
+            most = cost[c];
+            e = c;
         }
         return e;
     }
 
-    int bland_entering(int limit) const {
-        const double* cost = t_ + kLpRows * cols_;
-        for (int c = 0; c < limit; ++c) {
-            if (cost[c] < -kCostTol) return c;
+    // Minimum-ratio row for column e; ties go to the lowest basic variable index (Bland).
+    int leaving_row(int e) {
+        int leave = -1;
+        double best_ratio = 0.0;
+        for (int r = 0; r < kLpRows; ++r) {
+            const double a = at(r, e);
+            if (a <= kPivotTol) continue;
+            const double ratio = at(r, rhs_) / a;
+            if (leave < 0 || ratio < best_ratio - kTieTol ||
+                (ratio <= best_ratio + kTieTol && basis_[r] < basis_[leave])) {
+                leave = r;
+                best_ratio = ratio;
+            }
         }
-        return -1;
+        return leave;
     }
 
     void pivot(int r, int e) {
@@ -332,6 +379,8 @@ class MarginLp {
         }
     }
 
+    const double* w_;
+    std::array<double, kDim> mean_{};
     int m_;
     int cols_;
     int rhs_;

@@ -2,9 +2,9 @@
 /// The independent exact force-closure test. It shares no code with the search (grasp/search.*,
 /// grasp/enumeration.*, grasp/certificate.*): it linearizes each friction cone and decides whether
 /// the origin lies strictly inside the convex hull of the contact wrenches by linear programming.
-#include "grasp/types.hpp"
-
 #include <Eigen/Core>
+
+#include "grasp/types.hpp"
 
 namespace fcgrasp {
 

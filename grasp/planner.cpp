@@ -1,8 +1,5 @@
 #include "grasp/planner.hpp"
 
-#include "grasp/error.hpp"
-#include "grasp/quality.hpp"
-
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 #include <tbb/task_arena.h>
@@ -11,6 +8,9 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+
+#include "grasp/error.hpp"
+#include "grasp/quality.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -46,11 +46,11 @@ SearchMethod parse_search_method(const std::string& s) {
 void PlanParams::validate() const {
     search.validate();
     if (verify_cone_edges < 16)
-        throw InputError("verify_cone_edges", "= " + std::to_string(verify_cone_edges) +
-                                                  " must be >= 16");
+        throw InputError("verify_cone_edges",
+                         "= " + std::to_string(verify_cone_edges) + " must be >= 16");
     if (quality_cone_edges < 3)
-        throw InputError("quality_cone_edges", "= " + std::to_string(quality_cone_edges) +
-                                                   " must be >= 3");
+        throw InputError("quality_cone_edges",
+                         "= " + std::to_string(quality_cone_edges) + " must be >= 3");
     if (method == SearchMethod::kRandom && search.time_budget_s == 0.0 && max_tests == 0)
         throw InputError("method", "random needs a time budget or a maximum number of tests");
 }

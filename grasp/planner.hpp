@@ -1,22 +1,22 @@
 #pragma once
 /// Search → certificate check → exact verification → Ferrari–Canny ranking: the grasp stage.
-#include "grasp/force_closure.hpp"
-#include "grasp/random_baseline.hpp"
-#include "grasp/search.hpp"
-
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "grasp/force_closure.hpp"
+#include "grasp/random_baseline.hpp"
+#include "grasp/search.hpp"
+
 namespace fcgrasp {
 
 enum class SearchMethod { kPaper, kRandom };
-const char* to_string(SearchMethod method);             ///< "paper" or "random"
+const char* to_string(SearchMethod method);              ///< "paper" or "random"
 SearchMethod parse_search_method(const std::string& s);  ///< throws InputError("method", ...)
 
 struct PlanParams {
     SearchMethod method = SearchMethod::kPaper;
-    SearchParams search;         ///< θ, seed, threads, time budget, max_grasps apply to both methods
+    SearchParams search;  ///< θ, seed, threads, time budget, max_grasps apply to both methods
     std::uint64_t max_tests = 0;  ///< random method: 4-sets to test (0 = until the time budget)
     /// How many of the best grasps (by ε) to return, 0 = all. Only they need the exact test and ε.
     std::uint64_t output_grasps = 1000;
@@ -32,14 +32,14 @@ struct PlannedGrasp {
 };
 
 struct PlanStats {
-    SearchStats search;                  ///< the paper's search (num_points, cells, stop, ...)
-    std::uint64_t num_grasps = 0;        ///< distinct grasps found and certified
-    std::uint64_t failed_certificate = 0;  ///< found but whose certificate did not re-check
-    std::uint64_t verified = 0;          ///< grasps given the exact test
+    SearchStats search;                     ///< the paper's search (num_points, cells, stop, ...)
+    std::uint64_t num_grasps = 0;           ///< distinct grasps found and certified
+    std::uint64_t failed_certificate = 0;   ///< found but whose certificate did not re-check
+    std::uint64_t verified = 0;             ///< grasps given the exact test
     std::uint64_t failed_verification = 0;  ///< of those, failed it (dropped, never hidden)
-    std::uint64_t random_tests = 0;      ///< random method: 4-sets tested
+    std::uint64_t random_tests = 0;         ///< random method: 4-sets tested
     double random_tests_per_s = 0.0;
-    std::string stopped_early;           ///< "", "max_grasps", "time_budget", "interrupted"
+    std::string stopped_early;  ///< "", "max_grasps", "time_budget", "interrupted"
     /// True if the output is the exact top N by ε; false if the candidate cap of plan_grasps cut
     /// the bound-ordered visit short (then it is the top N of the best 4N by the bound).
     bool ranking_exact = true;
@@ -47,7 +47,8 @@ struct PlanStats {
 };
 
 struct PlanResult {
-    std::vector<PlannedGrasp> grasps;  ///< by ε descending, ties by indices; all pass the exact test
+    std::vector<PlannedGrasp>
+        grasps;  ///< by ε descending, ties by indices; all pass the exact test
     PlanStats stats;
     WrenchFrame frame;  ///< torque reference used for the exact test and ε
 };

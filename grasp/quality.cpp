@@ -23,7 +23,6 @@ namespace {
 constexpr int kDim = 6;
 constexpr int kContacts = 4;
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kRankRelTol = 1e-9;
 
 // The wrench construction below must stay identical to the one in force_closure.cpp (same tangent
 // choice, same edge phases) so ε and the exact test describe the same linearized cones.
@@ -107,51 +106,6 @@ void build_wrenches(const std::array<Eigen::Vector3d, 4>& positions,
             w[5] = tau.z();
         }
     }
-}
-
-// Column-pivoted Gram–Schmidt rank of the 6 x m wrench matrix; `work` holds 6·m doubles.
-int wrench_rank(const double* w, int m, double* work) {
-    std::copy(w, w + kDim * m, work);
-    std::array<std::array<double, kDim>, kDim> q{};
-    double first = 0.0;
-    int rank = 0;
-    for (int step = 0; step < kDim; ++step) {
-        int best = -1;
-        double best_norm2 = 0.0;
-        for (int j = 0; j < m; ++j) {
-            const double* c = work + kDim * j;
-            double s = 0.0;
-            for (int d = 0; d < kDim; ++d) s += c[d] * c[d];
-            if (s > best_norm2) {
-                best_norm2 = s;
-                best = j;
-            }
-        }
-        const double norm = std::sqrt(best_norm2);
-        if (step == 0) first = norm;
-        if (best < 0 || !(norm > kRankRelTol * first)) break;
-        std::array<double, kDim>& qs = q[step];
-        const double* c = work + kDim * best;
-        for (int d = 0; d < kDim; ++d) qs[d] = c[d];
-        for (int p = 0; p < step; ++p) {
-            double dot = 0.0;
-            for (int d = 0; d < kDim; ++d) dot += q[p][d] * qs[d];
-            for (int d = 0; d < kDim; ++d) qs[d] -= dot * q[p][d];
-        }
-        double qn = 0.0;
-        for (int d = 0; d < kDim; ++d) qn += qs[d] * qs[d];
-        qn = std::sqrt(qn);
-        if (!(qn > 0.0)) break;
-        for (int d = 0; d < kDim; ++d) qs[d] /= qn;
-        ++rank;
-        for (int j = 0; j < m; ++j) {
-            double* cj = work + kDim * j;
-            double dot = 0.0;
-            for (int d = 0; d < kDim; ++d) dot += qs[d] * cj[d];
-            for (int d = 0; d < kDim; ++d) cj[d] -= dot * qs[d];
-        }
-    }
-    return rank;
 }
 
 // ±e_i and (±e_i ± e_j)/√2: 72 directions spread evenly enough that the bound is reasonably tight
@@ -244,14 +198,19 @@ double ferrari_canny_epsilon(const std::array<Eigen::Vector3d, 4>& positions,
                              const WrenchFrame& frame, const QualityParams& params) {
     validate(params);
     const int m = kContacts * params.cone_edges;
-    const std::size_t wrench_size = static_cast<std::size_t>(kDim) * m;
-    Scratch scratch(2 * wrench_size);
+    Scratch scratch(static_cast<std::size_t>(kDim) * m);
     double* wrenches = scratch.data();
+    // The exact LP test (same cones) settles "not strictly inside" in ~10 µs, against
+    // milliseconds for a hull, and its rank check keeps input that qhull rejects away from it.
+    // Grasps with the origin exactly on the hull boundary (common: e.g. an antipodal pair plus two
+    // fingers on one side) have a margin of round-off size, hence the small positive tolerance;
+    // their ε would be of that size too.
+    ForceClosureParams closure_params;
+    closure_params.half_angle_deg = params.half_angle_deg;
+    closure_params.cone_edges = params.cone_edges;
+    closure_params.tolerance = 1e-12;
+    if (!test_force_closure(positions, normals, frame, closure_params).force_closure) return 0.0;
     build_wrenches(positions, normals, frame, params.half_angle_deg, params.cone_edges, wrenches);
-    // qhull aborts on input that does not span R^6, and a direction with every wrench on its
-    // non-positive side proves ε = 0; both are cheaper to detect here than to hand to qhull.
-    if (wrench_rank(wrenches, m, wrenches + wrench_size) < kDim) return 0.0;
-    if (support_bound(wrenches, m) <= 0.0) return 0.0;
     double radius = hull_inradius(wrenches, m, "qhull");
     // Joggling is the documented remedy when the exact-merge hull hits a precision error.
     if (radius < 0.0) radius = hull_inradius(wrenches, m, "qhull QJ");

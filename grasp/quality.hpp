@@ -1,10 +1,9 @@
 #pragma once
 /// Grasp quality: the Ferrari–Canny ε (L1 metric) and a cheap pre-ranking score.
-#include "grasp/force_closure.hpp"
-
 #include <Eigen/Core>
-
 #include <array>
+
+#include "grasp/force_closure.hpp"
 
 namespace fcgrasp {
 
@@ -13,11 +12,11 @@ struct QualityParams {
     int cone_edges = 8;            ///< edges of the inscribed linearized cone used for ε, >= 3
 };
 
-/// Ferrari–Canny ε with the L1 (sum of normal-force magnitudes = 1) metric: the radius of the largest
-/// ball about the origin inside the convex hull of the unit-force primitive wrenches
-/// (f, (x - c) × f / L) of the four linearized cones. Computed exactly from the hull's facets
-/// (qhull). Returns 0 when the origin is not strictly inside the hull (not force closure) or the
-/// wrenches do not span R^6.
+/// Ferrari–Canny ε with the L1 (sum of normal-force magnitudes = 1) metric: the radius of the
+/// largest ball about the origin inside the convex hull of the unit-force primitive wrenches (f, (x
+/// - c) × f / L) of the four linearized cones. Computed exactly from the hull's facets (qhull).
+/// Returns 0 when the origin is not strictly inside the hull (not force closure) or the wrenches do
+/// not span R^6.
 double ferrari_canny_epsilon(const std::array<Eigen::Vector3d, 4>& positions,
                              const std::array<Eigen::Vector3d, 4>& normals,
                              const WrenchFrame& frame, const QualityParams& params);

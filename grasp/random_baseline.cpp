@@ -1,8 +1,5 @@
 #include "grasp/random_baseline.hpp"
 
-#include "grasp/error.hpp"
-#include "grasp/force_closure.hpp"
-
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -11,6 +8,9 @@
 #include <cmath>
 #include <mutex>
 #include <unordered_set>
+
+#include "grasp/error.hpp"
+#include "grasp/force_closure.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -89,7 +89,9 @@ RandomBaselineResult random_baseline(const SurfacePoints& points,
     std::atomic<int> reason{0};  // 1 time_budget, 2 interrupted, 3 max_grasps
     std::atomic<std::int64_t> first_ns{-1};
 
-    const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+    const auto elapsed = [&] {
+        return std::chrono::duration<double>(Clock::now() - start).count();
+    };
     const auto run_block = [&](std::uint64_t b, BlockResult& out) {
         std::uint64_t state = params.seed * 0x9E3779B97F4A7C15ull ^ (b + 1) * 0xD1B54A32D192ED03ull;
         const std::uint64_t count =
@@ -110,9 +112,12 @@ RandomBaselineResult random_baseline(const SurfacePoints& points,
             }
             ContactIndices q;
             q[0] = below(state, n);
-            do q[1] = below(state, n); while (q[1] == q[0]);
-            do q[2] = below(state, n); while (q[2] == q[0] || q[2] == q[1]);
-            do q[3] = below(state, n); while (q[3] == q[0] || q[3] == q[1] || q[3] == q[2]);
+            do q[1] = below(state, n);
+            while (q[1] == q[0]);
+            do q[2] = below(state, n);
+            while (q[2] == q[0] || q[2] == q[1]);
+            do q[3] = below(state, n);
+            while (q[3] == q[0] || q[3] == q[1] || q[3] == q[2]);
             std::sort(q.begin(), q.end());
             ++out.tests;
             for (int k = 0; k < 4; ++k) {
@@ -132,7 +137,8 @@ RandomBaselineResult random_baseline(const SurfacePoints& points,
         }
         out.done = true;
         if (params.max_grasps > 0 &&
-            distinct_hint.fetch_add(out.grasps.size()) + out.grasps.size() >= 2 * params.max_grasps) {
+            distinct_hint.fetch_add(out.grasps.size()) + out.grasps.size() >=
+                2 * params.max_grasps) {
             // Enough raw finds for the goal even after repeats; the exact cut is made in block
             // order below, at the first unfinished block.
             int expected = 0;
@@ -143,17 +149,20 @@ RandomBaselineResult random_baseline(const SurfacePoints& points,
 
     tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);
     arena.execute([&] {
-        tbb::parallel_for(0, arena.max_concurrency(), [&](int) {
-            while (!stop) {
-                const std::uint64_t b = next.fetch_add(1);
-                if (b >= max_blocks) return;
-                BlockResult local;
-                run_block(b, local);
-                std::lock_guard<std::mutex> lock(blocks_mutex);
-                if (blocks.size() <= b) blocks.resize(b + 1);
-                blocks[b] = std::move(local);
-            }
-        }, tbb::simple_partitioner());
+        tbb::parallel_for(
+            0, arena.max_concurrency(),
+            [&](int) {
+                while (!stop) {
+                    const std::uint64_t b = next.fetch_add(1);
+                    if (b >= max_blocks) return;
+                    BlockResult local;
+                    run_block(b, local);
+                    std::lock_guard<std::mutex> lock(blocks_mutex);
+                    if (blocks.size() <= b) blocks.resize(b + 1);
+                    blocks[b] = std::move(local);
+                }
+            },
+            tbb::simple_partitioner());
     });
 
     RandomBaselineResult result;

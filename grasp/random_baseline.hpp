@@ -1,12 +1,12 @@
 #pragma once
 /// The competitor a user would otherwise write: uniformly random 4-subsets of the points, each
 /// decided by the exact force-closure test.
-#include "grasp/types.hpp"
-
 #include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "grasp/types.hpp"
 
 namespace fcgrasp {
 
@@ -15,9 +15,11 @@ struct RandomBaselineParams {
     std::uint64_t seed = 1;        ///< seeds each block of 1024 tests (with the block's number)
     int threads = 0;               ///< 0 = all cores
     double time_budget_s = 0.0;    ///< stop after this many seconds (0 = none)
-    std::uint64_t max_tests = 0;   ///< stop after this many 4-sets (0 = none); one of the two is needed
-    std::uint64_t max_grasps = 0;  ///< stop after this many distinct grasps in block order (0 = all)
-    int cone_edges = 16;           ///< edges of the inscribed cones of the exact test
+    std::uint64_t max_tests =
+        0;  ///< stop after this many 4-sets (0 = none); one of the two is needed
+    std::uint64_t max_grasps =
+        0;                ///< stop after this many distinct grasps in block order (0 = all)
+    int cone_edges = 16;  ///< edges of the inscribed cones of the exact test
     const std::atomic<bool>* cancel = nullptr;
     void validate() const;  ///< throws InputError naming the parameter
 };

@@ -1,8 +1,5 @@
 #include "grasp/search.hpp"
 
-#include "grasp/error.hpp"
-#include "grasp/spanning.hpp"
-
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -11,6 +8,9 @@
 #include <cmath>
 #include <mutex>
 #include <sstream>
+
+#include "grasp/error.hpp"
+#include "grasp/spanning.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -31,13 +31,13 @@ std::uint64_t child_path(std::uint64_t parent, std::uint32_t index) {
 
 /// xoshiro256**, seeded from a cell's path: a portable stream, so results match on every machine.
 class CellRng {
-public:
+  public:
     explicit CellRng(std::uint64_t seed) {
         for (auto& s : s_) s = seed = splitmix64(seed);
     }
     double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
 
-private:
+  private:
     static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
     std::uint64_t next() {
         const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
@@ -53,16 +53,17 @@ private:
     std::uint64_t s_[4];
 };
 
-/// A grasp's identity: its four ascending indices, 16 bits each (never 0: the last is >= 3).
+/// A grasp's identity: its four ascending indices, 16 bits each, the first in the highest bits so
+/// that keys sort lexicographically (never 0: the last index is >= 3).
 std::uint64_t key_of(const ContactIndices& q) {
-    return std::uint64_t{q[0]} | std::uint64_t{q[1]} << 16 | std::uint64_t{q[2]} << 32 |
-           std::uint64_t{q[3]} << 48;
+    return std::uint64_t{q[0]} << 48 | std::uint64_t{q[1]} << 32 | std::uint64_t{q[2]} << 16 |
+           std::uint64_t{q[3]};
 }
 
 /// Open-addressing set of non-zero 64-bit keys: the dedup set, whose memory grows with the
 /// number of distinct grasps (16 bytes per grasp at the maximum load of 1/2).
 class KeySet {
-public:
+  public:
     /// Inserts key; false if it was already present.
     bool insert(std::uint64_t key) {
         if (2 * (size_ + 1) > slots_.size()) grow();
@@ -76,7 +77,7 @@ public:
         return true;
     }
 
-private:
+  private:
     void grow() {
         std::vector<std::uint64_t> old = std::move(slots_);
         slots_.assign(std::max<std::size_t>(64, old.size() * 2), 0);
@@ -124,9 +125,8 @@ struct Context {
     }
     void note_found() {
         if (!found_any.exchange(true)) {
-            first_grasp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() -
-                                                                                   start)
-                                 .count();
+            first_grasp_ns =
+                std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
         }
     }
 };
@@ -262,8 +262,7 @@ void SearchParams::validate() const {
     if (depth < 1 || depth > 8)
         throw InputError("depth", "= " + std::to_string(depth) + " must be in 1..8");
     if (subdivision < 2 || subdivision > 64)
-        throw InputError("subdivision",
-                         "= " + std::to_string(subdivision) + " must be in 2..64");
+        throw InputError("subdivision", "= " + std::to_string(subdivision) + " must be in 2..64");
     if (samples_per_cell < 1)
         throw InputError("samples_per_cell",
                          "= " + std::to_string(samples_per_cell) + " must be >= 1");
@@ -290,8 +289,8 @@ Cube initial_cube(const SurfacePoints& points, double cube_scale) {
 SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& params) {
     params.validate();
     if (points.size() < 4)
-        throw InputError("points", "the search needs at least 4 points, got " +
-                                       std::to_string(points.size()));
+        throw InputError(
+            "points", "the search needs at least 4 points, got " + std::to_string(points.size()));
     if (points.size() > 65535)
         throw InputError("points", "the search accepts at most 65535 points, got " +
                                        std::to_string(points.size()) +
@@ -389,8 +388,8 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
                         const Cube sub = cube.cell(child.index, params.subdivision);
                         const std::uint64_t sub_path = child_path(path, child.index);
                         sample_cell(ctx, cws, child, sub, sub_path, lists[c]);
-                        finished[c] = search_cube(ctx, cws, child.points, sub, 3, sub_path,
-                                                  lists[c]);
+                        finished[c] =
+                            search_cube(ctx, cws, child.points, sub, 3, sub_path, lists[c]);
                     });
                 });
                 for (std::size_t c = 0; c < children.size(); ++c) {
@@ -410,9 +409,12 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
     };
 
     arena.execute([&] {
-        tbb::parallel_for(0, workers, [&](int) {
-            for (std::size_t t; (t = next.fetch_add(1)) < top.size();) process_top(t);
-        }, tbb::simple_partitioner());
+        tbb::parallel_for(
+            0, workers,
+            [&](int) {
+                for (std::size_t t; (t = next.fetch_add(1)) < top.size();) process_top(t);
+            },
+            tbb::simple_partitioner());
     });
     merge_ready();
 

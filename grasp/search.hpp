@@ -1,15 +1,15 @@
 #pragma once
 /// Section III: the hierarchical grid search for concurrent 4-fingered force-closure grasps.
-#include "grasp/certificate.hpp"
-#include "grasp/enumeration.hpp"
-#include "grasp/traversal.hpp"
-#include "grasp/types.hpp"
-
 #include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
+
+#include "grasp/certificate.hpp"
+#include "grasp/enumeration.hpp"
+#include "grasp/traversal.hpp"
+#include "grasp/types.hpp"
 
 namespace fcgrasp {
 
@@ -19,11 +19,12 @@ struct SearchParams {
     int depth = 4;                 ///< D, recursion depth, 1..8
     int subdivision = 10;          ///< m, each cube is split into m×m×m cells, 2..64
     int samples_per_cell = 8;      ///< K, random points p per cell, >= 1
-    double cube_scale = 2.0;       ///< initial cube side / longest side of the points' box, >= 1
+    double cube_scale = 2.0;       ///< initial cube side / longest side of the points' box, 1..1000
     std::uint64_t seed = 1;        ///< seeds every cell's random stream (with the cell's path)
     int threads = 0;               ///< worker threads, 0 = all cores
     double time_budget_s = 0.0;    ///< stop after this many seconds, 0 = no limit
-    std::uint64_t max_grasps = 0;  ///< stop after the first N grasps of the canonical order, 0 = all
+    std::uint64_t max_grasps =
+        0;  ///< stop after the first N grasps of the canonical order, 0 = all
     EnumerationMethod enumeration = EnumerationMethod::kDirect;  ///< find_equilibrium_grasps
     /// Set from another thread (e.g. a SIGINT handler) to stop; the run then reports "interrupted".
     const std::atomic<bool>* cancel = nullptr;
@@ -40,10 +41,10 @@ struct FoundGrasp {
 
 struct SearchStats {
     std::uint64_t num_points = 0;
-    std::uint64_t num_grasps = 0;      ///< distinct 4-sets returned
-    std::uint64_t raw_found = 0;       ///< 4-sets found counting repeats (across cells and p)
-    std::uint64_t cells_searched = 0;  ///< cells with >= 4 axes whose normals positively span
-    std::uint64_t cells_pruned = 0;    ///< cells with >= 4 axes whose normals do not
+    std::uint64_t num_grasps = 0;       ///< distinct 4-sets returned
+    std::uint64_t raw_found = 0;        ///< 4-sets found counting repeats (across cells and p)
+    std::uint64_t cells_searched = 0;   ///< cells with >= 4 axes whose normals positively span
+    std::uint64_t cells_pruned = 0;     ///< cells with >= 4 axes whose normals do not
     std::uint64_t cells_completed = 0;  ///< top-level cells in the finished prefix (of m^3)
     std::uint64_t top_level_cells = 0;  ///< m^3
     /// Empty, or why the run stopped before the end: "max_grasps", "time_budget", "interrupted".
@@ -64,12 +65,13 @@ Cube initial_cube(const SurfacePoints& points, double cube_scale);
 /// fc_grasp_search(S, C*, 1) of Section III-A. Points need inward unit normals.
 ///
 /// Canonical order, independent of the number of threads: cells depth first by index (each cell's
-/// own K samples before its sub-cells), points p in draw order, and the 4-sets found at one p by
-/// ascending indices. A grasp is reported once, at its first occurrence in that order, with that
-/// occurrence's certificate. Each cell draws its p from a stream seeded by `seed` and the cell's
-/// path, so results do not depend on scheduling. With max_grasps the result is exactly the first
-/// N grasps of the full run; with a time budget or cancellation it is the full result restricted to
-/// the finished prefix of top-level cells (stats.cells_completed).
+/// own K samples before its sub-cells), points p in draw order, and the 4-sets found at one p in
+/// lexicographic order of their ascending indices. A grasp is reported once, at its first
+/// occurrence in that order, with that occurrence's certificate. Each cell draws its p from a
+/// stream seeded by `seed` and the cell's path, so results do not depend on scheduling. With
+/// max_grasps the result is exactly the first N grasps of the full run; with a time budget or
+/// cancellation it is the full result restricted to the finished prefix of top-level cells
+/// (stats.cells_completed).
 ///
 /// Throws InputError for invalid parameters, fewer than 4 points, more than 65535 points, or
 /// points whose bounding box has zero size.

@@ -50,7 +50,7 @@ bool positively_spans(const std::vector<Eigen::Vector3d>& vectors, double tolera
 
     // Quick exact acceptance: a superset of a positively spanning set spans too, so if the
     // extreme vectors along 14 fixed directions (±axes, ±cube diagonals) span, all do.
-    static const Eigen::Vector3d kDirections[7] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 1},
+    static const Eigen::Vector3d kDirections[7] = {{1, 0, 0},  {0, 1, 0},  {0, 0, 1}, {1, 1, 1},
                                                    {1, 1, -1}, {1, -1, 1}, {-1, 1, 1}};
     std::size_t best[14];
     double score[14];

@@ -2,7 +2,6 @@
 /// Section III-B: do a set of vectors positively span R^3?
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <vector>
 
 namespace fcgrasp {
@@ -14,8 +13,9 @@ namespace fcgrasp {
 /// ray, which is orthogonal to two of the vectors; so it suffices to test the planes spanned by
 /// pairs of vectors (O(n^2) for spanning sets thanks to early exits, O(n^3) worst case). Two exact
 /// shortcuts come first: all vectors in the half-space around their mean direction (not spanning),
-/// and, for n > 16, the extreme vectors along 14 fixed directions spanning (then so do all). Near-degenerate sets (a vector within
-/// `tolerance` of a separating plane) count as NOT spanning. Vectors need not be unit.
+/// and, for n > 16, the extreme vectors along 14 fixed directions spanning (then so do all).
+/// Near-degenerate sets (a vector within `tolerance` of a separating plane) count as NOT spanning.
+/// Vectors need not be unit.
 bool positively_spans(const std::vector<Eigen::Vector3d>& vectors, double tolerance = 1e-12);
 
 /// The search's 4-vector test (Section III-C): a, b, c, d positively span R^3 iff the null-space

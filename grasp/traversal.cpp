@@ -40,7 +40,8 @@ void traverse_line(const Cube& cube, int m, const Eigen::Vector3d& origin,
     for (int a = 0; a < 3; ++a) {
         const double rel = (entry[a] - cube.min_corner[a]) / h;
         int i = static_cast<int>(std::floor(rel));
-        if (direction[a] < 0.0 && rel == std::floor(rel)) --i;  // entering through a cell's top face
+        if (direction[a] < 0.0 && rel == std::floor(rel))
+            --i;  // entering through a cell's top face
         cell[a] = std::clamp(i, 0, m - 1);
         if (direction[a] > 0.0) {
             step[a] = 1;
@@ -60,8 +61,8 @@ void traverse_line(const Cube& cube, int m, const Eigen::Vector3d& origin,
     // A line crosses at most 3m cells; the bound also stops the walk if rounding ever misleads it.
     for (int guard = 0; guard < 3 * m + 3; ++guard) {
         cells.push_back((static_cast<std::uint32_t>(cell[2]) * um + cell[1]) * um + cell[0]);
-        const int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2)
-                                           : (t_max[1] < t_max[2] ? 1 : 2);
+        const int a =
+            t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
         if (t_max[a] >= t_exit) break;
         cell[a] += step[a];
         if (cell[a] < 0 || cell[a] >= m) break;

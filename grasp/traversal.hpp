@@ -2,7 +2,6 @@
 /// Section III-D: which cells of a regular m×m×m partition a straight line penetrates.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <vector>
 
@@ -18,12 +17,12 @@ struct Cube {
 };
 
 /// Appends to `cells` the index of every cell of the m×m×m partition of `cube` that the FULL line
-/// {origin + t·direction, t ∈ R} passes through, in order along the line. This is the 3D grid walk of
-/// Amanatides & Woo, which, unlike Bresenham's one-cell-per-step scan, marks every penetrated cell
-/// (the modification Section III-D asks for). The line is clipped to the cube first; both sides of
-/// `origin` are walked because the friction cones are double sided. `direction` need not be unit
-/// but must be non-zero. Cells that the line only touches along an edge or at a corner may or may
-/// not be reported.
+/// {origin + t·direction, t ∈ R} passes through, in order along the line. This is the 3D grid walk
+/// of Amanatides & Woo, which, unlike Bresenham's one-cell-per-step scan, marks every penetrated
+/// cell (the modification Section III-D asks for). The line is clipped to the cube first; both
+/// sides of `origin` are walked because the friction cones are double sided. `direction` need not
+/// be unit but must be non-zero. Cells that the line only touches (along a face it lies in, an edge
+/// or a corner) may or may not be reported.
 void traverse_line(const Cube& cube, int m, const Eigen::Vector3d& origin,
                    const Eigen::Vector3d& direction, std::vector<std::uint32_t>& cells);
 

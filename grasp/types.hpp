@@ -2,7 +2,6 @@
 /// Value types shared by the search, the exact test and the ranking.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <array>
 #include <cstdint>
 #include <vector>

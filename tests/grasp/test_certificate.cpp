@@ -1,4 +1,5 @@
-// check_certificate on hand-built concurrent equilibria (Proposition 1).
+// check_certificate and certificate_coefficients on hand-built concurrent equilibria
+// (Proposition 1).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,29 +12,27 @@ namespace fcgrasp {
 namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+const double kCos10 = std::cos(10.0 * kDegToRad);
+const ContactIndices kQuad{0, 1, 2, 3};
 
-/// A grasp whose four lines of force meet at `point` with directions `v` (unit, positively
-/// spanning or at least balanced by `lambda`), contacts at distances `d` from the point, and
-/// normals tilted 5° away from their v about a fixed axis.
+/// Four contacts whose lines of force meet at `point`: contact i at s_i = p - d_i v_i with
+/// different distances d_i, and its normal n_i = v_i rotated by `tilt_deg` about an axis
+/// orthogonal to v_i.
 struct Built {
     SurfacePoints points;
     Certificate certificate;
 };
 
-const ContactIndices kQuad{0, 1, 2, 3};
-
 Built build(const Eigen::Vector3d& point, const std::vector<Eigen::Vector3d>& v,
-            const Eigen::Vector4d& lambda) {
+            double tilt_deg = 5.0) {
     const double d[4] = {0.03, 0.05, 0.08, 0.11};
     Built b;
     for (int i = 0; i < 4; ++i) {
         b.points.positions.push_back(point - d[i] * v[i]);
-        // Rotate v_i by 5° about an axis orthogonal to it (a fixed axis, made orthogonal to v_i).
-        Eigen::Vector3d axis = Eigen::Vector3d(0.3, -0.8, 0.5).cross(v[i]).normalized();
-        b.points.normals.push_back(Eigen::AngleAxisd(5.0 * kDegToRad, axis) * v[i]);
+        const Eigen::Vector3d axis = Eigen::Vector3d(0.3, -0.8, 0.5).cross(v[i]).normalized();
+        b.points.normals.push_back(Eigen::AngleAxisd(tilt_deg * kDegToRad, axis) * v[i]);
     }
     b.certificate.point = point;
-    b.certificate.lambda = lambda;
     return b;
 }
 
@@ -44,10 +43,9 @@ std::vector<Eigen::Vector3d> tetrahedron() {
 
 /// An irregular positively spanning 4-set, rotated off the axes.
 std::vector<Eigen::Vector3d> irregular() {
-    const Eigen::Matrix3d r =
-        (Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()) *
-         Eigen::AngleAxisd(-0.4, Eigen::Vector3d::UnitX()))
-            .toRotationMatrix();
+    const Eigen::Matrix3d r = (Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()) *
+                               Eigen::AngleAxisd(-0.4, Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
     return {r * Eigen::Vector3d(0.9, 0.2, 0.4).normalized(),
             r * Eigen::Vector3d(-0.5, 0.8, -0.1).normalized(),
             r * Eigen::Vector3d(-0.3, -0.7, 0.6).normalized(),
@@ -55,70 +53,85 @@ std::vector<Eigen::Vector3d> irregular() {
 }
 
 Eigen::Vector4d lambda_of(const std::vector<Eigen::Vector3d>& v) {
-    Eigen::Vector4d lambda;
+    Eigen::Vector4d lambda = Eigen::Vector4d::Zero();
     EXPECT_TRUE(positively_spanning_4(v[0], v[1], v[2], v[3], &lambda));
     return lambda;
 }
 
-const double kCos10 = std::cos(10.0 * kDegToRad);
-
 TEST(CheckCertificate, AcceptsAConcurrentEquilibriumAtTheOrigin) {
     const auto v = tetrahedron();
-    const Built b = build(Eigen::Vector3d::Zero(), v, lambda_of(v));
+    const Built b = build(Eigen::Vector3d::Zero(), v);
     EXPECT_TRUE(check_certificate(b.points, kQuad, b.certificate, kCos10));
+}
+
+TEST(CheckCertificate, CoefficientsAreThoseOfTheForceDirections) {
+    for (const auto& v : {tetrahedron(), irregular()}) {
+        const Built b = build(Eigen::Vector3d(0.2, -0.1, 0.35), v);
+        const auto lambda = certificate_coefficients(b.points, kQuad, b.certificate, kCos10);
+        ASSERT_TRUE(lambda.has_value());
+        EXPECT_NEAR(lambda->sum(), 1.0, 1e-12);
+        EXPECT_GT(lambda->minCoeff(), 0.0);
+        EXPECT_TRUE(lambda->isApprox(lambda_of(v), 1e-12)) << lambda->transpose();
+        Eigen::Vector3d residual = Eigen::Vector3d::Zero();
+        for (int i = 0; i < 4; ++i) residual += (*lambda)[i] * v[i];
+        EXPECT_LT(residual.norm(), 1e-12);
+    }
 }
 
 TEST(CheckCertificate, AcceptsAnIrregularEquilibriumAwayFromTheOrigin) {
-    const auto v = irregular();
-    const Built b = build(Eigen::Vector3d(0.2, -0.1, 0.35), v, lambda_of(v));
+    const Built b = build(Eigen::Vector3d(0.2, -0.1, 0.35), irregular());
     EXPECT_TRUE(check_certificate(b.points, kQuad, b.certificate, kCos10));
 }
 
-TEST(CheckCertificate, AcceptsNormalsOnEitherSideOfTheDoubleCone) {
-    // The lines are double sided: flipping a contact to the far side of p along its own line (so
-    // p - s reverses) while keeping its normal keeps the same v_i and still certifies.
+TEST(CheckCertificate, AcceptsAContactOnTheFarSideOfTheDoubleCone) {
+    // Moving contact 2 to the other side of p along its own line reverses p - s_2; with its normal
+    // unchanged, v_2 (oriented along the normal) is the same, so the equilibrium still holds.
     const auto v = tetrahedron();
-    Built b = build(Eigen::Vector3d::Zero(), v, lambda_of(v));
+    Built b = build(Eigen::Vector3d::Zero(), v);
     b.points.positions[2] = b.certificate.point + 0.07 * v[2];
     EXPECT_TRUE(check_certificate(b.points, kQuad, b.certificate, kCos10));
 }
 
-TEST(CheckCertificate, RejectsANonPositiveLambda) {
-    const auto v = tetrahedron();
-    for (int i = 0; i < 4; ++i) {
-        for (const double bad : {0.0, -0.25}) {
-            Built b = build(Eigen::Vector3d::Zero(), v, lambda_of(v));
-            b.certificate.lambda[i] = bad;
-            EXPECT_FALSE(check_certificate(b.points, kQuad, b.certificate, kCos10))
-                << "lambda[" << i << "] = " << bad;
-        }
-    }
+TEST(CheckCertificate, RejectsDirectionsWithANonPositiveLambda) {
+    // v_0 replaced by a direction in the open half-space u·x > 0, u = -(1,1,1), that already holds
+    // the other three: the null vector of the four directions has mixed signs.
+    auto v = tetrahedron();
+    v[0] = Eigen::Vector3d(-1.0, -1.0, 0.5).normalized();
+    const Built b = build(Eigen::Vector3d::Zero(), v);
+    EXPECT_FALSE(certificate_coefficients(b.points, kQuad, b.certificate, kCos10).has_value());
+    EXPECT_FALSE(check_certificate(b.points, kQuad, b.certificate, kCos10));
+    // On the boundary of that half-space: λ_0 = 0, which is not > 0 either.
+    v[0] = Eigen::Vector3d(1.0, -1.0, 0.0).normalized();
+    const Built edge = build(Eigen::Vector3d::Zero(), v);
+    EXPECT_FALSE(check_certificate(edge.points, kQuad, edge.certificate, kCos10));
 }
 
-TEST(CheckCertificate, RejectsAMovedPointThroughTheResidual) {
+TEST(CheckCertificate, AMovedPointIsRecheckedFromThePointsAlone) {
+    // λ is not stored: it follows from the point. 1 mm off, every direction is still within 10° of
+    // its normal (contacts are >= 3 cm away, normals 5° off), and the four directions still
+    // positively span, so the moved point certifies with its own λ, which differs from the old.
     const auto v = irregular();
     const Eigen::Vector3d p(0.2, -0.1, 0.35);
-    Built b = build(p, v, lambda_of(v));
-    // 1 mm off: every direction stays within 10° of its normal (contacts are >= 3 cm away, and
-    // the normals are only 5° off), but the four lines no longer meet at the point with this λ.
+    Built b = build(p, v);
     b.certificate.point = p + Eigen::Vector3d(0.001, 0.0005, -0.0008);
-    for (int i = 0; i < 4; ++i) {
-        const Eigen::Vector3d w = (b.certificate.point - b.points.positions[i]).normalized();
-        ASSERT_GT(w.dot(b.points.normals[i]), kCos10) << "the test's premise: v_" << i;
-    }
-    EXPECT_FALSE(check_certificate(b.points, kQuad, b.certificate, kCos10));
-    // A tiny move, well inside the 1e-9 residual tolerance, still certifies.
-    b.certificate.point = p + Eigen::Vector3d(1e-13, 0.0, 0.0);
     EXPECT_TRUE(check_certificate(b.points, kQuad, b.certificate, kCos10));
+    const auto moved = certificate_coefficients(b.points, kQuad, b.certificate, kCos10);
+    ASSERT_TRUE(moved.has_value());
+    EXPECT_FALSE(moved->isApprox(lambda_of(v), 1e-6));
+    // 1 cm off takes some direction out of its 10° cone.
+    b.certificate.point = p + Eigen::Vector3d(0.01, 0.005, -0.008);
+    EXPECT_FALSE(check_certificate(b.points, kQuad, b.certificate, kCos10));
 }
 
 TEST(CheckCertificate, RejectsADirectionOutsideItsCone) {
     // The normals are 5° off their lines: fine for θ = 10° and 5.5°, not for θ = 4°.
     const auto v = tetrahedron();
-    const Built b = build(Eigen::Vector3d::Zero(), v, lambda_of(v));
+    const Built b = build(Eigen::Vector3d::Zero(), v);
     EXPECT_TRUE(check_certificate(b.points, kQuad, b.certificate, std::cos(5.5 * kDegToRad)));
     EXPECT_FALSE(check_certificate(b.points, kQuad, b.certificate, std::cos(4.0 * kDegToRad)));
-    // One normal alone tilted out of its 10° cone.
+    EXPECT_FALSE(certificate_coefficients(b.points, kQuad, b.certificate, std::cos(4.0 * kDegToRad))
+                     .has_value());
+    // One normal alone tilted 12° out of its line.
     Built one = b;
     const Eigen::Vector3d axis = v[1].cross(Eigen::Vector3d::UnitZ()).normalized();
     one.points.normals[1] = Eigen::AngleAxisd(12.0 * kDegToRad, axis) * v[1];
@@ -126,29 +139,28 @@ TEST(CheckCertificate, RejectsADirectionOutsideItsCone) {
 }
 
 TEST(CheckCertificate, RejectsCoplanarContacts) {
-    // ±e1, ±e2 balance with λ = 1/4 each (residual exactly 0), every normal is 5° off its line,
-    // but the four contacts lie in the plane z = 0: not force closure.
+    // ±e1, ±e2 balance with λ = 1/4 each and every normal is 5° off its line, but the four
+    // contacts (and the point) lie in the plane z = 0: no force closure in R^3.
     const std::vector<Eigen::Vector3d> v{Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(),
                                          Eigen::Vector3d::UnitY(), -Eigen::Vector3d::UnitY()};
-    Built b = build(Eigen::Vector3d::Zero(), v, Eigen::Vector4d::Constant(0.25));
-    // The other conditions hold, so only the coplanarity of the contacts can reject it.
+    const Built b = build(Eigen::Vector3d::Zero(), v);
     Eigen::Vector3d residual = Eigen::Vector3d::Zero();
-    for (int i = 0; i < 4; ++i) residual += 0.25 * (b.certificate.point - b.points.positions[i]).normalized();
+    for (int i = 0; i < 4; ++i)
+        residual += 0.25 * (b.certificate.point - b.points.positions[i]).normalized();
     ASSERT_LT(residual.norm(), 1e-15);
     EXPECT_FALSE(check_certificate(b.points, kQuad, b.certificate, kCos10));
+    EXPECT_FALSE(certificate_coefficients(b.points, kQuad, b.certificate, kCos10).has_value());
 }
 
 TEST(CheckCertificate, RejectsAContactAtThePoint) {
-    const auto v = tetrahedron();
-    Built b = build(Eigen::Vector3d::Zero(), v, lambda_of(v));
+    Built b = build(Eigen::Vector3d::Zero(), tetrahedron());
     b.points.positions[3] = b.certificate.point;
     EXPECT_FALSE(check_certificate(b.points, kQuad, b.certificate, kCos10));
 }
 
 TEST(CheckCertificate, UsesTheGivenIndices) {
     // The same grasp stored at other positions of a larger point set.
-    const auto v = irregular();
-    const Built b = build(Eigen::Vector3d(0.2, -0.1, 0.35), v, lambda_of(v));
+    const Built b = build(Eigen::Vector3d(0.2, -0.1, 0.35), irregular());
     SurfacePoints big;
     for (int i = 0; i < 10; ++i) {
         big.positions.push_back(Eigen::Vector3d(i, 2 * i, 3 * i));

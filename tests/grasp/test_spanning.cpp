@@ -160,6 +160,26 @@ TEST(PositivelySpans, RandomHemisphereDoesNot) {
     }
 }
 
+TEST(PositivelySpans, ClosedHemisphereWithVectorsOnItsBoundaryDoesNot) {
+    // A third of the vectors exactly on the boundary plane (spanning it), the rest strictly above:
+    // all in a closed half-space. Small and large n (n > 16 takes a shortcut first).
+    std::mt19937_64 rng(14);
+    for (int trial = 0; trial < 200; ++trial) {
+        const int n = 6 + static_cast<int>(rng() % 40);
+        const Eigen::Matrix3d rotation =
+            Eigen::AngleAxisd(uniform(rng, 0.0, 6.0), random_unit(rng)).toRotationMatrix();
+        Vectors v;
+        for (int i = 0; i < n; ++i) {
+            const double a = uniform(rng, 0.0, 2.0 * 3.14159265358979323846);
+            const double z = i % 3 == 0 ? 0.0 : uniform(rng, 0.0, 1.0);
+            const double r = std::sqrt(1.0 - z * z);
+            const Eigen::Vector3d x(r * std::cos(a), r * std::sin(a), z);
+            v.push_back(trial % 2 == 0 ? x : Eigen::Vector3d(rotation * x));
+        }
+        EXPECT_FALSE(positively_spans(v)) << "trial " << trial << ", n = " << n;
+    }
+}
+
 TEST(PositivelySpans, RandomSphereSpans) {
     std::mt19937_64 rng(12);
     for (int trial = 0; trial < 50; ++trial) {
@@ -235,6 +255,40 @@ TEST(PositivelySpans, AgreesWithConvexHullAndSamplingOracles) {
     EXPECT_GT(not_spanning, 400);
     EXPECT_GT(witnessed, 300);  // most non-spanning sets leave a half-space a probe finds
     EXPECT_LT(skipped, 20);
+}
+
+TEST(PositivelySpans, AgreesWithConvexHullOracleOnLargerSets) {
+    // n > 16 takes another path (a subset of extreme vectors is tried first).
+    std::mt19937_64 rng(2025);
+    int spanning = 0, not_spanning = 0;
+    for (int trial = 0; trial < 300; ++trial) {
+        const int n = 17 + static_cast<int>(rng() % 24);
+        Vectors v;
+        if (trial % 4 == 3) {
+            // A hemisphere plus one vector just past its boundary plane: spans, barely.
+            const Eigen::Vector3d axis = random_unit(rng);
+            while (static_cast<int>(v.size()) < n - 1) {
+                const Eigen::Vector3d u = random_unit(rng);
+                v.push_back(u.dot(axis) > 0.0 ? u : Eigen::Vector3d(-u));
+            }
+            Eigen::Vector3d w = random_unit(rng);
+            w = (w - w.dot(axis) * axis).normalized();
+            v.push_back((w - uniform(rng, 0.0, 0.2) * axis).normalized());
+        } else {
+            const Eigen::Vector3d bias = uniform(rng, 0.5, 3.0) * random_unit(rng);
+            for (int i = 0; i < n; ++i)
+                v.push_back(uniform(rng, 0.5, 2.0) * (random_unit(rng) + bias).normalized());
+        }
+        std::shuffle(v.begin(), v.end(), rng);
+        const double depth = hull_depth_of_origin(v);
+        if (std::abs(depth) < 1e-6) continue;
+        const bool spans = depth > 0.0;
+        (spans ? spanning : not_spanning)++;
+        EXPECT_EQ(positively_spans(v), spans)
+            << "trial " << trial << ", n = " << n << ", hull depth of the origin " << depth;
+    }
+    EXPECT_GT(spanning, 60);
+    EXPECT_GT(not_spanning, 60);
 }
 
 TEST(PositivelySpanning4, LambdaIsAPositiveNullVectorSummingToOne) {
