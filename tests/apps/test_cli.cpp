@@ -1,9 +1,4 @@
 // End-to-end tests of build/bin/fcgrasp: outputs, exit codes and error lines.
-#include "apps/grasp_json.hpp"
-#include "grasp/force_closure.hpp"
-#include "pipeline/io/pcd.hpp"
-#include "pipeline/sources/torus.hpp"
-
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -11,6 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#include "apps/grasp_json.hpp"
+#include "grasp/force_closure.hpp"
+#include "pipeline/io/pcd.hpp"
+#include "pipeline/sources/torus.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -31,8 +31,8 @@ struct CliRun {
 
 CliRun run_cli(const std::string& args) {
     const fs::path err = fs::path(::testing::TempDir()) / "fcgrasp_stderr.txt";
-    const std::string cmd = std::string(FCGRASP_BINARY) + " " + args + " 2>" + err.string() +
-                            " >/dev/null";
+    const std::string cmd =
+        std::string(FCGRASP_BINARY) + " " + args + " 2>" + err.string() + " >/dev/null";
     const int status = std::system(cmd.c_str());
     std::ifstream in(err);
     std::stringstream text;
@@ -41,12 +41,11 @@ CliRun run_cli(const std::string& args) {
 }
 
 class CliTest : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         dir_ = fs::path(::testing::TempDir()) /
-               ("fcgrasp_cli_" + std::string(::testing::UnitTest::GetInstance()
-                                                 ->current_test_info()
-                                                 ->name()));
+               ("fcgrasp_cli_" +
+                std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
         fs::remove_all(dir_);
         fs::create_directories(dir_);
         TorusParams tp;
@@ -63,7 +62,7 @@ protected:
 
 TEST_F(CliTest, GraspWritesRankedVerifiedGrasps) {
     const CliRun r = run_cli("grasp " + path("torus.pcd") + " -o " + path("g.json") +
-                      " --depth 2 --output-grasps 50 -q");
+                             " --depth 2 --output-grasps 50 -q");
     ASSERT_EQ(r.code, 0) << r.err;
     const auto doc = read_json(path("g.json"));
     EXPECT_EQ(doc["format"], "fcgrasp.grasps/1");
@@ -94,7 +93,8 @@ TEST_F(CliTest, GraspWritesRankedVerifiedGrasps) {
 }
 
 TEST_F(CliTest, RandomMethodIsDeterministicForMaxTests) {
-    const std::string common = "grasp " + path("torus.pcd") + " --method random --max-tests 20000 -q";
+    const std::string common =
+        "grasp " + path("torus.pcd") + " --method random --max-tests 20000 -q";
     ASSERT_EQ(run_cli(common + " --threads 1 -o " + path("a.json")).code, 0);
     ASSERT_EQ(run_cli(common + " --threads 2 -o " + path("b.json")).code, 0);
     const auto a = read_json(path("a.json")), b = read_json(path("b.json"));
@@ -105,7 +105,7 @@ TEST_F(CliTest, RandomMethodIsDeterministicForMaxTests) {
 
 TEST_F(CliTest, VerifyFailsWithExit3OnABadGrasp) {
     ASSERT_EQ(run_cli("grasp " + path("torus.pcd") + " -o " + path("g.json") +
-                  " --depth 1 --output-grasps 5 -q")
+                      " --depth 1 --output-grasps 5 -q")
                   .code,
               0);
     auto doc = read_json(path("g.json"));
@@ -137,7 +137,7 @@ TEST_F(CliTest, HalfSpaceNormalsGiveAnEmptyListWithAReason) {
 
 TEST_F(CliTest, MuIsTheTangentOfTheHalfAngle) {
     ASSERT_EQ(run_cli("grasp " + path("torus.pcd") + " -o " + path("g.json") +
-                  " --mu 0.5 --depth 1 --output-grasps 1 -q")
+                      " --mu 0.5 --depth 1 --output-grasps 1 -q")
                   .code,
               0);
     EXPECT_NEAR(read_json(path("g.json"))["parameters"]["half_angle_deg"].get<double>(),
