@@ -21,7 +21,7 @@ test: build
 
 bench: build
 	$(BUILD)/bin/fcgrasp bench paper-tables --runs 5
-	$(BUILD)/bin/bench_kernels --benchmark_min_time=0.2
+	python3 scripts/bench_kernels.py $(BUILD)
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

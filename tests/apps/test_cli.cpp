@@ -1,6 +1,7 @@
 // End-to-end tests of build/bin/fcgrasp: outputs, exit codes and error lines.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -29,8 +30,11 @@ struct CliRun {
     }
 };
 
+/// Runs the binary; its stderr goes to a file of the calling test's own folder (ctest runs tests
+/// in parallel).
 CliRun run_cli(const std::string& args) {
-    const fs::path err = fs::path(::testing::TempDir()) / "fcgrasp_stderr.txt";
+    const fs::path err =
+        fs::path(::testing::TempDir()) / ("fcgrasp_stderr_" + std::to_string(::getpid()) + ".txt");
     const std::string cmd =
         std::string(FCGRASP_BINARY) + " " + args + " 2>" + err.string() + " >/dev/null";
     const int status = std::system(cmd.c_str());
@@ -43,9 +47,11 @@ CliRun run_cli(const std::string& args) {
 class CliTest : public ::testing::Test {
   protected:
     void SetUp() override {
+        std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+        for (char& c : name)
+            if (c == '/') c = '_';
         dir_ = fs::path(::testing::TempDir()) /
-               ("fcgrasp_cli_" +
-                std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+               ("fcgrasp_cli_" + name + "_" + std::to_string(::getpid()));
         fs::remove_all(dir_);
         fs::create_directories(dir_);
         TorusParams tp;
