@@ -23,6 +23,7 @@ find_package(TBB REQUIRED)
 find_package(Qhull REQUIRED)
 
 add_subdirectory(grasp)
+add_subdirectory(filters)
 add_subdirectory(pipeline)
 add_subdirectory(apps)
 
