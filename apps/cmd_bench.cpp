@@ -12,9 +12,9 @@
 #include <thread>
 
 #include "apps/commands.hpp"
+#include "filters/mesh.hpp"
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
-#include "pipeline/sources/mesh.hpp"
 #include "pipeline/sources/torus.hpp"
 
 namespace fcgrasp {

@@ -4,9 +4,9 @@
 #include <memory>
 
 #include "apps/commands.hpp"
-#include "apps/grasp_json.hpp"
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
+#include "pipeline/io/grasp_json.hpp"
 #include "pipeline/io/pcd.hpp"
 
 namespace fcgrasp {

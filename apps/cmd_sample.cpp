@@ -3,9 +3,9 @@
 #include <memory>
 
 #include "apps/commands.hpp"
+#include "filters/mesh.hpp"
 #include "grasp/error.hpp"
 #include "pipeline/io/pcd.hpp"
-#include "pipeline/sources/mesh.hpp"
 #include "pipeline/sources/torus.hpp"
 
 namespace fcgrasp {

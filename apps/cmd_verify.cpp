@@ -4,9 +4,9 @@
 #include <memory>
 
 #include "apps/commands.hpp"
-#include "apps/grasp_json.hpp"
 #include "grasp/error.hpp"
 #include "grasp/force_closure.hpp"
+#include "pipeline/io/grasp_json.hpp"
 
 namespace fcgrasp {
 namespace {

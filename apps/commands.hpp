@@ -16,5 +16,7 @@ Command add_grasp_command(CLI::App& app);
 Command add_verify_command(CLI::App& app);
 Command add_bench_command(CLI::App& app);
 Command add_sample_command(CLI::App& app);
+Command add_run_command(CLI::App& app);
+Command add_stages_command(CLI::App& app);
 
 }  // namespace fcgrasp

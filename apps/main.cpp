@@ -28,8 +28,9 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     app.set_version_flag("--version", "fcgrasp 0.1.0");
     std::map<CLI::App*, fcgrasp::Command> commands;
-    for (auto add : {fcgrasp::add_grasp_command, fcgrasp::add_verify_command,
-                     fcgrasp::add_bench_command, fcgrasp::add_sample_command}) {
+    for (auto add :
+         {fcgrasp::add_grasp_command, fcgrasp::add_verify_command, fcgrasp::add_bench_command,
+          fcgrasp::add_sample_command, fcgrasp::add_run_command, fcgrasp::add_stages_command}) {
         const std::size_t before = app.get_subcommands({}).size();
         fcgrasp::Command run = add(app);
         commands[app.get_subcommands({})[before]] = std::move(run);

@@ -33,7 +33,6 @@ constexpr double kFeasTol = 1e-10;       // phase-1 optimum above this means inf
 // Ratios closer than this are ties (Bland's lowest index decides); a ratio below it is degenerate.
 constexpr double kTieTol = 1e-15;
 constexpr int kDegenerateRunLimit = 25;
-constexpr int kMaxBarred = 8;
 
 // Scratch space that lives on the stack for the default cone sizes (16 edges: ~1,400 doubles) and
 // only falls back to the heap for unusually fine cones, so the hot path does not allocate.
@@ -83,7 +82,7 @@ Eigen::Vector3d tangent_of(const std::array<Eigen::Vector3d, 4>& positions, int 
         const Eigen::Vector3d d = positions[(i + k) % kContacts] - positions[i];
         const Eigen::Vector3d t = d - d.dot(n) * n;
         const double tn = t.norm();
-        if (tn > 0.2 * d.norm() && tn > 0.0) return t / tn;
+        if (tn > 0.2 * d.norm()) return t / tn;
     }
     int axis = 0;
     n.cwiseAbs().minCoeff(&axis);
@@ -94,23 +93,36 @@ Eigen::Vector3d tangent_of(const std::array<Eigen::Vector3d, 4>& positions, int 
 void build_wrenches(const std::array<Eigen::Vector3d, 4>& positions,
                     const std::array<Eigen::Vector3d, 4>& normals, const WrenchFrame& frame,
                     double half_angle_deg, int edges, double* out) {
+    if (!(frame.length > 0.0) || !std::isfinite(frame.length)) {
+        throw InputError("frame", "length = " + format_value(frame.length) + " must be > 0");
+    }
     const double theta = half_angle_deg * kPi / 180.0;
     const double ct = std::cos(theta);
     const double st = std::sin(theta);
     const double inv_length = 1.0 / frame.length;
+    std::array<Eigen::Vector3d, kContacts> axial;
+    std::array<Eigen::Vector3d, kContacts> t1;
+    std::array<Eigen::Vector3d, kContacts> t2;
+    std::array<Eigen::Vector3d, kContacts> arm;
     for (int i = 0; i < kContacts; ++i) {
         const double nn = normals[i].norm();
         if (!(nn > 0.0) || !std::isfinite(nn)) {
             throw InputError("normals", "contact " + std::to_string(i) + " has no direction");
         }
         const Eigen::Vector3d n = normals[i] / nn;
-        const Eigen::Vector3d t1 = tangent_of(positions, i, n);
-        const Eigen::Vector3d t2 = n.cross(t1);
-        const Eigen::Vector3d r = (positions[i] - frame.center) * inv_length;
-        for (int k = 0; k < edges; ++k) {
-            const double phi = 2.0 * kPi * k / edges;
-            const Eigen::Vector3d f = ct * n + st * (std::cos(phi) * t1 + std::sin(phi) * t2);
-            const Eigen::Vector3d tau = r.cross(f);
+        const Eigen::Vector3d t = tangent_of(positions, i, n);
+        axial[i] = ct * n;
+        t1[i] = st * t;
+        t2[i] = st * n.cross(t);
+        arm[i] = (positions[i] - frame.center) * inv_length;
+    }
+    for (int k = 0; k < edges; ++k) {
+        const double phi = 2.0 * kPi * k / edges;
+        const double c = std::cos(phi);
+        const double s = std::sin(phi);
+        for (int i = 0; i < kContacts; ++i) {
+            const Eigen::Vector3d f = axial[i] + c * t1[i] + s * t2[i];
+            const Eigen::Vector3d tau = arm[i].cross(f);
             double* w = out + kDim * (i * edges + k);
             w[0] = f.x();
             w[1] = f.y();
@@ -283,42 +295,35 @@ class MarginLp {
         const int max_iterations = 50 * (cols_ + kLpRows);
         bool bland = false;
         int degenerate_run = 0;
-        std::array<int, kMaxBarred> barred{};
-        int n_barred = 0;
         for (int it = 0; it < max_iterations; ++it) {
             if (phase_one && -cost[rhs_] <= kPhaseOneDone) return true;
-            const int e = entering(entering_limit, bland, barred.data(), n_barred);
+            int leave = -1;
+            const int e = entering(entering_limit, bland, &leave);
             if (e < 0) return true;
-            const int leave = leaving_row(e);
-            if (leave < 0) {
-                // The LP is bounded, so a negative reduced cost on a column without a positive
-                // entry is round-off: bar the column until the basis changes.
-                if (n_barred == kMaxBarred) return true;
-                barred[n_barred++] = e;
-                continue;
-            }
             if (at(leave, rhs_) <= kTieTol * at(leave, e)) {
                 if (++degenerate_run > kDegenerateRunLimit) bland = true;
             } else {
                 degenerate_run = 0;
             }
             pivot(leave, e);
-            n_barred = 0;
         }
         return false;
     }
 
-    int entering(int limit, bool bland, const int* barred, int n_barred) const {
+    // Entering column (and its leaving row) among columns with a negative reduced cost. The LP is
+    // bounded, so a candidate without a positive entry only has a round-off reduced cost: skip it.
+    int entering(int limit, bool bland, int* leave) {
         const double* cost = t_ + kLpRows * cols_;
         int e = -1;
         double most = -kCostTol;
         for (int c = 0; c < limit; ++c) {
-            if (!(cost[c] < most) || std::find(barred, barred + n_barred, c) != barred + n_barred) {
-                continue;
-            }
-            if (bland) return c;
-            most = cost[c];
+            if (!(cost[c] < most)) continue;
+            const int r = leaving_row(c);
+            if (r < 0) continue;
             e = c;
+            *leave = r;
+            if (bland) break;
+            most = cost[c];
         }
         return e;
     }

@@ -149,7 +149,7 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params) {
     // The exact ε is computed for at most this many grasps; beyond it the bound's order stands.
     const std::size_t cap = want == candidates.size()
                                 ? candidates.size()
-                                : std::min(candidates.size(), std::max(4 * want, want + 2000));
+                                : std::min(candidates.size(), std::max(2 * want, want + 100));
     stats.ranking_exact = true;
     for (std::size_t begin = 0; begin < order.size();) {
         if (begin >= cap) {

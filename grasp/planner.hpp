@@ -41,7 +41,7 @@ struct PlanStats {
     double random_tests_per_s = 0.0;
     std::string stopped_early;  ///< "", "max_grasps", "time_budget", "interrupted"
     /// True if the output is the exact top N by ε; false if the candidate cap of plan_grasps cut
-    /// the bound-ordered visit short (then it is the top N of the best 4N by the bound).
+    /// the bound-ordered visit short (then it is the top N of the best 2N by the bound).
     bool ranking_exact = true;
     double first_grasp_s = -1.0, search_s = 0.0, verify_s = 0.0, rank_s = 0.0, total_s = 0.0;
 };
@@ -57,8 +57,9 @@ struct PlanResult {
 /// the exact force-closure test. Ranking is exact: grasps are visited in decreasing order of the
 /// cheap upper bound epsilon_upper_bound (>= ε) and the visit stops once the bound falls below the
 /// ε of the N-th best grasp found so far, so the returned set is the true top N by ε among the
-/// grasps that pass the exact test. The visit is capped at max(4N, N + 2000) grasps, after which
-/// the top N of those visited are returned and stats.ranking_exact says the ranking was cut.
+/// grasps that pass the exact test. The exact ε costs milliseconds (a 6D hull) while the bound
+/// costs microseconds, so the visit is capped at max(2N, N + 100) grasps: beyond the cap the
+/// output is the top N by exact ε of the best-bound candidates, and stats.ranking_exact says so.
 PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params);
 
 }  // namespace fcgrasp

@@ -83,6 +83,9 @@ void build_wrenches(const std::array<Eigen::Vector3d, 4>& positions,
     const double theta = half_angle_deg * kPi / 180.0;
     const double ct = std::cos(theta);
     const double st = std::sin(theta);
+    if (!(frame.length > 0.0) || !std::isfinite(frame.length)) {
+        throw InputError("frame", "length = " + format_value(frame.length) + " must be > 0");
+    }
     const double inv_length = 1.0 / frame.length;
     for (int i = 0; i < kContacts; ++i) {
         const double nn = normals[i].norm();

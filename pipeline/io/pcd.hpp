@@ -1,8 +1,8 @@
 #pragma once
 /// Reading and writing surface points with normals as PCD (x y z normal_x normal_y normal_z).
-#include "grasp/types.hpp"
-
 #include <string>
+
+#include "grasp/types.hpp"
 
 namespace fcgrasp {
 

@@ -434,6 +434,8 @@ TEST(ForceClosure, ParallelNormalsAreNotForceClosure) {
     const ForceClosureResult r = run(g, 45.0);
     EXPECT_FALSE(r.force_closure);
     EXPECT_LE(r.margin, 0.0);
+    // max over an empty feasible set
+    EXPECT_EQ(r.margin, -std::numeric_limits<double>::infinity());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -544,6 +546,69 @@ TEST(ForceClosure, OracleDecidesHandDerivedCases) {
               Oracle::kNotForceClosure);
 }
 
+// The LP optimum by brute force for 3-edge cones (m = 12): with λ = μ + t·1, the LP is
+// max τ s.t. W μ + τ W 1 / m = 0, Σ μ + τ = 1, μ >= 0, τ free (t = τ / m); its optimum is attained
+// at a basic solution, i.e. on 7 of the 13 columns, so trying all C(13, 7) bases finds it.
+double brute_force_margin(const std::vector<Wrench>& w) {
+    const int m = static_cast<int>(w.size());
+    Eigen::MatrixXd a(7, m + 1);
+    Wrench mean = Wrench::Zero();
+    for (int j = 0; j < m; ++j) {
+        a.block<6, 1>(0, j) = w[j];
+        a(6, j) = 1.0;
+        mean += w[j] / m;
+    }
+    a.block<6, 1>(0, m) = mean;
+    a(6, m) = 1.0;
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(7);
+    b(6) = 1.0;
+    double best = -std::numeric_limits<double>::infinity();
+    std::vector<int> idx = {0, 1, 2, 3, 4, 5, 6};
+    const int n = m + 1;
+    while (true) {
+        Eigen::Matrix<double, 7, 7> basis;
+        for (int k = 0; k < 7; ++k) basis.col(k) = a.col(idx[k]);
+        const Eigen::FullPivLU<Eigen::Matrix<double, 7, 7>> lu(basis);
+        if (lu.rank() == 7) {
+            const Eigen::Matrix<double, 7, 1> x = lu.solve(b);
+            bool feasible = true;
+            double tau = 0.0;
+            for (int k = 0; k < 7; ++k) {
+                if (idx[k] == m) {
+                    tau = x(k);
+                } else if (x(k) < -1e-12) {
+                    feasible = false;
+                }
+            }
+            if (feasible) best = std::max(best, tau / m);
+        }
+        int k = 6;
+        while (k >= 0 && idx[k] == n - 7 + k) --k;
+        if (k < 0) break;
+        ++idx[k];
+        for (int j = k + 1; j < 7; ++j) idx[j] = idx[j - 1] + 1;
+    }
+    return best;
+}
+
+TEST(ForceClosure, MarginMatchesVertexEnumerationOnThreeEdgeCones) {
+    std::mt19937 rng(19);
+    std::uniform_real_distribution<double> angle(10.0, 40.0);
+    std::vector<Grasp> grasps = {tetrahedron(1.0)};
+    for (int k = 0; k < 40; ++k) grasps.push_back(random_grasp(rng));
+    int positive = 0;
+    for (std::size_t k = 0; k < grasps.size(); ++k) {
+        const double theta = angle(rng);
+        const ForceClosureResult r = run(grasps[k], theta, 3);
+        const double exact =
+            brute_force_margin(wrenches_of(grasps[k], frame_of(grasps[k]), theta, 3));
+        EXPECT_NEAR(r.margin, exact, 1e-10) << "grasp " << k;
+        positive += exact > 0.0;
+    }
+    EXPECT_GE(positive, 5);
+    EXPECT_LE(positive, 36);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Parameters
 
@@ -574,6 +639,25 @@ TEST(ForceClosure, RejectsTooFewConeEdges) {
             EXPECT_EQ(e.subject(), "cone_edges");
             EXPECT_NE(e.message().find(std::to_string(bad)), std::string::npos) << e.message();
         }
+    }
+}
+
+TEST(ForceClosure, RejectsBadFrameAndNormals) {
+    Grasp g = tetrahedron(1.0);
+    WrenchFrame frame = frame_of(g);
+    frame.length = 0.0;
+    try {
+        test_force_closure(g.positions, g.normals, frame, ForceClosureParams{});
+        ADD_FAILURE() << "no error for a zero frame length";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.subject(), "frame");
+    }
+    g.normals[2] = Vec3::Zero();
+    try {
+        test_force_closure(g.positions, g.normals, frame_of(g), ForceClosureParams{});
+        ADD_FAILURE() << "no error for a zero normal";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.subject(), "normals");
     }
 }
 

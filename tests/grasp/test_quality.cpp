@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
+#include <Eigen/LU>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -158,11 +158,12 @@ double brute_force_epsilon(const std::vector<Wrench>& pts) {
     double eps = std::numeric_limits<double>::infinity();
     std::array<int, 6> idx = {0, 1, 2, 3, 4, 5};
     while (true) {
-        Eigen::MatrixXd diffs(5, 6);
+        Eigen::Matrix<double, 5, 6> diffs;
         for (int k = 1; k < 6; ++k) diffs.row(k - 1) = (pts[idx[k]] - pts[idx[0]]).transpose();
-        const Eigen::JacobiSVD<Eigen::MatrixXd> svd(diffs, Eigen::ComputeFullV);
-        if (svd.singularValues()(4) > 1e-9 * svd.singularValues()(0)) {
-            Wrench a = svd.matrixV().col(5);
+        Eigen::FullPivLU<Eigen::Matrix<double, 5, 6>> lu(diffs);
+        lu.setThreshold(1e-9);
+        if (lu.rank() == 5) {
+            const Wrench a = lu.kernel().col(0).normalized();
             const double b = a.dot(pts[idx[0]]);
             double lo = 0.0;
             double hi = 0.0;
@@ -377,7 +378,8 @@ TEST(Quality, ThreadsGiveTheSameResults) {
 }
 
 // ε and the exact test use the same cones: with equal edge counts, ε > 0 iff force closure
-// (apart from grasps within round-off of the boundary, which random sampling does not hit).
+// (apart from grasps within round-off of the boundary, which random sampling does not hit). In
+// particular the hull must confirm every grasp the LP calls force closure.
 TEST(Quality, PositiveExactlyWhenForceClosure) {
     std::mt19937 rng(43);
     int positive = 0;

@@ -1,19 +1,19 @@
 #pragma once
-/// Triangle meshes: loading (PLY ASCII/binary, OBJ, STL) and uniform area sampling with inward
-/// normals taken from the faces' winding.
-#include "grasp/types.hpp"
-
+/// Triangle meshes (used by the mesh source and by the ray-casting stages): loading (PLY
+/// ASCII/binary, OBJ, STL) and uniform area sampling with inward normals taken from the faces'
+/// winding.
 #include <Eigen/Core>
-
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "grasp/types.hpp"
+
 namespace fcgrasp {
 
 struct TriangleMesh {
-    std::vector<Eigen::Vector3d> vertices;          ///< metres
+    std::vector<Eigen::Vector3d> vertices;            ///< metres
     std::vector<std::array<std::uint32_t, 3>> faces;  ///< indices into vertices
     /// Signed volume (divergence theorem); > 0 when the winding makes face normals point outward.
     double signed_volume() const;

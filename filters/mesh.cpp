@@ -1,4 +1,4 @@
-#include "pipeline/sources/mesh.hpp"
+#include "filters/mesh.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>

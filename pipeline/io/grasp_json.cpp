@@ -1,4 +1,4 @@
-#include "apps/grasp_json.hpp"
+#include "pipeline/io/grasp_json.hpp"
 
 #include <unistd.h>
 

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "grasp/error.hpp"
-#include "pipeline/sources/mesh.hpp"
+#include "filters/mesh.hpp"
 
 namespace fcgrasp {
 namespace {

@@ -1,0 +1,33 @@
+#pragma once
+/// crop_box: keeps the points inside an axis-aligned box of the world frame.
+#include <array>
+
+#include "filters/cloud.hpp"
+
+namespace fcgrasp {
+
+struct CropBoxParams {
+    std::array<double, 3> min = {-1.0, -1.0, -1.0};  ///< box corner, world frame, metres
+    std::array<double, 3> max = {1.0, 1.0, 1.0};     ///< box corner, world frame, metres, > min
+    /// Throws InputError("crop_box", ...) unless every bound is finite and min < max per axis.
+    void validate() const;
+};
+
+class CropBox {
+  public:
+    using Params = CropBoxParams;
+    static constexpr const char* kName = "crop_box";
+    /// Needs nothing; drops the organisation.
+    static StageContract contract();
+    explicit CropBox(const Params& p);
+    /// Keeps the points with min <= p <= max on every axis (bounds included), in input order,
+    /// with their normals and sensor origins. Non-finite points are dropped (counter
+    /// "non_finite_dropped"); the output is unorganised. Counter "outside_dropped". Throws
+    /// InputError if no point is inside.
+    Cloud run(const Cloud& in, StageReport& report) const;
+
+  private:
+    Params params_;
+};
+
+}  // namespace fcgrasp

@@ -1,0 +1,36 @@
+#pragma once
+/// estimate_normals: unoriented PCA normals over each point's neighbourhood.
+#include "filters/cloud.hpp"
+
+namespace fcgrasp {
+
+struct EstimateNormalsParams {
+    int k = 20;           ///< neighbours per point, the point itself included, >= 3 (radius = 0)
+    double radius = 0.0;  ///< neighbourhood radius, metres, >= 0; 0 = use the k nearest instead
+    /// Throws InputError("estimate_normals", ...) unless k >= 3 and radius is finite and >= 0.
+    void validate() const;
+};
+
+class EstimateNormals {
+  public:
+    using Params = EstimateNormalsParams;
+    static constexpr const char* kName = "estimate_normals";
+    /// Needs nothing; makes normals (not inward); drops inward normals and the organisation.
+    static StageContract contract();
+    explicit EstimateNormals(const Params& p);
+    /// Per point, the unit eigenvector of the smallest eigenvalue of the neighbourhood
+    /// covariance (the k nearest, or all within radius, query included; as
+    /// pcl::NormalEstimation), computed in double on all cores. Sign arbitrary
+    /// (normals_inward = false), existing normals replaced. Points with fewer than 3 neighbours
+    /// (radius mode) are dropped (counter "too_few_neighbors_dropped"), and so are points whose
+    /// neighbourhood is collinear or coincident so that the normal is undefined (counter
+    /// "degenerate_dropped"). Non-finite points are dropped (counter "non_finite_dropped"); the
+    /// output is unorganised, in input order. Throws InputError with fewer than k finite points
+    /// (k mode) or if every point is dropped.
+    Cloud run(const Cloud& in, StageReport& report) const;
+
+  private:
+    Params params_;
+};
+
+}  // namespace fcgrasp

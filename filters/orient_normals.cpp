@@ -1,0 +1,366 @@
+#include "filters/orient_normals.hpp"
+
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <limits>
+
+#include "filters/raycast_scene.hpp"
+#include "grasp/error.hpp"
+#include "filters/mesh.hpp"
+
+namespace fcgrasp {
+
+namespace {
+
+constexpr const char* kStage = OrientNormals::kName;
+constexpr int kSpacingNeighbours = 8;
+// Hits within this many disc radii of the point belong to its own patch of skin, and hits closer
+// than this (in t) to the previous hit belong to the same crossing of overlapping discs.
+constexpr double kOwnSkinRadii = 1.0;
+constexpr double kMergeRadii = 1.0;
+constexpr std::size_t kMaxHitsPerRay = 1000;
+
+std::string format_double(double value) {
+    char buffer[32];
+    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
+    return std::string(buffer, result.ptr);
+}
+
+// SplitMix64 (Steele et al., OOPSLA 2014): a portable, seedable stream, so the jitter is the same
+// on every standard library.
+class SplitMix64 {
+  public:
+    explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
+    std::uint64_t next() {
+        std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+        return z ^ (z >> 31);
+    }
+    /// Uniform in [0, 1).
+    double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+
+  private:
+    std::uint64_t state_;
+};
+
+/// A direction uniform on the spherical cap of half angle `half_angle_rad` about unit `axis`.
+Eigen::Vector3d sample_cone(const Eigen::Vector3d& axis, double half_angle_rad, SplitMix64& rng) {
+    const double cos_theta = 1.0 - rng.uniform() * (1.0 - std::cos(half_angle_rad));
+    const double sin_theta = std::sqrt(std::max(0.0, 1.0 - cos_theta * cos_theta));
+    const double phi = 2.0 * M_PI * rng.uniform();
+    const Eigen::Vector3d u = axis.unitOrthogonal();
+    const Eigen::Vector3d v = axis.cross(u);
+    return cos_theta * axis + sin_theta * (std::cos(phi) * u + std::sin(phi) * v);
+}
+
+struct Neighbours {
+    std::vector<std::vector<std::uint32_t>> indices;  ///< k nearest, self excluded
+    std::vector<double> mean_distance_m;              ///< mean distance to them
+};
+
+Neighbours nearest_neighbours(const std::vector<Eigen::Vector3d>& positions, int k) {
+    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+    cloud->points.reserve(positions.size());
+    for (const Eigen::Vector3d& p : positions) {
+        cloud->points.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                   static_cast<float>(p.z()));
+    }
+    cloud->width = static_cast<std::uint32_t>(cloud->points.size());
+    cloud->height = 1;
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    tree.setInputCloud(cloud);
+
+    const int wanted = std::min<int>(k + 1, static_cast<int>(positions.size()));
+    Neighbours result;
+    result.indices.resize(positions.size());
+    result.mean_distance_m.resize(positions.size());
+    std::vector<int> found;
+    std::vector<float> squared;
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+        tree.nearestKSearch(cloud->points[i], wanted, found, squared);
+        double sum = 0.0;
+        for (std::size_t j = 0; j < found.size(); ++j) {
+            const auto index = static_cast<std::uint32_t>(found[j]);
+            if (index == i) continue;
+            if (static_cast<int>(result.indices[i].size()) == k) break;
+            result.indices[i].push_back(index);
+            sum += (positions[index] - positions[i]).norm();
+        }
+        result.mean_distance_m[i] =
+            result.indices[i].empty() ? 0.0 : sum / static_cast<double>(result.indices[i].size());
+    }
+    return result;
+}
+
+/// Skin crossings along origin + t·direction beyond the point's own patch of skin.
+int crossings_beyond_own_skin(const RaycastScene& scene, const Eigen::Vector3d& origin,
+                              const Eigen::Vector3d& direction, double own_skin_m, double merge_m) {
+    int crossings = 0;
+    double last_t = -std::numeric_limits<double>::infinity();
+    bool in_own_skin = false;
+    for (const RayHit& hit : scene.cast_all(
+             origin, direction, 0.0, std::numeric_limits<double>::infinity(), kMaxHitsPerRay)) {
+        if (hit.t - last_t > merge_m) {
+            // A new crossing; one that starts next to the point is the point's own surface.
+            in_own_skin = hit.t < own_skin_m;
+            if (!in_own_skin) ++crossings;
+        }
+        last_t = hit.t;
+    }
+    return crossings;
+}
+
+void orient_viewpoint(Cloud& out, StageReport& report) {
+    if (!out.has_sensor_origins()) {
+        throw InputError(kStage,
+                         "method viewpoint needs the sensor position of each point; this source "
+                         "has none: use method raycast");
+    }
+    std::size_t flipped = 0;
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        if (out.normals[i].dot(out.positions[i] - out.sensor_origins[i]) < 0.0) {
+            out.normals[i] = -out.normals[i];
+            ++flipped;
+        }
+    }
+    report.add("flipped", static_cast<double>(flipped));
+}
+
+void orient_raycast(const OrientNormalsParams& params, Cloud& out, StageReport& report) {
+    const std::size_t n = out.size();
+    if (n < 2) {
+        throw InputError(
+            kStage, "method raycast needs at least 2 points; the cloud has " + std::to_string(n));
+    }
+    const Neighbours neighbours = nearest_neighbours(out.positions, kSpacingNeighbours);
+    // Coincident points have no spacing of their own; they borrow the cloud's median.
+    std::vector<double> sorted = neighbours.mean_distance_m;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n / 2),
+                     sorted.end());
+    const double median_spacing = sorted[n / 2];
+    if (!(median_spacing > 0.0)) {
+        throw InputError(kStage, "method raycast: the points coincide (median spacing 0)");
+    }
+    std::vector<double> radii(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double spacing =
+            neighbours.mean_distance_m[i] > 0.0 ? neighbours.mean_distance_m[i] : median_spacing;
+        radii[i] = params.disc_radius_scale * spacing;
+    }
+
+    RaycastScene scene;
+    scene.add_discs(out.positions, out.normals, radii);
+    scene.commit();
+
+    // sign[i] = +1 keeps the given normal, -1 flips it, 0 is undecided.
+    std::vector<int> sign(n, 0);
+    const double half_angle_rad = params.jitter_deg * M_PI / 180.0;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& range) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            SplitMix64 rng(params.seed ^ (0xD1B54A32D192ED03ull * (i + 1)));
+            const Eigen::Vector3d axis = out.normals[i].normalized();
+            int inside_votes[2] = {0, 0};  // along +n, along -n
+            for (int side = 0; side < 2; ++side) {
+                const Eigen::Vector3d side_axis = side == 0 ? axis : Eigen::Vector3d(-axis);
+                for (int r = 0; r < params.rays; ++r) {
+                    const Eigen::Vector3d direction = sample_cone(side_axis, half_angle_rad, rng);
+                    const int crossings =
+                        crossings_beyond_own_skin(scene, out.positions[i], direction,
+                                                  kOwnSkinRadii * radii[i], kMergeRadii * radii[i]);
+                    if (crossings % 2 == 1) ++inside_votes[side];
+                }
+            }
+            const bool plus_inside = 2 * inside_votes[0] > params.rays;
+            const bool minus_inside = 2 * inside_votes[1] > params.rays;
+            if (plus_inside != minus_inside) sign[i] = plus_inside ? 1 : -1;
+        }
+    });
+
+    const std::size_t undecided = static_cast<std::size_t>(std::count(sign.begin(), sign.end(), 0));
+    std::size_t from_viewpoint = 0, from_neighbours = 0, unresolved = 0;
+    if (undecided > 0 && out.has_sensor_origins()) {
+        for (std::size_t i = 0; i < n; ++i) {
+            if (sign[i] != 0) continue;
+            sign[i] = out.normals[i].dot(out.positions[i] - out.sensor_origins[i]) < 0.0 ? -1 : 1;
+            ++from_viewpoint;
+        }
+    } else if (undecided > 0) {
+        // Grow from the decided points, one ring of neighbours per round, so that a point is
+        // resolved by the closest decided points (Jacobi rounds keep it order independent).
+        std::vector<int> next = sign;
+        bool changed = true;
+        while (changed) {
+            changed = false;
+            for (std::size_t i = 0; i < n; ++i) {
+                if (sign[i] != 0) continue;
+                double agreement = 0.0;
+                for (const std::uint32_t j : neighbours.indices[i]) {
+                    if (sign[j] != 0) agreement += sign[j] * out.normals[j].dot(out.normals[i]);
+                }
+                if (agreement != 0.0) {
+                    next[i] = agreement > 0.0 ? 1 : -1;
+                    ++from_neighbours;
+                    changed = true;
+                }
+            }
+            sign = next;
+        }
+        unresolved = static_cast<std::size_t>(std::count(sign.begin(), sign.end(), 0));
+    }
+
+    std::size_t flipped = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (sign[i] < 0) {
+            out.normals[i] = -out.normals[i];
+            ++flipped;
+        }
+    }
+    report.add("flipped", static_cast<double>(flipped));
+    report.add("undecided", static_cast<double>(undecided));
+    report.add("resolved_from_neighbours", static_cast<double>(from_neighbours));
+    report.add("resolved_from_viewpoint", static_cast<double>(from_viewpoint));
+    report.add("unresolved", static_cast<double>(unresolved));
+}
+
+void orient_mesh(const OrientNormalsParams& params, Cloud& out, StageReport& report) {
+    const TriangleMesh mesh = load_mesh(params.mesh, params.mesh_units == "mm" ? 0.001 : 1.0);
+    const double volume = mesh.signed_volume();
+    if (!(std::abs(volume) > 0.0)) {
+        throw InputError(
+            kStage, "mesh " + params.mesh + " has zero signed volume; it must be a closed surface");
+    }
+    // Face normals (v1 − v0) × (v2 − v0) point outward when the signed volume is positive.
+    const double inward_sign = volume > 0.0 ? -1.0 : 1.0;
+
+    RaycastScene scene;
+    scene.add_triangles(mesh.vertices, mesh.faces);
+    scene.commit();
+
+    Eigen::Vector3d lo = mesh.vertices.front(), hi = mesh.vertices.front();
+    for (const Eigen::Vector3d& v : mesh.vertices) {
+        lo = lo.cwiseMin(v);
+        hi = hi.cwiseMax(v);
+    }
+    // Rays start this far behind the point so that a point lying on its face still hits it.
+    const double back_off_m = 1e-3 * (hi - lo).norm();
+
+    std::vector<Eigen::Vector3d> centroids;
+    centroids.reserve(mesh.faces.size());
+    for (const auto& face : mesh.faces) {
+        centroids.push_back(
+            (mesh.vertices[face[0]] + mesh.vertices[face[1]] + mesh.vertices[face[2]]) / 3.0);
+    }
+
+    const std::size_t n = out.size();
+    std::vector<char> flip(n, 0), by_centroid(n, 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& range) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            const Eigen::Vector3d& p = out.positions[i];
+            const Eigen::Vector3d axis = out.normals[i].normalized();
+            const RayHit forward = scene.cast(p - back_off_m * axis, axis);
+            const RayHit backward = scene.cast(p + back_off_m * axis, -axis);
+            Eigen::Vector3d face_normal;
+            if (forward.hit() || backward.hit()) {
+                const bool use_forward =
+                    forward.hit() && (!backward.hit() || std::abs(forward.t - back_off_m) <=
+                                                             std::abs(backward.t - back_off_m));
+                face_normal = use_forward ? forward.normal : backward.normal;
+            } else {
+                std::size_t best = 0;
+                double best_d2 = std::numeric_limits<double>::infinity();
+                for (std::size_t f = 0; f < centroids.size(); ++f) {
+                    const double d2 = (centroids[f] - p).squaredNorm();
+                    if (d2 < best_d2) {
+                        best_d2 = d2;
+                        best = f;
+                    }
+                }
+                const auto& face = mesh.faces[best];
+                face_normal = (mesh.vertices[face[1]] - mesh.vertices[face[0]])
+                                  .cross(mesh.vertices[face[2]] - mesh.vertices[face[0]]);
+                by_centroid[i] = 1;
+            }
+            flip[i] = axis.dot(inward_sign * face_normal) < 0.0 ? 1 : 0;
+        }
+    });
+    std::size_t flipped = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (flip[i]) {
+            out.normals[i] = -out.normals[i];
+            ++flipped;
+        }
+    }
+    report.add("flipped", static_cast<double>(flipped));
+    report.add("nearest_centroid",
+               static_cast<double>(std::count(by_centroid.begin(), by_centroid.end(), 1)));
+}
+
+}  // namespace
+
+void OrientNormalsParams::validate() const {
+    if (method != "raycast" && method != "viewpoint" && method != "mesh") {
+        throw InputError(kStage, "method = \"" + method + "\" must be raycast, viewpoint or mesh");
+    }
+    if (rays < 1 || rays % 2 == 0) {
+        throw InputError(kStage, "rays = " + std::to_string(rays) + " must be odd and >= 1");
+    }
+    if (!(jitter_deg >= 0.0 && jitter_deg < 90.0)) {
+        throw InputError(kStage,
+                         "jitter_deg = " + format_double(jitter_deg) + " must be in [0, 90)");
+    }
+    if (!(disc_radius_scale > 0.0) || !std::isfinite(disc_radius_scale)) {
+        throw InputError(
+            kStage, "disc_radius_scale = " + format_double(disc_radius_scale) + " must be > 0");
+    }
+    if (mesh_units != "m" && mesh_units != "mm") {
+        throw InputError(kStage, "mesh_units = \"" + mesh_units + "\" must be m or mm");
+    }
+    if (method == "mesh" && mesh.empty()) {
+        throw InputError(kStage, "method mesh needs mesh = <path to a PLY/OBJ/STL file>");
+    }
+}
+
+StageContract OrientNormals::contract() {
+    StageContract contract;
+    contract.needs = kFieldNormals;
+    contract.makes = kFieldInwardNormals;
+    return contract;
+}
+
+OrientNormals::OrientNormals(const Params& params) : params_(params) { params_.validate(); }
+
+Cloud OrientNormals::run(const Cloud& in, StageReport& report) const {
+    if (!in.has_normals()) {
+        throw InputError(kStage, "the cloud has no normals: estimate them first");
+    }
+    if (in.normals.size() != in.size() ||
+        (in.has_sensor_origins() && in.sensor_origins.size() != in.size())) {
+        throw InputError(kStage, "per-point fields must have one entry per point (" +
+                                     std::to_string(in.size()) + ")");
+    }
+    for (std::size_t i = 0; i < in.size(); ++i) {
+        if (!in.normals[i].allFinite() || !(in.normals[i].squaredNorm() > 0.0)) {
+            throw InputError(kStage, "normal " + std::to_string(i) + " is zero or not finite");
+        }
+    }
+    Cloud out = in;
+    if (params_.method == "viewpoint") {
+        orient_viewpoint(out, report);
+    } else if (params_.method == "raycast") {
+        orient_raycast(params_, out, report);
+    } else {
+        orient_mesh(params_, out, report);
+    }
+    out.normals_inward = true;
+    return out;
+}
+
+}  // namespace fcgrasp

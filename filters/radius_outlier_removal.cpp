@@ -1,0 +1,64 @@
+#include "filters/radius_outlier_removal.hpp"
+
+#include <pcl/kdtree/kdtree_flann.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+
+#include "filters/stages_common.hpp"
+#include "grasp/error.hpp"
+
+namespace fcgrasp {
+
+void RadiusOutlierRemovalParams::validate() const {
+    if (!std::isfinite(radius) || !(radius > 0.0)) {
+        throw InputError(RadiusOutlierRemoval::kName,
+                         "radius = " + number_text(radius) + " must be finite and > 0");
+    }
+    if (min_neighbors < 1) {
+        throw InputError(RadiusOutlierRemoval::kName,
+                         "min_neighbors = " + std::to_string(min_neighbors) + " must be >= 1");
+    }
+}
+
+StageContract RadiusOutlierRemoval::contract() { return {0, 0, kFieldOrganised}; }
+
+RadiusOutlierRemoval::RadiusOutlierRemoval(const Params& p) : params_(p) { params_.validate(); }
+
+Cloud RadiusOutlierRemoval::run(const Cloud& in, StageReport& report) const {
+    check_stage_input(kName, in);
+    const Cloud finite = finite_copy(in, report);
+    const std::size_t n = finite.size();
+    const auto xyz = to_pcl_xyz(finite.positions);
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree(false);
+    tree.setInputCloud(xyz);
+
+    // The (min_neighbors + 1)-th nearest point (the query itself is the first) decides: cheaper
+    // than a radius search in dense clouds, and the same rule as PCL's dense branch.
+    const int wanted = params_.min_neighbors + 1;
+    const double max_sqr = params_.radius * params_.radius;
+    std::vector<char> inlier(n, 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const auto& range) {
+        pcl::Indices nn(wanted);
+        std::vector<float> sqr(wanted);
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            const int found = tree.nearestKSearch((*xyz)[i], wanted, nn, sqr);
+            inlier[i] = found == wanted && !(max_sqr < sqr[found - 1]);
+        }
+    });
+
+    std::vector<std::uint32_t> keep;
+    keep.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        if (inlier[i]) keep.push_back(static_cast<std::uint32_t>(i));
+    }
+    report.add("outliers_dropped", static_cast<double>(n - keep.size()));
+    require_points_left(kName, keep.size(), in.size(),
+                        "no point has min_neighbors = " + std::to_string(params_.min_neighbors) +
+                            " neighbours within radius = " + number_text(params_.radius) +
+                            " m; raise radius or lower min_neighbors");
+    return finite.subset(keep);
+}
+
+}  // namespace fcgrasp

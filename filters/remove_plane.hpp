@@ -1,0 +1,43 @@
+#pragma once
+/// remove_plane: finds the dominant plane by seeded RANSAC, removes its inliers and keeps the
+/// plane as Cloud::support_plane.
+#include <cstdint>
+
+#include "filters/cloud.hpp"
+
+namespace fcgrasp {
+
+struct RemovePlaneParams {
+    double distance = 0.01;     ///< inlier distance to the plane, metres, > 0
+    int max_iterations = 1000;  ///< RANSAC hypotheses at most, >= 1
+    std::uint64_t seed = 1;     ///< seed of the hypothesis sampler (std::mt19937_64)
+    int min_inliers = 100;      ///< smallest plane that counts as found, points, >= 3
+    /// Throws InputError("remove_plane", ...) unless distance > 0 (finite), max_iterations >= 1
+    /// and min_inliers >= 3.
+    void validate() const;
+};
+
+class RemovePlane {
+  public:
+    using Params = RemovePlaneParams;
+    static constexpr const char* kName = "remove_plane";
+    /// Needs nothing; makes the support plane (only when one is found, see run); drops the
+    /// organisation.
+    static StageContract contract();
+    explicit RemovePlane(const Params& p);
+    /// RANSAC over plane hypotheses through 3 sampled points (deterministic for a seed; stops
+    /// early once a better plane is unlikely at 99 % confidence), then a least-squares refit on
+    /// the inliers. If the plane has >= min_inliers points within `distance`, they are removed
+    /// and stored in support_plane with the normal pointing toward the mean sensor origin (or
+    /// +z without origins); otherwise every point is kept, support_plane is left as in the
+    /// input and "plane_found" is 0 (a legal case). Non-finite points are dropped (counter
+    /// "non_finite_dropped"); the output is unorganised, in input order. Counters
+    /// "plane_found", "plane_inliers", "ransac_iterations". Throws InputError if the plane holds
+    /// every point.
+    Cloud run(const Cloud& in, StageReport& report) const;
+
+  private:
+    Params params_;
+};
+
+}  // namespace fcgrasp

@@ -1,0 +1,50 @@
+#pragma once
+/// sample: exactly `count` points, random or farthest-point.
+#include <cstdint>
+#include <string>
+
+#include "filters/cloud.hpp"
+
+namespace fcgrasp {
+
+/// How sample chooses its points.
+enum class SampleMethod {
+    kRandom,    ///< uniformly without replacement
+    kFarthest,  ///< greedy farthest-point sampling
+};
+
+/// "random" or "farthest" (the YAML spelling) to SampleMethod; throws
+/// InputError("sample", "method = 'x' must be random or farthest") otherwise.
+SampleMethod sample_method_from_name(const std::string& name);
+/// The YAML spelling of `method`.
+const char* sample_method_name(SampleMethod method);
+
+struct SampleParams {
+    int count = 1200;                             ///< points in the output, >= 1
+    SampleMethod method = SampleMethod::kRandom;  ///< YAML: random | farthest
+    std::uint64_t seed = 1;                       ///< seed for method = random (std::mt19937_64)
+    /// Throws InputError("sample", ...) unless count >= 1 and method is a known value.
+    void validate() const;
+};
+
+class Sample {
+  public:
+    using Params = SampleParams;
+    static constexpr const char* kName = "sample";
+    /// Needs nothing; drops the organisation.
+    static StageContract contract();
+    explicit Sample(const Params& p);
+    /// Exactly `count` of the finite points with their normals and sensor origins. random: a
+    /// partial Fisher–Yates shuffle with a portable bounded integer (same result on every
+    /// platform for a seed), output in input order. farthest: starts at the point nearest the
+    /// centroid, then repeatedly adds the point farthest from those chosen (ties: lowest index),
+    /// output in selection order (every prefix is itself well spread). Non-finite points are
+    /// dropped (counter "non_finite_dropped"); the output is unorganised. Throws InputError if
+    /// fewer than `count` finite points are available.
+    Cloud run(const Cloud& in, StageReport& report) const;
+
+  private:
+    Params params_;
+};
+
+}  // namespace fcgrasp

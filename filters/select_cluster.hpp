@@ -1,0 +1,53 @@
+#pragma once
+/// select_cluster: Euclidean clustering, keeps one cluster.
+#include <array>
+#include <string>
+
+#include "filters/cloud.hpp"
+
+namespace fcgrasp {
+
+/// Which cluster select_cluster keeps.
+enum class ClusterPick {
+    kLargest,  ///< the cluster with the most points
+    kNearest,  ///< the cluster holding the point nearest to SelectClusterParams::point
+};
+
+/// "largest" or "nearest" (the YAML spelling) to ClusterPick; throws
+/// InputError("select_cluster", "pick = 'x' must be largest or nearest") otherwise.
+ClusterPick cluster_pick_from_name(const std::string& name);
+/// The YAML spelling of `pick`.
+const char* cluster_pick_name(ClusterPick pick);
+
+struct SelectClusterParams {
+    double tolerance = 0.02;  ///< link distance between cluster points, metres, > 0
+    ClusterPick pick = ClusterPick::kLargest;  ///< which cluster to keep (YAML: largest | nearest)
+    std::array<double, 3> point = {0.0, 0.0, 0.0};  ///< world point for pick = nearest, metres
+    int min_size = 10;  ///< clusters with fewer points are ignored, >= 1
+    /// Throws InputError("select_cluster", ...) unless tolerance > 0 (finite), min_size >= 1,
+    /// pick is a known value and point is finite.
+    void validate() const;
+};
+
+class SelectCluster {
+  public:
+    using Params = SelectClusterParams;
+    static constexpr const char* kName = "select_cluster";
+    /// Needs nothing; drops the organisation.
+    static StageContract contract();
+    explicit SelectCluster(const Params& p);
+    /// Splits the finite points into clusters (connected components with links <= tolerance,
+    /// as pcl::extractEuclideanClusters), ignores clusters smaller than min_size and keeps one:
+    /// the largest (ties: the one with the lowest input index), or the one holding the point
+    /// nearest to `point`. Kept points stay in input order with their normals and sensor
+    /// origins; dense_positions and support_plane carry over unchanged. Non-finite points are
+    /// dropped (counter "non_finite_dropped"); the output is unorganised. Counters "clusters",
+    /// "small_clusters_ignored", "kept_cluster_size". Throws InputError if no cluster has
+    /// min_size points.
+    Cloud run(const Cloud& in, StageReport& report) const;
+
+  private:
+    Params params_;
+};
+
+}  // namespace fcgrasp

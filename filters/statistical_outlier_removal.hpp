@@ -1,0 +1,34 @@
+#pragma once
+/// statistical_outlier_removal: drops points whose mean distance to their k nearest neighbours
+/// is large compared with the whole cloud (the rule of pcl::StatisticalOutlierRemoval).
+#include "filters/cloud.hpp"
+
+namespace fcgrasp {
+
+struct StatisticalOutlierRemovalParams {
+    int k = 20;            ///< neighbours per point (the point itself excluded), >= 1
+    double std_mul = 1.0;  ///< threshold = mean + std_mul · stddev of the mean distances, >= 0
+    /// Throws InputError("statistical_outlier_removal", ...) unless k >= 1 and std_mul is finite
+    /// and >= 0.
+    void validate() const;
+};
+
+class StatisticalOutlierRemoval {
+  public:
+    using Params = StatisticalOutlierRemovalParams;
+    static constexpr const char* kName = "statistical_outlier_removal";
+    /// Needs nothing; drops the organisation.
+    static StageContract contract();
+    explicit StatisticalOutlierRemoval(const Params& p);
+    /// For every finite point, d = mean distance (metres) to its k nearest other points; keeps
+    /// the points with d <= mean(d) + std_mul · stddev(d) (sample stddev), in input order, with
+    /// their normals and sensor origins. Non-finite points are dropped (counter
+    /// "non_finite_dropped"); the output is unorganised. Counters "outliers_dropped",
+    /// "distance_threshold" (metres). Throws InputError with fewer than k + 1 finite points.
+    Cloud run(const Cloud& in, StageReport& report) const;
+
+  private:
+    Params params_;
+};
+
+}  // namespace fcgrasp

@@ -1,0 +1,333 @@
+#include "pipeline/config.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "grasp/error.hpp"
+
+namespace fcgrasp {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string resolve(const std::string& base, const std::string& p) {
+    if (p.empty() || fs::path(p).is_absolute()) return p;
+    return (fs::path(base) / p).lexically_normal().string();
+}
+
+void resolve_key(YAML::Node node, const char* key, const std::string& base) {
+    if (node.IsMap() && node[key] && node[key].IsScalar())
+        node[key] = resolve(base, node[key].as<std::string>());
+}
+
+void resolve_source_paths(YAML::Node source, const std::string& base) {
+    for (const char* key : {"path", "depth", "mask", "intrinsics", "trajectory", "conf"})
+        resolve_key(source, key, base);
+    for (const char* list : {"scans", "frames"})
+        if (source[list] && source[list].IsSequence())
+            for (YAML::Node item : source[list])
+                for (const char* key : {"path", "depth", "mask"}) resolve_key(item, key, base);
+}
+
+/// The first lines of a PCD or PLY header, to learn its fields before reading the data.
+std::string header_of(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::string header, line;
+    for (int i = 0; i < 64 && std::getline(in, line); ++i) {
+        header += line + "\n";
+        if (line.rfind("DATA", 0) == 0 || line.rfind("end_header", 0) == 0) break;
+    }
+    return header;
+}
+
+template <class T>
+T get(const YAML::Node& node, const std::string& where, const char* expected) {
+    if (!node.IsScalar()) throw InputError(where, std::string("expected ") + expected);
+    try {
+        return node.as<T>();
+    } catch (const YAML::Exception&) {
+        throw InputError(where,
+                         std::string("expected ") + expected + ", got '" + node.Scalar() + "'");
+    }
+}
+
+PlanParams parse_grasp(const YAML::Node& g) {
+    PlanParams p;
+    if (!g || g.IsNull()) return p;
+    if (!g.IsMap()) throw InputError("grasp", "must be a map of key: value");
+    SearchParams& s = p.search;
+    bool has_half = false, has_mu = false;
+    for (const auto& kv : g) {
+        const std::string key = kv.first.as<std::string>();
+        const std::string where = "grasp." + key;
+        const YAML::Node& v = kv.second;
+        if (key == "half_angle_deg") {
+            s.half_angle_deg = get<double>(v, where, "a number");
+            has_half = true;
+        } else if (key == "mu") {
+            const double mu = get<double>(v, where, "a number");
+            if (!(mu > 0.0) || !std::isfinite(mu)) throw InputError(where, "must be > 0");
+            s.half_angle_deg = std::atan(mu) * 180.0 / 3.14159265358979323846;
+            has_mu = true;
+        } else if (key == "depth") {
+            s.depth = get<int>(v, where, "an integer");
+        } else if (key == "subdivision") {
+            s.subdivision = get<int>(v, where, "an integer");
+        } else if (key == "samples_per_cell") {
+            s.samples_per_cell = get<int>(v, where, "an integer");
+        } else if (key == "cube_scale") {
+            s.cube_scale = get<double>(v, where, "a number");
+        } else if (key == "seed") {
+            s.seed = get<std::uint64_t>(v, where, "an integer");
+        } else if (key == "threads") {
+            s.threads = get<int>(v, where, "an integer");
+        } else if (key == "time_budget_s") {
+            s.time_budget_s = get<double>(v, where, "a number");
+        } else if (key == "max_grasps") {
+            s.max_grasps = get<std::uint64_t>(v, where, "an integer");
+        } else if (key == "enumeration") {
+            s.enumeration = parse_enumeration_method(get<std::string>(v, where, "a string"));
+        } else if (key == "method") {
+            p.method = parse_search_method(get<std::string>(v, where, "a string"));
+        } else if (key == "max_tests") {
+            p.max_tests = get<std::uint64_t>(v, where, "an integer");
+        } else if (key == "output_grasps") {
+            p.output_grasps = get<std::uint64_t>(v, where, "an integer");
+        } else {
+            throw InputError(where,
+                             "unknown key; known keys: half_angle_deg, mu, depth, "
+                             "subdivision, samples_per_cell, cube_scale, seed, threads, "
+                             "time_budget_s, max_grasps, enumeration, method, max_tests, "
+                             "output_grasps");
+        }
+    }
+    if (has_half && has_mu) throw InputError("grasp.mu", "give half_angle_deg or mu, not both");
+    p.validate();
+    return p;
+}
+
+YAML::Node resolved_grasp(const PlanParams& p) {
+    YAML::Node g;
+    g["half_angle_deg"] = p.search.half_angle_deg;
+    g["depth"] = p.search.depth;
+    g["subdivision"] = p.search.subdivision;
+    g["samples_per_cell"] = p.search.samples_per_cell;
+    g["cube_scale"] = p.search.cube_scale;
+    g["seed"] = p.search.seed;
+    g["threads"] = p.search.threads;
+    g["time_budget_s"] = p.search.time_budget_s;
+    g["max_grasps"] = p.search.max_grasps;
+    g["enumeration"] = to_string(p.search.enumeration);
+    g["method"] = to_string(p.method);
+    g["max_tests"] = p.max_tests;
+    g["output_grasps"] = p.output_grasps;
+    return g;
+}
+
+/// `--set KEY=VALUE`: KEY is a dotted path; under `stages` the second part is a stage name (its
+/// first occurrence) or an index.
+void apply_override(YAML::Node root, const std::string& assignment) {
+    const auto eq = assignment.find('=');
+    if (eq == std::string::npos || eq == 0)
+        throw InputError("--set", "'" + assignment + "' must be KEY=VALUE");
+    const std::string key = assignment.substr(0, eq);
+    YAML::Node value;
+    try {
+        value = YAML::Load(assignment.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+        throw InputError("--set " + key, std::string("value is not YAML: ") + e.what());
+    }
+    std::vector<std::string> parts;
+    std::stringstream ss(key);
+    for (std::string part; std::getline(ss, part, '.');) parts.push_back(part);
+    if (parts.size() < 2) throw InputError("--set " + key, "KEY must look like grasp.depth");
+    if (parts[0] == "stages") {
+        if (parts.size() != 3) throw InputError("--set " + key, "use stages.<name or index>.<key>");
+        YAML::Node stages = root["stages"];
+        if (!stages.IsSequence()) throw InputError("--set " + key, "the config has no stages");
+        for (std::size_t i = 0; i < stages.size(); ++i) {
+            const YAML::Node item = stages[i];
+            if (!item.IsMap() || item.size() != 1) continue;
+            const std::string name = item.begin()->first.as<std::string>();
+            if (name == parts[1] || std::to_string(i) == parts[1]) {
+                YAML::Node params = item.begin()->second;
+                if (!params.IsMap()) {
+                    stages[i][name] = YAML::Node(YAML::NodeType::Map);
+                    params = stages[i][name];
+                }
+                params[parts[2]] = value;
+                return;
+            }
+        }
+        throw InputError("--set " + key, "no stage named or numbered '" + parts[1] + "'");
+    }
+    if (parts[0] != "grasp" && parts[0] != "source" && parts[0] != "output")
+        throw InputError("--set " + key, "KEY must start with source, stages, grasp or output");
+    YAML::Node node = root[parts[0]];
+    if (!node || node.IsNull()) {
+        root[parts[0]] = YAML::Node(YAML::NodeType::Map);
+        node = root[parts[0]];
+    }
+    for (std::size_t i = 1; i + 1 < parts.size(); ++i) node = node[parts[i]];
+    node[parts.back()] = value;
+}
+
+const char* field_name(std::uint32_t f) {
+    switch (f) {
+        case kFieldNormals:
+            return "normals";
+        case kFieldInwardNormals:
+            return "inward normals";
+        case kFieldSensorOrigins:
+            return "sensor positions";
+        case kFieldOrganised:
+            return "an organised grid";
+        case kFieldSupportPlane:
+            return "a removed support plane";
+    }
+    return "?";
+}
+
+PipelineConfig build(YAML::Node root, const std::string& subject, const std::string& base,
+                     const std::vector<std::string>& overrides) {
+    if (!root.IsMap()) throw InputError(subject, "the config must be a YAML map");
+    for (const auto& kv : root) {
+        const std::string key = kv.first.as<std::string>();
+        if (key != "source" && key != "stages" && key != "grasp" && key != "output")
+            throw InputError(subject, "unknown top-level key '" + key +
+                                          "'; known keys: source, stages, grasp, output");
+    }
+    for (const auto& o : overrides) apply_override(root, o);
+
+    PipelineConfig c;
+    c.base_dir = base;
+    if (!root["source"] || !root["source"].IsMap() || !root["source"]["type"])
+        throw InputError("source", "missing: give `source: {type: pcd|ply|mesh|depth|torus, ...}`");
+    c.source = YAML::Clone(root["source"]);
+    resolve_source_paths(c.source, base);
+
+    YAML::Node resolved_stages(YAML::NodeType::Sequence);
+    const YAML::Node stages = root["stages"];
+    if (stages && !stages.IsNull() && !stages.IsSequence())
+        throw InputError("stages", "must be a list of `- name: {params}`");
+    std::uint32_t fields = source_fields(c.source);
+    if (stages) {
+        for (std::size_t i = 0; i < stages.size(); ++i) {
+            const YAML::Node item = stages[i];
+            const std::string where = "stages[" + std::to_string(i) + "]";
+            if (item.IsScalar()) {
+                c.stages.push_back(make_stage(item.as<std::string>(), YAML::Node()));
+            } else if (item.IsMap() && item.size() == 1) {
+                const std::string name = item.begin()->first.as<std::string>();
+                YAML::Node params = YAML::Clone(item.begin()->second);
+                if (name == "orient_normals") resolve_key(params, "mesh", base);
+                c.stages.push_back(make_stage(name, params));
+            } else {
+                throw InputError(where, "each stage is `- name: {params}`");
+            }
+            const PipelineStage& stage = *c.stages.back();
+            const StageContract contract = stage.contract();
+            for (std::uint32_t f = 1; f <= kFieldSupportPlane; f <<= 1) {
+                if ((contract.needs & f) && !(fields & f))
+                    throw InputError(where + " " + stage.name(),
+                                     std::string("needs ") + field_name(f) +
+                                         ", which neither the source nor an earlier stage makes");
+            }
+            fields = (fields & ~contract.removes) | contract.makes;
+            YAML::Node entry;
+            entry[stage.name()] = stage.resolved();
+            resolved_stages.push_back(entry);
+        }
+    }
+    c.grasp = parse_grasp(root["grasp"]);
+    if (root["output"]) {
+        const YAML::Node out = root["output"];
+        if (!out.IsMap()) throw InputError("output", "must be a map like {dir: out}");
+        for (const auto& kv : out)
+            if (kv.first.as<std::string>() != "dir")
+                throw InputError("output." + kv.first.as<std::string>(),
+                                 "unknown key; known keys: dir");
+        if (out["dir"])
+            c.output_dir = resolve(base, get<std::string>(out["dir"], "output.dir", "a path"));
+    } else {
+        c.output_dir = resolve(base, "out");
+    }
+    c.resolved["source"] = YAML::Clone(c.source);
+    c.resolved["stages"] = resolved_stages;
+    c.resolved["grasp"] = resolved_grasp(c.grasp);
+    c.resolved["output"]["dir"] = c.output_dir;
+    return c;
+}
+
+}  // namespace
+
+std::uint32_t source_fields(const YAML::Node& source) {
+    const std::string type = source["type"] ? source["type"].as<std::string>() : "";
+    if (type == "mesh" || type == "torus") return kFieldNormals | kFieldInwardNormals;
+    if (type == "depth") {
+        const bool one_frame = !source["frames"];
+        return kFieldSensorOrigins | (one_frame ? kFieldOrganised : 0u);
+    }
+    if (type == "pcd" || type == "ply") {
+        std::uint32_t f = 0;
+        std::vector<std::string> paths;
+        if (source["path"]) paths.push_back(source["path"].as<std::string>());
+        bool all_posed = source["scans"] && source["scans"].IsSequence();
+        if (source["scans"] && source["scans"].IsSequence())
+            for (const auto& s : source["scans"]) {
+                if (s["path"]) paths.push_back(s["path"].as<std::string>());
+                all_posed = all_posed && s["pose"];
+            }
+        if (source["conf"]) all_posed = true;
+        bool normals = !paths.empty(), viewpoint = !paths.empty(), organised = paths.size() == 1;
+        for (const auto& p : paths) {
+            const std::string h = header_of(p);
+            normals = normals && (h.find("normal_x") != std::string::npos ||
+                                  h.find(" nx") != std::string::npos);
+            viewpoint = viewpoint && h.find("VIEWPOINT") != std::string::npos &&
+                        h.find("VIEWPOINT 0 0 0 1 0 0 0") == std::string::npos;
+            organised = organised && h.find("HEIGHT") != std::string::npos &&
+                        h.find("HEIGHT 1\n") == std::string::npos;
+        }
+        if (normals) f |= kFieldNormals;
+        if (normals && source["normals"] && source["normals"].as<std::string>() == "inward")
+            f |= kFieldInwardNormals;
+        if (all_posed || viewpoint || (source["pose"] && source["path"])) f |= kFieldSensorOrigins;
+        if (organised) f |= kFieldOrganised;
+        return f;
+    }
+    throw InputError("source.type", "'" + type +
+                                        "' is not a source; use pcd, ply, mesh, depth "
+                                        "or torus");
+}
+
+PipelineConfig load_pipeline_config(const std::string& path,
+                                    const std::vector<std::string>& overrides) {
+    if (!fs::is_regular_file(path)) throw InputError(path, "cannot open the config file");
+    YAML::Node root;
+    try {
+        root = YAML::LoadFile(path);
+    } catch (const YAML::Exception& e) {
+        throw InputError(path, "line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+    }
+    const std::string base = fs::absolute(path).parent_path().string();
+    PipelineConfig c = build(root, path, base, overrides);
+    c.path = path;
+    return c;
+}
+
+PipelineConfig parse_pipeline_config(const std::string& yaml_text, const std::string& base_dir,
+                                     const std::vector<std::string>& overrides,
+                                     const std::string& subject) {
+    YAML::Node root;
+    try {
+        root = YAML::Load(yaml_text);
+    } catch (const YAML::Exception& e) {
+        throw InputError(subject, "line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+    }
+    return build(root, subject, base_dir, overrides);
+}
+
+}  // namespace fcgrasp

@@ -1,0 +1,43 @@
+#pragma once
+/// The pipeline's YAML configuration: a source, an ordered list of stages, the grasp search and
+/// the output folder.
+#include <yaml-cpp/yaml.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "filters/cloud.hpp"
+#include "grasp/planner.hpp"
+#include "pipeline/registry.hpp"
+
+namespace fcgrasp {
+
+/// A loaded, validated configuration. Relative paths are resolved against the config's folder.
+struct PipelineConfig {
+    std::string path;      ///< the config file ("" when built from a string)
+    std::string base_dir;  ///< folder relative paths resolve against
+    YAML::Node source;     ///< the source map, paths resolved
+    std::vector<std::unique_ptr<PipelineStage>> stages;  ///< built and validated, in order
+    PlanParams grasp;                                    ///< from `grasp:` (defaults when absent)
+    std::string output_dir = "out";
+    /// The whole configuration with every default filled in (config.resolved.yaml).
+    YAML::Node resolved;
+};
+
+/// Loads `path`, applies `--set KEY=VALUE` overrides (KEY like grasp.half_angle_deg,
+/// stages.voxel_downsample.leaf_size, stages.2.leaf_size or source.count; VALUE is YAML), builds
+/// every stage and checks the stages' contracts against the source. Throws InputError naming the
+/// file, key or stage for anything wrong, before any data is read.
+PipelineConfig load_pipeline_config(const std::string& path,
+                                    const std::vector<std::string>& overrides = {});
+
+/// The same from YAML text (tests); relative paths resolve against `base_dir`.
+PipelineConfig parse_pipeline_config(const std::string& yaml_text, const std::string& base_dir,
+                                     const std::vector<std::string>& overrides = {},
+                                     const std::string& subject = "config");
+
+/// Fields the configured source provides (kFieldNormals, kFieldSensorOrigins, ...).
+std::uint32_t source_fields(const YAML::Node& source);
+
+}  // namespace fcgrasp

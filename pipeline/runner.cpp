@@ -1,0 +1,181 @@
+#include "pipeline/runner.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "grasp/error.hpp"
+#include "pipeline/io/cloud_pcd.hpp"
+#include "pipeline/io/grasp_json.hpp"
+#include "pipeline/source.hpp"
+
+namespace fcgrasp {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+SurfacePoints surface_points(const Cloud& c) {
+    SurfacePoints p;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        if (!c.positions[i].allFinite() || !c.normals[i].allFinite()) continue;
+        p.positions.push_back(c.positions[i]);
+        p.normals.push_back(c.normals[i]);
+    }
+    return p;
+}
+
+/// The index of the stage `until` names: a stage name (its only occurrence) or an index.
+std::size_t until_index(const PipelineConfig& config, const std::string& until) {
+    std::optional<std::size_t> found;
+    for (std::size_t i = 0; i < config.stages.size(); ++i) {
+        if (config.stages[i]->name() != until) continue;
+        if (found)
+            throw InputError(
+                "--until", "stage '" + until + "' appears more than once; give its index instead");
+        found = i;
+    }
+    if (found) return *found;
+    char* end = nullptr;
+    const long i = std::strtol(until.c_str(), &end, 10);
+    if (end && *end == '\0' && !until.empty() && i >= 0 &&
+        static_cast<std::size_t>(i) < config.stages.size())
+        return static_cast<std::size_t>(i);
+    throw InputError("--until", "'" + until + "' is neither a stage of the config nor an index");
+}
+
+}  // namespace
+
+RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) {
+    const auto start = Clock::now();
+    RunResult r;
+    r.output_dir = options.output_dir.empty() ? config.output_dir : options.output_dir;
+    const std::size_t last = options.until ? until_index(config, *options.until)
+                                           : config.stages.size() - (config.stages.empty() ? 0 : 1);
+    const auto say = [&](const std::string& line) {
+        if (options.progress) options.progress(line);
+    };
+
+    // Outputs go to a private folder first and are moved into place together at the end.
+    std::ostringstream id;
+    id << std::hex << std::chrono::system_clock::now().time_since_epoch().count() << "-"
+       << ::getpid();
+    const std::string run_id = id.str();
+    const fs::path out_dir(r.output_dir);
+    const fs::path tmp = out_dir / (".tmp-" + run_id);
+    std::error_code ec;
+    fs::create_directories(tmp, ec);
+    if (ec) throw InputError(r.output_dir, "cannot create the output folder: " + ec.message());
+    struct Cleanup {
+        fs::path dir;
+        bool keep = false;
+        ~Cleanup() {
+            std::error_code e;
+            if (!keep) fs::remove_all(dir, e);
+        }
+    } cleanup{tmp};
+
+    nlohmann::json stages_json = nlohmann::json::array();
+    const auto t_source = Clock::now();
+    SourceResult source = load_source(config.source);
+    r.source_seconds = seconds_since(t_source);
+    r.source_points = source.cloud.size();
+    r.source_dropped_non_finite = source.dropped_non_finite;
+    say("source: " + std::to_string(r.source_points) + " points");
+    if (options.dump_stages) fs::create_directories(tmp / "stages");
+
+    Cloud cloud = std::move(source.cloud);
+    for (std::size_t i = 0; i < config.stages.size() && (config.stages.empty() || i <= last); ++i) {
+        if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
+        const PipelineStage& stage = *config.stages[i];
+        StageRecord rec;
+        rec.name = stage.name();
+        rec.points_in = cloud.size();
+        const auto t = Clock::now();
+        Cloud next = stage.run(cloud, rec.report);
+        rec.seconds = seconds_since(t);
+        rec.points_out = next.size();
+        cloud = std::move(next);
+        say(rec.name + ": " + std::to_string(rec.points_in) + " -> " +
+            std::to_string(rec.points_out) + " points");
+        if (options.dump_stages) {
+            std::ostringstream name;
+            name << std::setw(2) << std::setfill('0') << i << "_" << rec.name << ".pcd";
+            write_cloud_pcd((tmp / "stages" / name.str()).string(), cloud);
+        }
+        nlohmann::json s = {{"name", rec.name},
+                            {"points_in", rec.points_in},
+                            {"points_out", rec.points_out},
+                            {"seconds", rec.seconds}};
+        for (const auto& [k, v] : rec.report.counters) s[k] = v;
+        stages_json.push_back(s);
+        r.stages.push_back(std::move(rec));
+    }
+    r.cloud = cloud;
+
+    const bool cut = options.until && last + 1 < config.stages.size();
+    if (options.grasp && !cut) {
+        if (!cloud.has_normals() || !cloud.normals_inward)
+            throw InputError("grasp",
+                             "the search needs inward normals; end the stages with "
+                             "estimate_normals and orient_normals");
+        const SurfacePoints points = surface_points(cloud);
+        PlanParams plan = config.grasp;
+        plan.search.cancel = options.cancel;
+        say("grasp: searching " + std::to_string(points.size()) + " points");
+        if (points.size() >= 4) {
+            r.grasps = plan_grasps(points, plan);
+            nlohmann::json doc = grasps_document(points, plan, *r.grasps);
+            doc["run_id"] = run_id;
+            write_json_atomically((tmp / "grasps.json").string(), doc);
+            say("grasp: " + std::to_string(r.grasps->stats.num_grasps) + " grasps found");
+        } else {
+            nlohmann::json doc = {{"format", "fcgrasp.grasps/1"},
+                                  {"units", "m"},
+                                  {"run_id", run_id},
+                                  {"grasps", nlohmann::json::array()},
+                                  {"reason", "only " + std::to_string(points.size()) +
+                                                 " points reached the search; it needs at "
+                                                 "least 4: loosen the stages' filters"}};
+            write_json_atomically((tmp / "grasps.json").string(), doc);
+        }
+    }
+    if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
+    r.total_seconds = seconds_since(start);
+
+    write_cloud_pcd((tmp / "points.pcd").string(), cloud);
+    {
+        std::ofstream yaml(tmp / "config.resolved.yaml");
+        yaml << config.resolved << "\n";
+    }
+    nlohmann::json stages_doc = {{"run_id", run_id},
+                                 {"source",
+                                  {{"points", r.source_points},
+                                   {"dropped_non_finite", r.source_dropped_non_finite},
+                                   {"seconds", r.source_seconds}}},
+                                 {"stages", stages_json},
+                                 {"total_seconds", r.total_seconds}};
+    std::ofstream(tmp / "stages.json") << stages_doc.dump(1) << "\n";
+
+    // Move the set into place: old outputs of these names are replaced together.
+    fs::create_directories(out_dir);
+    for (const auto& entry : fs::directory_iterator(tmp)) {
+        const fs::path target = out_dir / entry.path().filename();
+        fs::remove_all(target, ec);
+        fs::rename(entry.path(), target, ec);
+        if (ec) throw InputError(r.output_dir, "cannot move outputs into place: " + ec.message());
+    }
+    return r;
+}
+
+}  // namespace fcgrasp

@@ -1,0 +1,44 @@
+#pragma once
+/// Runs a configured pipeline: source → stages → (optionally) the grasp search; writes outputs.
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "grasp/planner.hpp"
+#include "pipeline/config.hpp"
+
+namespace fcgrasp {
+
+struct RunOptions {
+    std::string output_dir;            ///< overrides config.output_dir when not empty
+    std::optional<std::string> until;  ///< stop after this stage (a name, or an index)
+    bool dump_stages = false;          ///< write each stage's cloud to DIR/stages/NN_name.pcd
+    bool grasp = true;                 ///< run the grasp search after the stages
+    const std::atomic<bool>* cancel = nullptr;
+    std::function<void(const std::string&)> progress;  ///< one line per step, or empty
+};
+
+struct StageRecord {
+    std::string name;
+    std::size_t points_in = 0, points_out = 0;
+    double seconds = 0.0;
+    StageReport report;
+};
+
+struct RunResult {
+    Cloud cloud;  ///< after the last stage run
+    std::size_t source_points = 0, source_dropped_non_finite = 0;
+    double source_seconds = 0.0, total_seconds = 0.0;
+    std::vector<StageRecord> stages;
+    std::optional<PlanResult> grasps;  ///< when the search ran
+    std::string output_dir;
+};
+
+/// Runs everything in-process and writes DIR/points.pcd, DIR/config.resolved.yaml,
+/// DIR/stages.json and (when the search ran) DIR/grasps.json. The files are written to
+/// DIR/.tmp-RUNID/ and moved into place together at the end, so a failed run leaves no mixture
+/// of old and new outputs. Throws InputError naming the stage or file that failed.
+RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options);
+
+}  // namespace fcgrasp

@@ -1,0 +1,302 @@
+#include "pipeline/sources/depth.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <system_error>
+
+#include "grasp/error.hpp"
+#include "pipeline/sources/scan.hpp"
+
+namespace fcgrasp {
+
+namespace {
+
+constexpr double kMatrixTolerance = 1e-9;
+
+std::string format_double(double value) {
+    char buffer[32];
+    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
+    return std::string(buffer, result.ptr);
+}
+
+void check_regular_file(const std::string& path, const char* what) {
+    std::error_code ec;
+    const auto status = std::filesystem::status(path, ec);
+    if (!std::filesystem::exists(status)) {
+        throw InputError(path, std::string("file not found; expected ") + what);
+    }
+    if (!std::filesystem::is_regular_file(status)) {
+        throw InputError(path, std::string("is not a regular file; expected ") + what);
+    }
+}
+
+const char* depth_name(int depth) {
+    switch (depth) {
+        case CV_8U:
+            return "8-bit";
+        case CV_8S:
+            return "8-bit signed";
+        case CV_16U:
+            return "16-bit";
+        case CV_16S:
+            return "16-bit signed";
+        case CV_32S:
+            return "32-bit integer";
+        case CV_32F:
+            return "32-bit float";
+        case CV_64F:
+            return "64-bit float";
+        default:
+            return "16-bit float";
+    }
+}
+
+std::string describe_type(int type) {
+    return std::string(depth_name(CV_MAT_DEPTH(type))) + " " + std::to_string(CV_MAT_CN(type)) +
+           "-channel";
+}
+
+cv::Mat read_image(const std::string& path, const char* what) {
+    check_regular_file(path, what);
+    cv::Mat image;
+    try {
+        image = cv::imread(path, cv::IMREAD_UNCHANGED);
+    } catch (const cv::Exception& e) {
+        throw InputError(path, std::string("OpenCV could not read the image: ") + e.what());
+    }
+    if (image.empty()) {
+        throw InputError(path, std::string("cannot be decoded as an image; expected ") + what);
+    }
+    return image;
+}
+
+// yaml-cpp parses JSON too, but JSON files go through nlohmann for its exact error positions; YAML
+// is converted to the same JSON value so that one function reads the keys.
+nlohmann::json yaml_to_json(const YAML::Node& node) {
+    switch (node.Type()) {
+        case YAML::NodeType::Map: {
+            nlohmann::json out = nlohmann::json::object();
+            for (const auto& item : node) {
+                out[item.first.as<std::string>()] = yaml_to_json(item.second);
+            }
+            return out;
+        }
+        case YAML::NodeType::Sequence: {
+            nlohmann::json out = nlohmann::json::array();
+            for (const auto& item : node) out.push_back(yaml_to_json(item));
+            return out;
+        }
+        case YAML::NodeType::Scalar: {
+            double value = 0.0;
+            if (YAML::convert<double>::decode(node, value)) return value;
+            return node.as<std::string>();
+        }
+        default:
+            return nullptr;
+    }
+}
+
+double number_at(const std::string& path, const nlohmann::json& value, const std::string& key) {
+    if (!value.is_number()) {
+        throw InputError(path, key + " = " + value.dump() + " must be a number");
+    }
+    return value.get<double>();
+}
+
+std::array<double, 9> matrix_at(const std::string& path, const nlohmann::json& value,
+                                const std::string& key) {
+    if (!value.is_array() || value.size() != 9) {
+        throw InputError(path, key + " must be a list of 9 numbers (3x3 camera matrix), got " +
+                                   value.dump().substr(0, 80));
+    }
+    std::array<double, 9> out{};
+    for (std::size_t i = 0; i < 9; ++i) {
+        out[i] = number_at(path, value[i], key + "[" + std::to_string(i) + "]");
+    }
+    return out;
+}
+
+Intrinsics from_row_major(const std::string& path, const std::array<double, 9>& K,
+                          const std::string& key) {
+    const bool zeros = std::abs(K[1]) <= kMatrixTolerance && std::abs(K[3]) <= kMatrixTolerance &&
+                       std::abs(K[6]) <= kMatrixTolerance && std::abs(K[7]) <= kMatrixTolerance;
+    if (!zeros || std::abs(K[8] - 1.0) > kMatrixTolerance) {
+        std::string shown;
+        for (const double k : K) shown += (shown.empty() ? "" : " ") + format_double(k);
+        throw InputError(path, key + " = [" + shown +
+                                   "] is not a camera matrix [fx 0 cx; 0 fy cy; 0 0 1] "
+                                   "(skew and the last row must be exact)");
+    }
+    return Intrinsics{K[0], K[4], K[2], K[5]};
+}
+
+Intrinsics intrinsics_from(const std::string& path, const nlohmann::json& root) {
+    if (!root.is_object()) {
+        throw InputError(path, "must hold a mapping of keys; found " + root.dump().substr(0, 80));
+    }
+    if (root.contains("fx")) {
+        Intrinsics out;
+        double* fields[] = {&out.fx, &out.fy, &out.cx, &out.cy};
+        const char* names[] = {"fx", "fy", "cx", "cy"};
+        for (int i = 0; i < 4; ++i) {
+            if (!root.contains(names[i])) {
+                throw InputError(path, std::string("has fx but no ") + names[i] +
+                                           "; fx fy cx cy are needed together");
+            }
+            *fields[i] = number_at(path, root[names[i]], names[i]);
+        }
+        return out;
+    }
+    for (const char* key : {"K", "k", "cam_K"}) {
+        if (root.contains(key)) return from_row_major(path, matrix_at(path, root[key], key), key);
+    }
+    if (root.contains("camera_matrix")) {
+        const nlohmann::json& matrix = root["camera_matrix"];
+        if (!matrix.is_object() || !matrix.contains("data")) {
+            throw InputError(path, "camera_matrix must be a mapping with 'data' (9 numbers)");
+        }
+        return from_row_major(path, matrix_at(path, matrix["data"], "camera_matrix.data"),
+                              "camera_matrix.data");
+    }
+    if (root.contains("intrinsic_matrix")) {
+        const std::array<double, 9> M =
+            matrix_at(path, root["intrinsic_matrix"], "intrinsic_matrix");
+        const std::array<double, 9> K = {M[0], M[3], M[6], M[1], M[4], M[7], M[2], M[5], M[8]};
+        return from_row_major(path, K, "intrinsic_matrix (column-major)");
+    }
+    throw InputError(path,
+                     "no intrinsics found; expected fx fy cx cy, K, k, cam_K, "
+                     "camera_matrix.data or intrinsic_matrix");
+}
+
+}  // namespace
+
+void Intrinsics::validate() const {
+    const std::pair<const char*, double> focal[] = {{"fx", fx}, {"fy", fy}};
+    for (const auto& [name, value] : focal) {
+        if (!std::isfinite(value) || value <= 0.0) {
+            throw InputError(std::string("intrinsics.") + name,
+                             "= " + format_double(value) + " must be finite and > 0 (pixels)");
+        }
+    }
+    const std::pair<const char*, double> centre[] = {{"cx", cx}, {"cy", cy}};
+    for (const auto& [name, value] : centre) {
+        if (!std::isfinite(value)) {
+            throw InputError(std::string("intrinsics.") + name,
+                             "= " + format_double(value) + " must be finite (pixels)");
+        }
+    }
+}
+
+Intrinsics read_intrinsics(const std::string& path) {
+    check_regular_file(path, "camera intrinsics (ROS CameraInfo YAML or JSON)");
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    nlohmann::json root;
+    if (ext == ".json") {
+        std::ifstream in(path);
+        if (!in) throw InputError(path, "cannot be opened for reading");
+        try {
+            root = nlohmann::json::parse(in);
+        } catch (const nlohmann::json::exception& e) {
+            throw InputError(path, std::string("is not valid JSON: ") + e.what());
+        }
+    } else {
+        try {
+            root = yaml_to_json(YAML::LoadFile(path));
+        } catch (const YAML::Exception& e) {
+            throw InputError(path, std::string("is not valid YAML: ") + e.what());
+        }
+    }
+    const Intrinsics intrinsics = intrinsics_from(path, root);
+    try {
+        intrinsics.validate();
+    } catch (const InputError& e) {
+        throw InputError(path, e.subject() + " " + e.message());
+    }
+    return intrinsics;
+}
+
+Cloud depth_to_cloud(const std::string& path, const Intrinsics& intrinsics, double depth_scale,
+                     const std::optional<std::string>& mask_path,
+                     const std::optional<Eigen::Isometry3d>& T_world_camera) {
+    intrinsics.validate();
+    if (!std::isfinite(depth_scale) || depth_scale <= 0.0) {
+        throw InputError("depth_scale", "= " + format_double(depth_scale) +
+                                            " must be finite and > 0 (metres per depth unit, "
+                                            "e.g. 0.001 for millimetres)");
+    }
+    if (T_world_camera && !T_world_camera->matrix().allFinite()) {
+        throw InputError("T_world_camera", "has non-finite entries; a pose must be finite");
+    }
+    const char* depth_what = "a depth image (16-bit or 32-bit float single-channel PNG/TIFF)";
+    const cv::Mat depth = read_image(path, depth_what);
+    if (depth.type() != CV_16UC1 && depth.type() != CV_32FC1) {
+        throw InputError(path, "16-bit or 32-bit float single-channel image expected, got " +
+                                   describe_type(depth.type()));
+    }
+    cv::Mat mask;
+    if (mask_path) {
+        mask = read_image(*mask_path, "a mask (8-bit single-channel image, nonzero = keep)");
+        if (mask.type() != CV_8UC1) {
+            throw InputError(*mask_path, "8-bit single-channel mask expected, got " +
+                                             describe_type(mask.type()));
+        }
+        if (mask.size() != depth.size()) {
+            throw InputError(*mask_path, "the mask is " + std::to_string(mask.cols) + "x" +
+                                             std::to_string(mask.rows) + " but the depth image " +
+                                             path + " is " + std::to_string(depth.cols) + "x" +
+                                             std::to_string(depth.rows) +
+                                             "; they must be the same size");
+        }
+    }
+
+    const Eigen::Isometry3d T = T_world_camera.value_or(Eigen::Isometry3d::Identity());
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const bool metric = depth.type() == CV_32FC1;
+    Cloud cloud;
+    cloud.width = static_cast<std::uint32_t>(depth.cols);
+    cloud.height = static_cast<std::uint32_t>(depth.rows);
+    cloud.positions.reserve(static_cast<std::size_t>(depth.cols) * depth.rows);
+    for (int v = 0; v < depth.rows; ++v) {
+        const std::uint8_t* keep = mask.empty() ? nullptr : mask.ptr<std::uint8_t>(v);
+        for (int u = 0; u < depth.cols; ++u) {
+            const double z = metric ? static_cast<double>(depth.at<float>(v, u))
+                                    : depth.at<std::uint16_t>(v, u) * depth_scale;
+            if (!(std::isfinite(z) && z > 0.0) || (keep != nullptr && keep[u] == 0)) {
+                cloud.positions.emplace_back(nan, nan, nan);
+                continue;
+            }
+            const Eigen::Vector3d p((u - intrinsics.cx) * z / intrinsics.fx,
+                                    (v - intrinsics.cy) * z / intrinsics.fy, z);
+            cloud.positions.push_back(T * p);
+        }
+    }
+    cloud.sensor_origins.assign(cloud.positions.size(), T.translation());
+    return cloud;
+}
+
+Cloud fuse_depth_frames(const std::vector<DepthFrame>& frames, const Intrinsics& intrinsics,
+                        double depth_scale) {
+    std::vector<Cloud> clouds;
+    clouds.reserve(frames.size());
+    for (const DepthFrame& frame : frames) {
+        clouds.push_back(depth_to_cloud(frame.depth_path, intrinsics, depth_scale, frame.mask_path,
+                                        frame.T_world_camera));
+    }
+    return fuse_scans(clouds);
+}
+
+}  // namespace fcgrasp

@@ -1,0 +1,65 @@
+#pragma once
+/// Range scans from files (PCD, PLY point sets) into the world frame, and their fusion.
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "filters/cloud.hpp"
+
+namespace fcgrasp {
+
+struct ScanParams {
+    /// File units to metres (0.001 for a scan in millimetres); finite and > 0. Applied to the
+    /// coordinates and the PCD VIEWPOINT translation, before the pose.
+    double scale = 1.0;
+    /// Pose of the scan's frame in the world (world = T·(scale·p), metres). Identity when unset.
+    /// A given pose is also taken as the sensor's pose (see load_scan for the sensor origins).
+    std::optional<Eigen::Isometry3d> T_world_scan;
+    /// Throws InputError("scale", ...) unless scale is finite and > 0, and
+    /// InputError("T_world_scan", ...) unless the pose is finite.
+    void validate() const;
+};
+
+/// A scan loaded by load_scan, with what the loader saw.
+struct Scan {
+    Cloud cloud;  ///< world frame, metres
+    /// The PCD's VIEWPOINT differs from PCL's default (0 0 0 1 0 0 0); always false for PLY.
+    bool had_viewpoint = false;
+    /// Points of an unorganised file with a non-finite coordinate or normal, dropped.
+    std::size_t dropped_non_finite = 0;
+    /// Points of an organised file with a non-finite coordinate or normal, kept as NaN holes.
+    std::size_t holes = 0;
+};
+
+/// Loads a scan, chosen by extension (case-insensitive):
+///  - `.pcd`: DATA ascii, binary or binary_compressed; any fields, of which x y z (float32 or
+///    float64, COUNT 1) are read, and normal_x normal_y normal_z when all three are present.
+///    HEIGHT > 1 makes an organised cloud (width x height, row-major) whose invalid points stay as
+///    NaN holes (position and normal); an unorganised file drops them (counted).
+///  - `.ply` (ascii, binary_little_endian, binary_big_endian): a point set, the `vertex` element's
+///    x y z and, when all three are present, nx ny nz (any scalar type). Other elements without
+///    faces (e.g. Cyberware `range_grid`) are skipped; the cloud is unorganised. A PLY with faces
+///    is refused (load it with load_mesh).
+/// A point is invalid when a coordinate or (with normals) a normal component is not finite. Normals
+/// are rotated with the pose and normalised to unit length (outward/inward unknown:
+/// `normals_inward` is false).
+/// Sensor origins (one per point, holes included): T·(scale·v) where v is the VIEWPOINT
+/// translation when a pose is given or the PCD has a non-default VIEWPOINT, v = 0 otherwise — so a
+/// pose alone puts the sensor at the scan frame's origin. With neither, they stay empty (unknown).
+/// The VIEWPOINT rotation is not applied to the points (as in PCL, the points are already in the
+/// cloud's frame).
+/// Throws InputError(path, ...) for a missing or non-regular file, an unknown extension, a
+/// malformed or truncated file, missing or non-float x y z, a partial or non-float normal triple,
+/// a finite normal of length < 1e-6, or a PLY with faces; InputError("scale"/"T_world_scan", ...)
+/// for bad params.
+Scan load_scan(const std::string& path, const ScanParams& params = {});
+
+/// Concatenates clouds in order, dropping organisation and the NaN holes of organised inputs.
+/// Normals and sensor origins are kept only when every non-empty input has them (otherwise the
+/// field is empty in the result); `normals_inward` is kept only if every input with normals has it
+/// set. Support planes and dense points are not carried over.
+Cloud fuse_scans(const std::vector<Cloud>& scans);
+
+}  // namespace fcgrasp

@@ -1,0 +1,147 @@
+#include <gtest/gtest.h>
+#include <pcl/filters/crop_box.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <random>
+
+#include "filters/crop_box.hpp"
+#include "filters/stages_common.hpp"
+#include "grasp/error.hpp"
+
+namespace fcgrasp {
+namespace {
+
+void expect_input_error(const std::function<void()>& f, const std::string& what) {
+    try {
+        f();
+        ADD_FAILURE() << "no InputError, expected: " << what;
+    } catch (const InputError& e) {
+        EXPECT_EQ(std::string(e.what()), what);
+    }
+}
+
+// The grid {-1, -0.75, ..., 1}^3: 729 points, exact in binary.
+Cloud grid_box() {
+    Cloud c;
+    for (int i = -4; i <= 4; ++i) {
+        for (int j = -4; j <= 4; ++j) {
+            for (int k = -4; k <= 4; ++k) {
+                c.positions.emplace_back(0.25 * i, 0.25 * j, 0.25 * k);
+                c.normals.push_back(Eigen::Vector3d(i, j, k + 0.5).normalized());
+                c.sensor_origins.emplace_back(i, 0.0, 2.0);
+            }
+        }
+    }
+    c.width = static_cast<std::uint32_t>(c.size());
+    return c;
+}
+
+TEST(CropBox, KeepsTheClosedBoxWithItsFields) {
+    const Cloud in = grid_box();
+    CropBox::Params p;
+    p.min = {-0.5, -0.5, -0.5};
+    p.max = {0.5, 0.5, 0.5};
+    StageReport report;
+    const Cloud out = CropBox(p).run(in, report);
+    ASSERT_EQ(out.size(), 125u);  // 5 grid values per axis, bounds included
+    ASSERT_EQ(out.normals.size(), 125u);
+    ASSERT_EQ(out.sensor_origins.size(), 125u);
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        EXPECT_LE(out.positions[i].cwiseAbs().maxCoeff(), 0.5);
+        const Eigen::Vector3d g = out.positions[i] / 0.25;
+        EXPECT_NEAR(out.normals[i].dot(Eigen::Vector3d(g.x(), g.y(), g.z() + 0.5).normalized()),
+                    1.0, 1e-12);
+        EXPECT_EQ(out.sensor_origins[i], Eigen::Vector3d(g.x(), 0.0, 2.0));
+    }
+    ASSERT_EQ(report.counters.size(), 2u);
+    EXPECT_EQ(report.counters[1].first, "outside_dropped");
+    EXPECT_EQ(report.counters[1].second, 729.0 - 125.0);
+}
+
+TEST(CropBox, MatchesPclCropBox) {
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    Cloud in;
+    for (int i = 0; i < 5000; ++i) in.positions.emplace_back(u(rng), u(rng), u(rng));
+    in.width = 5000;
+    CropBox::Params p;
+    p.min = {-0.3, -0.6, 0.1};
+    p.max = {0.4, 0.2, 0.9};
+    StageReport report;
+    const Cloud out = CropBox(p).run(in, report);
+
+    pcl::CropBox<pcl::PointXYZ> oracle;
+    oracle.setInputCloud(to_pcl_xyz(in.positions));
+    oracle.setMin(Eigen::Vector4f(-0.3f, -0.6f, 0.1f, 1.0f));
+    oracle.setMax(Eigen::Vector4f(0.4f, 0.2f, 0.9f, 1.0f));
+    pcl::Indices kept;
+    oracle.filter(kept);
+    ASSERT_EQ(out.size(), kept.size());
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+        EXPECT_EQ(out.positions[i], in.positions[kept[i]]);
+    }
+}
+
+TEST(CropBox, DropsNonFiniteAndOrganisation) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    Cloud in;
+    in.positions = {{0, 0, 0}, {nan, nan, nan}, {0.1, 0, 0}, {5, 0, 0}};
+    in.width = 2;
+    in.height = 2;
+    StageReport report;
+    const Cloud out = CropBox(CropBox::Params{}).run(in, report);
+    ASSERT_EQ(out.size(), 2u);
+    EXPECT_FALSE(out.organised());
+    EXPECT_EQ(out.width, 2u);
+    EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("non_finite_dropped", 1.0)));
+    EXPECT_EQ(report.counters[1], (std::pair<std::string, double>("outside_dropped", 1.0)));
+}
+
+TEST(CropBox, RejectsNonFiniteInUnorganisedInput) {
+    Cloud in;
+    in.positions = {{0, 0, 0}, {std::numeric_limits<double>::infinity(), 0, 0}};
+    in.width = 2;
+    StageReport report;
+    expect_input_error([&] { CropBox(CropBox::Params{}).run(in, report); },
+                       "crop_box: point 1 [inf, 0, 0] is not finite in an unorganised cloud; "
+                       "only organised clouds may hold non-finite holes");
+}
+
+TEST(CropBox, RemovingEveryPointIsAnError) {
+    CropBox::Params p;
+    p.min = {2, 2, 2};
+    p.max = {3, 3, 3};
+    StageReport report;
+    expect_input_error([&] { CropBox(p).run(grid_box(), report); },
+                       "crop_box: removed every point (729 in): no point lies inside the box min "
+                       "[2, 2, 2] max [3, 3, 3]; check min/max (world frame, metres)");
+}
+
+TEST(CropBox, ValidateRejectsEachRule) {
+    CropBox::Params p;
+    p.min = {0.5, 0, 0};
+    p.max = {0.5, 1, 1};
+    expect_input_error([&] { CropBox{p}; }, "crop_box: min x = 0.5 must be < max x = 0.5");
+    p = CropBox::Params{};
+    p.min[2] = 2.0;
+    expect_input_error([&] { CropBox{p}; }, "crop_box: min z = 2 must be < max z = 1");
+    p = CropBox::Params{};
+    p.max[1] = std::numeric_limits<double>::quiet_NaN();
+    expect_input_error([&] { CropBox{p}; }, "crop_box: min/max y = -1/nan must be finite");
+}
+
+TEST(CropBox, RejectsEmptyAndInconsistentInput) {
+    StageReport report;
+    expect_input_error([&] { CropBox(CropBox::Params{}).run(Cloud{}, report); },
+                       "crop_box: input cloud has no points; expected at least one");
+    Cloud in = grid_box();
+    in.normals.pop_back();
+    expect_input_error([&] { CropBox(CropBox::Params{}).run(in, report); },
+                       "crop_box: input has 728 normals for 729 points; expected none or one per "
+                       "point");
+}
+
+}  // namespace
+}  // namespace fcgrasp

@@ -1,0 +1,177 @@
+#include <gtest/gtest.h>
+#include <pcl/features/normal_3d.h>
+#include <pcl/search/kdtree.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <random>
+
+#include "filters/estimate_normals.hpp"
+#include "filters/stages_common.hpp"
+#include "grasp/error.hpp"
+
+namespace fcgrasp {
+namespace {
+
+void expect_input_error(const std::function<void()>& f, const std::string& what) {
+    try {
+        f();
+        ADD_FAILURE() << "no InputError, expected: " << what;
+    } catch (const InputError& e) {
+        EXPECT_EQ(std::string(e.what()), what);
+    }
+}
+
+const Eigen::Vector3d kPlaneNormal = Eigen::Vector3d(0.3, -0.4, 0.866).normalized();
+
+Cloud random_plane(int n) {
+    std::mt19937_64 rng(17);
+    std::uniform_real_distribution<double> u(-0.2, 0.2);
+    const Eigen::Vector3d a = kPlaneNormal.unitOrthogonal();
+    const Eigen::Vector3d b = kPlaneNormal.cross(a);
+    Cloud c;
+    for (int i = 0; i < n; ++i) {
+        c.positions.push_back(Eigen::Vector3d(0.1, 0.2, 0.3) + u(rng) * a + u(rng) * b);
+    }
+    c.width = static_cast<std::uint32_t>(n);
+    return c;
+}
+
+// Fibonacci sphere of radius 0.1 m about `centre`: near-uniform, so every neighbourhood is good.
+Cloud fibonacci_sphere(int n, const Eigen::Vector3d& centre) {
+    Cloud c;
+    const double golden = M_PI * (3.0 - std::sqrt(5.0));
+    for (int i = 0; i < n; ++i) {
+        const double z = 1.0 - 2.0 * (i + 0.5) / n;
+        const double r = std::sqrt(1.0 - z * z);
+        const Eigen::Vector3d d(r * std::cos(golden * i), r * std::sin(golden * i), z);
+        c.positions.push_back(centre + 0.1 * d);
+    }
+    c.width = static_cast<std::uint32_t>(n);
+    return c;
+}
+
+TEST(EstimateNormals, PlaneNormalsAreThePlaneNormal) {
+    Cloud in = random_plane(2000);
+    in.normals.assign(in.size(), Eigen::Vector3d::UnitX());
+    in.normals_inward = true;
+    StageReport report;
+    const Cloud out = EstimateNormals(EstimateNormals::Params{}).run(in, report);
+    ASSERT_EQ(out.size(), 2000u);
+    EXPECT_FALSE(out.normals_inward);
+    for (const Eigen::Vector3d& n : out.normals) {
+        EXPECT_NEAR(n.norm(), 1.0, 1e-12);
+        EXPECT_NEAR(std::abs(n.dot(kPlaneNormal)), 1.0, 1e-6);
+    }
+}
+
+TEST(EstimateNormals, SphereNormalsAreRadial) {
+    const Eigen::Vector3d centre(0.5, -0.2, 0.3);
+    const Cloud in = fibonacci_sphere(2000, centre);
+    for (const double radius : {0.0, 0.015}) {
+        EstimateNormals::Params p;
+        p.radius = radius;
+        StageReport report;
+        const Cloud out = EstimateNormals(p).run(in, report);
+        ASSERT_EQ(out.size(), 2000u) << "radius " << radius;
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            const Eigen::Vector3d radial = (out.positions[i] - centre).normalized();
+            EXPECT_GT(std::abs(out.normals[i].dot(radial)), std::cos(2.0 * M_PI / 180.0));
+        }
+    }
+}
+
+TEST(EstimateNormals, SameNormalsAsPcl) {
+    std::mt19937_64 rng(23);
+    std::normal_distribution<double> g(0.0, 1.0);
+    Cloud in;
+    // A wavy sheet with noise: curved, so neighbourhoods differ, but well conditioned.
+    std::uniform_real_distribution<double> u(-0.1, 0.1);
+    for (int i = 0; i < 3000; ++i) {
+        const double x = u(rng), y = u(rng);
+        in.positions.emplace_back(x, y,
+                                  0.02 * std::sin(30 * x) * std::cos(20 * y) + 0.0005 * g(rng));
+    }
+    in.width = 3000;
+    EstimateNormals::Params p;
+    p.k = 15;
+    StageReport report;
+    const Cloud out = EstimateNormals(p).run(in, report);
+    ASSERT_EQ(out.size(), in.size());
+
+    const auto xyz = to_pcl_xyz(in.positions);
+    pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> oracle;
+    oracle.setInputCloud(xyz);
+    oracle.setSearchMethod(pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
+    oracle.setKSearch(15);
+    pcl::PointCloud<pcl::Normal> expected;
+    oracle.compute(expected);
+    ASSERT_EQ(expected.size(), in.size());
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        const Eigen::Vector3d e(expected[i].normal_x, expected[i].normal_y, expected[i].normal_z);
+        EXPECT_NEAR(std::abs(out.normals[i].dot(e)), 1.0, 1e-5) << "point " << i;
+    }
+}
+
+TEST(EstimateNormals, SparsePointsAreDroppedAndCounted) {
+    Cloud in = random_plane(2000);
+    in.positions.emplace_back(5, 5, 5);
+    in.positions.emplace_back(5, 5, 5.001);
+    in.width = 2002;
+    EstimateNormals::Params p;
+    p.radius = 0.03;
+    StageReport report;
+    const Cloud out = EstimateNormals(p).run(in, report);
+    EXPECT_EQ(out.size(), 2000u);
+    EXPECT_EQ(report.counters[1],
+              (std::pair<std::string, double>("too_few_neighbors_dropped", 2.0)));
+}
+
+TEST(EstimateNormals, CollinearNeighbourhoodsAreDegenerate) {
+    Cloud in;
+    for (int i = 0; i < 50; ++i) in.positions.emplace_back(0.25 * i, 0.5 * i, 0.0);
+    in.width = 50;
+    StageReport report;
+    expect_input_error([&] { EstimateNormals(EstimateNormals::Params{}).run(in, report); },
+                       "estimate_normals: removed every point (50 in): every neighbourhood of k "
+                       "= 20 points is collinear; raise k");
+    EstimateNormals::Params p;
+    p.radius = 0.1;
+    expect_input_error([&] { EstimateNormals(p).run(in, report); },
+                       "estimate_normals: removed every point (50 in): no point has 3 "
+                       "neighbours spanning a plane within radius = 0.1 m; raise radius");
+}
+
+TEST(EstimateNormals, OrganisedInputDropsHoles) {
+    Cloud in = random_plane(400);
+    in.width = 20;
+    in.height = 20;
+    in.positions[0].setConstant(std::numeric_limits<double>::quiet_NaN());
+    in.positions[399].setConstant(std::numeric_limits<double>::infinity());
+    StageReport report;
+    const Cloud out = EstimateNormals(EstimateNormals::Params{}).run(in, report);
+    EXPECT_EQ(out.size(), 398u);
+    EXPECT_FALSE(out.organised());
+    EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("non_finite_dropped", 2.0)));
+}
+
+TEST(EstimateNormals, NeedsKPoints) {
+    StageReport report;
+    expect_input_error(
+        [&] { EstimateNormals(EstimateNormals::Params{}).run(random_plane(19), report); },
+        "estimate_normals: k = 20 needs at least 20 finite points, the input has 19; lower k");
+}
+
+TEST(EstimateNormals, ValidateRejectsEachRule) {
+    EstimateNormals::Params p;
+    p.k = 2;
+    expect_input_error([&] { EstimateNormals{p}; }, "estimate_normals: k = 2 must be >= 3");
+    p = EstimateNormals::Params{};
+    p.radius = -0.01;
+    expect_input_error([&] { EstimateNormals{p}; },
+                       "estimate_normals: radius = -0.01 must be finite and >= 0 (0 = use k)");
+}
+
+}  // namespace
+}  // namespace fcgrasp

@@ -1,0 +1,318 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <random>
+#include <string>
+
+#include "filters/orient_normals.hpp"
+#include "grasp/error.hpp"
+#include "filters/mesh.hpp"
+#include "pipeline/sources/torus.hpp"
+
+namespace fcgrasp {
+namespace {
+
+constexpr int kCount = 1500;
+constexpr double kNoiseM = 0.3e-3;
+
+std::string data_path(const std::string& relative) {
+    return std::string(FCGRASP_SOURCE_DIR) + "/" + relative;
+}
+
+Eigen::Vector3d random_unit(std::mt19937_64& rng) {
+    std::normal_distribution<double> normal(0.0, 1.0);
+    return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+}
+
+SurfacePoints sample_sphere(double radius_m, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    SurfacePoints s;
+    for (int i = 0; i < kCount; ++i) {
+        const Eigen::Vector3d u = random_unit(rng);
+        s.positions.push_back(radius_m * u);
+        s.normals.push_back(-u);
+    }
+    return s;
+}
+
+// An axis-aligned box centred at the origin, sampled uniformly by area.
+SurfacePoints sample_box(const Eigen::Vector3d& size_m, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    const double areas[3] = {size_m.y() * size_m.z(), size_m.x() * size_m.z(),
+                             size_m.x() * size_m.y()};
+    const double total = areas[0] + areas[1] + areas[2];
+    SurfacePoints s;
+    for (int i = 0; i < kCount; ++i) {
+        const double pick = unit(rng) * total;
+        const int axis = pick < areas[0] ? 0 : (pick < areas[0] + areas[1] ? 1 : 2);
+        const double side = unit(rng) < 0.5 ? -1.0 : 1.0;
+        Eigen::Vector3d p;
+        for (int k = 0; k < 3; ++k) p[k] = (unit(rng) - 0.5) * size_m[k];
+        p[axis] = 0.5 * side * size_m[axis];
+        Eigen::Vector3d inward = Eigen::Vector3d::Zero();
+        inward[axis] = -side;
+        s.positions.push_back(p);
+        s.normals.push_back(inward);
+    }
+    return s;
+}
+
+// Ellipsoid x²/a² + y²/b² + z²/c² = 1: the image of the unit sphere, kept with probability
+// proportional to the area stretch so that points are uniform by area.
+SurfacePoints sample_ellipsoid(const Eigen::Vector3d& semi_axes_m, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    const double a = semi_axes_m.x(), b = semi_axes_m.y(), c = semi_axes_m.z();
+    const double stretch_max = std::max({b * c, a * c, a * b});
+    SurfacePoints s;
+    while (static_cast<int>(s.size()) < kCount) {
+        const Eigen::Vector3d u = random_unit(rng);
+        const double stretch = Eigen::Vector3d(b * c * u.x(), a * c * u.y(), a * b * u.z()).norm();
+        if (unit(rng) * stretch_max > stretch) continue;
+        const Eigen::Vector3d p = u.cwiseProduct(semi_axes_m);
+        s.positions.push_back(p);
+        s.normals.push_back(
+            -Eigen::Vector3d(p.x() / (a * a), p.y() / (b * b), p.z() / (c * c)).normalized());
+    }
+    return s;
+}
+
+SurfacePoints sample_mesh_file(const std::string& path, double scale, std::uint64_t seed) {
+    MeshSampleParams params;
+    params.count = kCount;
+    params.seed = seed;
+    return sample_mesh_surface(load_mesh(path, scale), params);
+}
+
+// The test input: positions with Gaussian noise, normals tilted by up to `tilt_deg` and given a
+// random sign. `truth` keeps the true inward normals.
+Cloud make_noisy_cloud(const SurfacePoints& truth, double noise_m, double tilt_deg,
+                       std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> noise(0.0, noise_m);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    Cloud cloud;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+        cloud.positions.push_back(truth.positions[i] +
+                                  Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+        const Eigen::Vector3d axis = truth.normals[i].unitOrthogonal();
+        const double tilt = tilt_deg * M_PI / 180.0 * unit(rng);
+        const double spin = 2.0 * M_PI * unit(rng);
+        Eigen::Vector3d n = Eigen::AngleAxisd(spin, truth.normals[i]) *
+                            (Eigen::AngleAxisd(tilt, axis) * truth.normals[i]);
+        if (unit(rng) < 0.5) n = -n;
+        cloud.normals.push_back(n);
+    }
+    cloud.width = static_cast<std::uint32_t>(cloud.size());
+    return cloud;
+}
+
+double fraction_inward(const Cloud& out, const SurfacePoints& truth) {
+    std::size_t correct = 0;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+        if (out.normals[i].dot(truth.normals[i]) > 0.0) ++correct;
+    }
+    return static_cast<double>(correct) / static_cast<double>(truth.size());
+}
+
+double counter(const StageReport& report, const std::string& name) {
+    for (const auto& [key, value] : report.counters) {
+        if (key == name) return value;
+    }
+    ADD_FAILURE() << "no counter " << name;
+    return -1.0;
+}
+
+// Orients with the default raycast parameters and returns the worst fraction of inward normals.
+double orient_raycast(const SurfacePoints& truth, const std::string& shape,
+                      StageReport* report_out = nullptr) {
+    // Three draws of noise, tilt and signs per shape; the worst one counts.
+    double worst = 1.0;
+    for (std::uint64_t seed = 7; seed < 10; ++seed) {
+        const Cloud in = make_noisy_cloud(truth, kNoiseM, 3.0, seed);
+        StageReport report;
+        const Cloud out = OrientNormals(OrientNormalsParams{}).run(in, report);
+        EXPECT_TRUE(out.normals_inward);
+        EXPECT_EQ(out.positions, in.positions);
+        const double fraction = fraction_inward(out, truth);
+        std::cout << "[ orient  ] " << shape << ": " << 100.0 * fraction << " % inward, undecided "
+                  << counter(report, "undecided") << ", flipped " << counter(report, "flipped")
+                  << "\n";
+        if (report_out != nullptr) *report_out = report;
+        worst = std::min(worst, fraction);
+    }
+    return worst;
+}
+
+TEST(OrientNormalsRaycast, SphereRadius5cm) {
+    EXPECT_GE(orient_raycast(sample_sphere(0.05, 1), "sphere r = 5 cm"), 0.99);
+}
+
+TEST(OrientNormalsRaycast, Box10x6x4cm) {
+    EXPECT_GE(orient_raycast(sample_box({0.10, 0.06, 0.04}, 2), "box 10x6x4 cm"), 0.99);
+}
+
+TEST(OrientNormalsRaycast, TorusR8cmR3cm) {
+    TorusParams params;
+    params.major_radius_m = 0.08;
+    params.minor_radius_m = 0.03;
+    params.count = kCount;
+    params.seed = 3;
+    EXPECT_GE(orient_raycast(sample_torus(params), "torus R = 8 cm, r = 3 cm"), 0.99);
+}
+
+TEST(OrientNormalsRaycast, Ellipsoid12x8x6cm) {
+    EXPECT_GE(orient_raycast(sample_ellipsoid({0.06, 0.04, 0.03}, 4), "ellipsoid 12x8x6 cm"), 0.99);
+}
+
+TEST(OrientNormalsRaycast, Duck) {
+    EXPECT_GE(orient_raycast(sample_mesh_file(data_path("samples/duck.ply"), 0.001, 5), "duck"),
+              0.99);
+}
+
+TEST(OrientNormalsRaycast, YcbBanana) {
+    EXPECT_GE(orient_raycast(sample_mesh_file(data_path("tests/data/ycb_banana.obj"), 1.0, 6),
+                             "ycb banana"),
+              0.99);
+}
+
+// An open cloud: rays through the missing half escape on both sides, so most points are decided
+// only through their neighbours.
+TEST(OrientNormalsRaycast, OpenHemisphereIsResolvedFromNeighbours) {
+    const SurfacePoints sphere = sample_sphere(0.05, 8);
+    SurfacePoints hemisphere;
+    for (std::size_t i = 0; i < sphere.size(); ++i) {
+        if (sphere.positions[i].z() < 0.0) continue;
+        hemisphere.positions.push_back(sphere.positions[i]);
+        hemisphere.normals.push_back(sphere.normals[i]);
+    }
+    StageReport report;
+    EXPECT_GE(orient_raycast(hemisphere, "open hemisphere r = 5 cm", &report), 0.95);
+    EXPECT_GT(counter(report, "undecided"), 0.0);
+    EXPECT_EQ(counter(report, "resolved_from_neighbours"), counter(report, "undecided"));
+    EXPECT_EQ(counter(report, "resolved_from_viewpoint"), 0.0);
+}
+
+TEST(OrientNormalsRaycast, UndecidedPointsUseTheViewpointWhenOriginsExist) {
+    const SurfacePoints sphere = sample_sphere(0.05, 9);
+    const Eigen::Vector3d sensor(0.0, 0.0, 0.5);
+    SurfacePoints visible;
+    for (std::size_t i = 0; i < sphere.size(); ++i) {
+        if ((sensor - sphere.positions[i]).dot(-sphere.normals[i]) <= 0.0) continue;
+        visible.positions.push_back(sphere.positions[i]);
+        visible.normals.push_back(sphere.normals[i]);
+    }
+    Cloud in = make_noisy_cloud(visible, kNoiseM, 3.0, 10);
+    in.sensor_origins.assign(in.size(), sensor);
+    StageReport report;
+    const Cloud out = OrientNormals(OrientNormalsParams{}).run(in, report);
+    EXPECT_GE(fraction_inward(out, visible), 0.99);
+    EXPECT_GT(counter(report, "undecided"), 0.0);
+    EXPECT_EQ(counter(report, "resolved_from_viewpoint"), counter(report, "undecided"));
+    EXPECT_EQ(counter(report, "resolved_from_neighbours"), 0.0);
+}
+
+TEST(OrientNormalsViewpoint, SphereSeenFromOutsideGetsInwardNormals) {
+    const SurfacePoints sphere = sample_sphere(0.05, 11);
+    const Eigen::Vector3d sensor(0.3, -0.2, 0.4);
+    SurfacePoints visible;
+    for (std::size_t i = 0; i < sphere.size(); ++i) {
+        if ((sensor - sphere.positions[i]).dot(-sphere.normals[i]) <= 0.0) continue;
+        visible.positions.push_back(sphere.positions[i]);
+        visible.normals.push_back(sphere.normals[i]);
+    }
+    Cloud in = make_noisy_cloud(visible, 0.0, 0.0, 12);
+    in.sensor_origins.assign(in.size(), sensor);
+    OrientNormalsParams params;
+    params.method = "viewpoint";
+    StageReport report;
+    const Cloud out = OrientNormals(params).run(in, report);
+    EXPECT_TRUE(out.normals_inward);
+    EXPECT_EQ(fraction_inward(out, visible), 1.0);
+    EXPECT_GT(counter(report, "flipped"), 0.0);
+}
+
+TEST(OrientNormalsViewpoint, CloudWithoutOriginsIsRejected) {
+    Cloud in = make_noisy_cloud(sample_sphere(0.05, 13), 0.0, 0.0, 14);
+    OrientNormalsParams params;
+    params.method = "viewpoint";
+    StageReport report;
+    try {
+        (void)OrientNormals(params).run(in, report);
+        FAIL() << "expected InputError";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.subject(), "orient_normals");
+        EXPECT_EQ(e.message(),
+                  "method viewpoint needs the sensor position of each point; this source has "
+                  "none: use method raycast");
+    }
+}
+
+TEST(OrientNormalsMesh, DuckIsOrientedExactly) {
+    const std::string path = data_path("samples/duck.ply");
+    const SurfacePoints truth = sample_mesh_file(path, 0.001, 15);
+    const Cloud in = make_noisy_cloud(truth, 0.0, 0.0, 16);
+    OrientNormalsParams params;
+    params.method = "mesh";
+    params.mesh = path;
+    params.mesh_units = "mm";
+    StageReport report;
+    const Cloud out = OrientNormals(params).run(in, report);
+    EXPECT_TRUE(out.normals_inward);
+    EXPECT_EQ(fraction_inward(out, truth), 1.0);
+    EXPECT_EQ(counter(report, "nearest_centroid"), 0.0);
+}
+
+TEST(OrientNormals, CloudWithoutNormalsIsRejected) {
+    Cloud in;
+    in.positions = {{0, 0, 0}, {1, 0, 0}};
+    StageReport report;
+    EXPECT_THROW((void)OrientNormals(OrientNormalsParams{}).run(in, report), InputError);
+    const StageContract contract = OrientNormals::contract();
+    EXPECT_EQ(contract.needs, kFieldNormals);
+    EXPECT_EQ(contract.makes, kFieldInwardNormals);
+}
+
+void expect_rejected(const OrientNormalsParams& params, const std::string& message) {
+    try {
+        params.validate();
+        ADD_FAILURE() << "expected InputError: " << message;
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.subject(), "orient_normals");
+        EXPECT_EQ(e.message(), message);
+    }
+    EXPECT_THROW(OrientNormals{params}, InputError);
+}
+
+TEST(OrientNormalsParams, ValidateRejectsBadValues) {
+    OrientNormalsParams params;
+    EXPECT_NO_THROW(params.validate());
+
+    params = {};
+    params.method = "normals";
+    expect_rejected(params, "method = \"normals\" must be raycast, viewpoint or mesh");
+    params = {};
+    params.rays = 4;
+    expect_rejected(params, "rays = 4 must be odd and >= 1");
+    params = {};
+    params.rays = -1;
+    expect_rejected(params, "rays = -1 must be odd and >= 1");
+    params = {};
+    params.jitter_deg = 90;
+    expect_rejected(params, "jitter_deg = 90 must be in [0, 90)");
+    params = {};
+    params.disc_radius_scale = 0;
+    expect_rejected(params, "disc_radius_scale = 0 must be > 0");
+    params = {};
+    params.mesh_units = "cm";
+    expect_rejected(params, "mesh_units = \"cm\" must be m or mm");
+    params = {};
+    params.method = "mesh";
+    expect_rejected(params, "method mesh needs mesh = <path to a PLY/OBJ/STL file>");
+}
+
+}  // namespace
+}  // namespace fcgrasp

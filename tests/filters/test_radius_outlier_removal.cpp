@@ -1,0 +1,117 @@
+#include <gtest/gtest.h>
+#include <pcl/filters/radius_outlier_removal.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <random>
+
+#include "filters/radius_outlier_removal.hpp"
+#include "filters/stages_common.hpp"
+#include "grasp/error.hpp"
+
+namespace fcgrasp {
+namespace {
+
+void expect_input_error(const std::function<void()>& f, const std::string& what) {
+    try {
+        f();
+        ADD_FAILURE() << "no InputError, expected: " << what;
+    } catch (const InputError& e) {
+        EXPECT_EQ(std::string(e.what()), what);
+    }
+}
+
+// A 1 cm grid of 30 x 30 points on z = 0 plus 10 isolated points 0.5 m above it.
+Cloud grid_with_isolated_points() {
+    Cloud c;
+    for (int i = 0; i < 30; ++i) {
+        for (int j = 0; j < 30; ++j) c.positions.emplace_back(0.01 * i, 0.01 * j, 0.0);
+    }
+    for (int i = 0; i < 10; ++i) c.positions.emplace_back(0.1 * i, 0.0, 0.5);
+    c.sensor_origins.assign(c.size(), Eigen::Vector3d(0, 0, 1));
+    c.width = static_cast<std::uint32_t>(c.size());
+    return c;
+}
+
+TEST(RadiusOutlierRemoval, CountsGridNeighboursExactly) {
+    // Radius 1.5 cm reaches the 8 grid neighbours: corners have 3, edges 5, inner points 8.
+    RadiusOutlierRemoval::Params p;
+    p.radius = 0.015;
+    p.min_neighbors = 5;
+    StageReport report;
+    const Cloud out = RadiusOutlierRemoval(p).run(grid_with_isolated_points(), report);
+    EXPECT_EQ(out.size(), 900u - 4u);
+    EXPECT_EQ(out.sensor_origins.size(), out.size());
+    EXPECT_EQ(report.counters[1], (std::pair<std::string, double>("outliers_dropped", 14.0)));
+    p.min_neighbors = 6;
+    const Cloud inner = RadiusOutlierRemoval(p).run(grid_with_isolated_points(), report);
+    EXPECT_EQ(inner.size(), 28u * 28u);
+}
+
+TEST(RadiusOutlierRemoval, SameKeptSetAsPcl) {
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> g(0.0, 0.05);
+    Cloud in;
+    for (int i = 0; i < 4000; ++i) in.positions.emplace_back(g(rng), g(rng), g(rng));
+    in.width = 4000;
+    for (const auto& [radius, min_neighbors] :
+         {std::pair<double, int>{0.01, 2}, {0.02, 10}, {0.03, 30}}) {
+        RadiusOutlierRemoval::Params p;
+        p.radius = radius;
+        p.min_neighbors = min_neighbors;
+        StageReport report;
+        const Cloud out = RadiusOutlierRemoval(p).run(in, report);
+
+        pcl::RadiusOutlierRemoval<pcl::PointXYZ> oracle;
+        oracle.setInputCloud(to_pcl_xyz(in.positions));
+        oracle.setRadiusSearch(radius);
+        oracle.setMinNeighborsInRadius(min_neighbors);
+        pcl::Indices kept;
+        oracle.filter(kept);
+        ASSERT_EQ(out.size(), kept.size()) << "radius " << radius;
+        for (std::size_t i = 0; i < kept.size(); ++i) {
+            EXPECT_EQ(out.positions[i], in.positions[kept[i]]);
+        }
+    }
+}
+
+TEST(RadiusOutlierRemoval, OrganisedInputDropsHoles) {
+    Cloud in = grid_with_isolated_points();
+    in.width = 10;
+    in.height = 91;
+    in.positions[45].setConstant(std::numeric_limits<double>::quiet_NaN());
+    RadiusOutlierRemoval::Params p;
+    p.radius = 0.015;
+    p.min_neighbors = 3;
+    StageReport report;
+    const Cloud out = RadiusOutlierRemoval(p).run(in, report);
+    EXPECT_FALSE(out.organised());
+    EXPECT_EQ(out.size(), 899u);  // every grid point keeps >= 3 neighbours despite the hole
+    EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("non_finite_dropped", 1.0)));
+}
+
+TEST(RadiusOutlierRemoval, RemovingEveryPointIsAnError) {
+    RadiusOutlierRemoval::Params p;
+    p.radius = 0.005;
+    p.min_neighbors = 1;
+    StageReport report;
+    expect_input_error([&] { RadiusOutlierRemoval(p).run(grid_with_isolated_points(), report); },
+                       "radius_outlier_removal: removed every point (910 in): no point has "
+                       "min_neighbors = 1 neighbours within radius = 0.005 m; raise radius or "
+                       "lower min_neighbors");
+}
+
+TEST(RadiusOutlierRemoval, ValidateRejectsEachRule) {
+    RadiusOutlierRemoval::Params p;
+    p.radius = 0.0;
+    expect_input_error([&] { RadiusOutlierRemoval{p}; },
+                       "radius_outlier_removal: radius = 0 must be finite and > 0");
+    p = RadiusOutlierRemoval::Params{};
+    p.min_neighbors = 0;
+    expect_input_error([&] { RadiusOutlierRemoval{p}; },
+                       "radius_outlier_removal: min_neighbors = 0 must be >= 1");
+}
+
+}  // namespace
+}  // namespace fcgrasp

@@ -1,0 +1,472 @@
+#include <gtest/gtest.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "grasp/error.hpp"
+#include "filters/mesh.hpp"
+#include "pipeline/sources/pose.hpp"
+#include "pipeline/sources/scan.hpp"
+
+namespace fcgrasp {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBunnyDir = std::string(FCGRASP_SOURCE_DIR) + "/tests/data/bunny_scans";
+const float kNaNf = std::numeric_limits<float>::quiet_NaN();
+
+class TempDir {
+  public:
+    TempDir() {
+        static int counter = 0;
+        dir_ = fs::temp_directory_path() / ("fcgrasp_test_scan_" + std::to_string(::getpid()) +
+                                            "_" + std::to_string(counter++));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    ~TempDir() {
+        std::error_code ec;
+        fs::remove_all(dir_, ec);
+    }
+    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+    std::string write(const std::string& name, const std::string& content) const {
+        std::ofstream(path(name), std::ios::binary) << content;
+        return path(name);
+    }
+
+  private:
+    fs::path dir_;
+};
+
+template <typename Body>
+std::string error_of(Body&& body) {
+    try {
+        body();
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+enum class PcdFormat { kAscii, kBinary, kBinaryCompressed };
+
+template <typename PointT>
+void save_pcd(const std::string& path, const pcl::PointCloud<PointT>& cloud, PcdFormat format) {
+    int result = -1;
+    if (format == PcdFormat::kAscii) {
+        result = pcl::io::savePCDFileASCII(path, cloud);
+    } else if (format == PcdFormat::kBinary) {
+        result = pcl::io::savePCDFileBinary(path, cloud);
+    } else {
+        result = pcl::io::savePCDFileBinaryCompressed(path, cloud);
+    }
+    ASSERT_EQ(result, 0) << path;
+}
+
+// Values exactly representable in float32 (and short in ascii), so every format is exact.
+pcl::PointCloud<pcl::PointNormal> small_cloud_with_normals() {
+    pcl::PointCloud<pcl::PointNormal> cloud;
+    for (int i = 0; i < 6; ++i) {
+        pcl::PointNormal p;
+        p.x = 0.25f * i, p.y = -0.5f * i, p.z = 1.0f + 0.125f * i;
+        p.normal_x = 0.0f, p.normal_y = 0.0f, p.normal_z = 2.0f;  // normalised on load
+        p.curvature = 0.0f;
+        cloud.push_back(p);
+    }
+    return cloud;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The Stanford bunny: ten real scans registered by bun.conf.
+
+double fraction_near_reference(const Cloud& fused, const pcl::KdTreeFLANN<pcl::PointXYZ>& tree,
+                               double radius_m) {
+    std::mt19937 rng(7);
+    std::uniform_int_distribution<std::size_t> pick(0, fused.size() - 1);
+    constexpr int kSamples = 2000;
+    int near = 0;
+    std::vector<int> index(1);
+    std::vector<float> squared(1);
+    for (int s = 0; s < kSamples; ++s) {
+        const Eigen::Vector3d& p = fused.positions[pick(rng)];
+        pcl::PointXYZ query(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                            static_cast<float>(p.z()));
+        if (tree.nearestKSearch(query, 1, index, squared) == 1 &&
+            std::sqrt(squared[0]) < radius_m) {
+            ++near;
+        }
+    }
+    return static_cast<double>(near) / kSamples;
+}
+
+TEST(Bunny, TenScansFusedWithBunConfPosesMatchTheReconstruction) {
+    const std::vector<NamedPose> poses = read_bunny_conf(kBunnyDir + "/bun.conf");
+    ASSERT_EQ(poses.size(), 10u);
+    std::vector<Cloud> conjugated, unconjugated;
+    std::size_t total = 0;
+    for (const NamedPose& pose : poses) {
+        // The scans are stored as binary_compressed PCD (see tests/data/SOURCE.md).
+        const std::string path = fs::path(pose.path).replace_extension(".pcd").string();
+        ScanParams params;
+        params.T_world_scan = pose.T_world_scan;
+        Scan scan = load_scan(path, params);
+        EXPECT_EQ(scan.dropped_non_finite, 0u);
+        EXPECT_FALSE(scan.cloud.organised());
+        ASSERT_EQ(scan.cloud.sensor_origins.size(), scan.cloud.size());
+        EXPECT_EQ(scan.cloud.sensor_origins.front(), pose.T_world_scan.translation());
+        total += scan.cloud.size();
+        conjugated.push_back(std::move(scan.cloud));
+        // The same quaternion used as stored (world = R·p + t) instead of conjugated.
+        params.T_world_scan->linear() = pose.T_world_scan.linear().transpose();
+        unconjugated.push_back(load_scan(path, params).cloud);
+    }
+    EXPECT_EQ(total, 362272u);
+    const Cloud fused = fuse_scans(conjugated);
+    ASSERT_EQ(fused.size(), total);
+    EXPECT_EQ(fused.width, total);
+    EXPECT_EQ(fused.height, 1u);
+
+    const TriangleMesh reference = load_mesh(kBunnyDir + "/bun_zipper_res2.ply");
+    ASSERT_EQ(reference.vertices.size(), 8171u);
+    pcl::PointCloud<pcl::PointXYZ>::Ptr vertices(new pcl::PointCloud<pcl::PointXYZ>);
+    for (const Eigen::Vector3d& v : reference.vertices) {
+        vertices->push_back(pcl::PointXYZ(static_cast<float>(v.x()), static_cast<float>(v.y()),
+                                          static_cast<float>(v.z())));
+    }
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    tree.setInputCloud(vertices);
+
+    const double good = fraction_near_reference(fused, tree, 0.002);
+    const double bad = fraction_near_reference(fuse_scans(unconjugated), tree, 0.002);
+    EXPECT_GE(good, 0.95);
+    EXPECT_LT(bad, 0.5);
+    std::cout << "within 2 mm of the reconstruction: conjugated " << good << ", as stored " << bad
+              << "\n";
+}
+
+// ---------------------------------------------------------------------------------------------
+// PCD
+
+class PcdFormats : public ::testing::TestWithParam<PcdFormat> {};
+
+TEST_P(PcdFormats, LoadsPointsWithNormals) {
+    TempDir dir;
+    const pcl::PointCloud<pcl::PointNormal> written = small_cloud_with_normals();
+    const std::string path = dir.path("normals.pcd");
+    save_pcd(path, written, GetParam());
+    const Scan scan = load_scan(path);
+    ASSERT_EQ(scan.cloud.size(), written.size());
+    ASSERT_TRUE(scan.cloud.has_normals());
+    EXPECT_FALSE(scan.cloud.normals_inward);
+    EXPECT_FALSE(scan.cloud.organised());
+    EXPECT_EQ(scan.cloud.width, written.size());
+    EXPECT_FALSE(scan.had_viewpoint);
+    EXPECT_FALSE(scan.cloud.has_sensor_origins());
+    for (std::size_t i = 0; i < written.size(); ++i) {
+        EXPECT_EQ(scan.cloud.positions[i],
+                  Eigen::Vector3d(written[i].x, written[i].y, written[i].z));
+        EXPECT_EQ(scan.cloud.normals[i], Eigen::Vector3d(0, 0, 1));
+    }
+}
+
+TEST_P(PcdFormats, LoadsPointsWithoutNormals) {
+    TempDir dir;
+    pcl::PointCloud<pcl::PointXYZ> written;
+    for (int i = 0; i < 5; ++i) written.push_back(pcl::PointXYZ(0.5f * i, 1.0f, -0.25f * i));
+    const std::string path = dir.path("xyz.pcd");
+    save_pcd(path, written, GetParam());
+    const Scan scan = load_scan(path);
+    ASSERT_EQ(scan.cloud.size(), 5u);
+    EXPECT_FALSE(scan.cloud.has_normals());
+    EXPECT_EQ(scan.cloud.positions[4], Eigen::Vector3d(2.0, 1.0, -1.0));
+}
+
+TEST_P(PcdFormats, OrganisedCloudKeepsItsHoles) {
+    TempDir dir;
+    pcl::PointCloud<pcl::PointXYZ> written(4, 3);
+    for (std::size_t i = 0; i < written.size(); ++i) {
+        written[i] = pcl::PointXYZ(0.25f * i, 0.5f, 1.0f);
+    }
+    written[1].x = kNaNf;
+    written[6].z = std::numeric_limits<float>::infinity();
+    written[11] = pcl::PointXYZ(kNaNf, kNaNf, kNaNf);
+    written.is_dense = false;
+    const std::string path = dir.path("organised.pcd");
+    save_pcd(path, written, GetParam());
+    const Scan scan = load_scan(path);
+    EXPECT_TRUE(scan.cloud.organised());
+    EXPECT_EQ(scan.cloud.width, 4u);
+    EXPECT_EQ(scan.cloud.height, 3u);
+    ASSERT_EQ(scan.cloud.size(), 12u);
+    EXPECT_EQ(scan.holes, 3u);
+    EXPECT_EQ(scan.dropped_non_finite, 0u);
+    for (std::size_t i = 0; i < 12; ++i) {
+        const bool hole = i == 1 || i == 6 || i == 11;
+        EXPECT_EQ(std::isnan(scan.cloud.positions[i].x()), hole) << i;
+        if (!hole) {
+            EXPECT_EQ(scan.cloud.positions[i], Eigen::Vector3d(0.25 * i, 0.5, 1.0));
+        }
+    }
+}
+
+TEST_P(PcdFormats, UnorganisedNonFinitePointsAreDroppedAndCounted) {
+    TempDir dir;
+    pcl::PointCloud<pcl::PointNormal> written = small_cloud_with_normals();
+    written[2].y = kNaNf;
+    written[4].normal_z = kNaNf;  // a point without a valid normal is dropped too
+    written.is_dense = false;
+    const std::string path = dir.path("holes.pcd");
+    save_pcd(path, written, GetParam());
+    const Scan scan = load_scan(path);
+    EXPECT_EQ(scan.dropped_non_finite, 2u);
+    EXPECT_EQ(scan.holes, 0u);
+    ASSERT_EQ(scan.cloud.size(), 4u);
+    EXPECT_EQ(scan.cloud.width, 4u);
+    EXPECT_EQ(scan.cloud.normals.size(), 4u);
+    EXPECT_EQ(scan.cloud.positions[2], Eigen::Vector3d(0.75, -1.5, 1.375));
+}
+
+INSTANTIATE_TEST_SUITE_P(AllDataKinds, PcdFormats,
+                         ::testing::Values(PcdFormat::kAscii, PcdFormat::kBinary,
+                                           PcdFormat::kBinaryCompressed));
+
+TEST(LoadScan, ScaleConvertsUnitsBeforeThePose) {
+    TempDir dir;
+    const std::string path = dir.path("millimetres.pcd");
+    save_pcd(path, small_cloud_with_normals(), PcdFormat::kBinary);
+    ScanParams params;
+    params.scale = 0.001;
+    const Scan mm = load_scan(path, params);
+    EXPECT_LT((mm.cloud.positions[4] - Eigen::Vector3d(0.001, -0.002, 0.0015)).norm(), 1e-18);
+
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(1.0, 2.0, 3.0);
+    params.T_world_scan = T;
+    const Scan posed = load_scan(path, params);
+    EXPECT_LT((posed.cloud.positions[4] - T * Eigen::Vector3d(0.001, -0.002, 0.0015)).norm(),
+              1e-15);
+    EXPECT_LT((posed.cloud.normals[4] - Eigen::Vector3d(0, -1, 0)).norm(), 1e-15);
+    ASSERT_TRUE(posed.cloud.has_sensor_origins());
+    EXPECT_EQ(posed.cloud.sensor_origins[0], T.translation());
+}
+
+TEST(LoadScan, NonDefaultViewpointGivesTheSensorOrigin) {
+    TempDir dir;
+    pcl::PointCloud<pcl::PointXYZ> written;
+    written.push_back(pcl::PointXYZ(1.0f, 0.0f, 0.0f));
+    written.push_back(pcl::PointXYZ(0.0f, 1.0f, 0.0f));
+    written.sensor_origin_ = Eigen::Vector4f(10.0f, 20.0f, 30.0f, 0.0f);
+    const std::string path = dir.path("viewpoint.pcd");
+    save_pcd(path, written, PcdFormat::kAscii);
+    ScanParams params;
+    params.scale = 0.5;
+    const Scan scan = load_scan(path, params);
+    EXPECT_TRUE(scan.had_viewpoint);
+    ASSERT_EQ(scan.cloud.sensor_origins.size(), 2u);
+    EXPECT_EQ(scan.cloud.sensor_origins[1], Eigen::Vector3d(5.0, 10.0, 15.0));
+
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(1.0, 1.0, 1.0);
+    params.T_world_scan = T;
+    EXPECT_EQ(load_scan(path, params).cloud.sensor_origins[0], Eigen::Vector3d(6.0, 11.0, 16.0));
+}
+
+TEST(LoadScan, ReadsDoubleFieldsAndIgnoresOthers) {
+    TempDir dir;
+    const std::string path = dir.write("double.pcd",
+                                       "VERSION 0.7\nFIELDS intensity x y z label\n"
+                                       "SIZE 4 8 8 8 4\nTYPE F F F F U\nCOUNT 1 1 1 1 1\n"
+                                       "WIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\n"
+                                       "DATA ascii\n0.5 0.1 0.2 0.3 7\n0.5 -1e-3 nan 2 8\n");
+    const Scan scan = load_scan(path);
+    ASSERT_EQ(scan.cloud.size(), 1u);
+    EXPECT_EQ(scan.cloud.positions[0], Eigen::Vector3d(0.1, 0.2, 0.3));
+    EXPECT_EQ(scan.dropped_non_finite, 1u);
+}
+
+TEST(LoadScan, RejectsBadPcdFiles) {
+    TempDir dir;
+    const std::string header =
+        "VERSION 0.7\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 1\nHEIGHT 1\n"
+        "POINTS 1\nDATA ascii\n";
+    const std::string no_z = dir.write("no_z.pcd", "FIELDS x y\n" + header + "1 2\n");
+    EXPECT_EQ(error_of([&] { load_scan(no_z); }),
+              no_z + ": missing field(s) z; the file has x y but x y z are needed");
+
+    const std::string partial =
+        dir.write("partial.pcd",
+                  "FIELDS x y z normal_x\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH 1\n"
+                  "HEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3 4\n");
+    EXPECT_EQ(error_of([&] { load_scan(partial); }),
+              partial +
+                  ": has normal field(s) normal_x but not normal_y normal_z; normals need "
+                  "all three or none");
+
+    const std::string integer =
+        dir.write("integer.pcd",
+                  "FIELDS x y z\nSIZE 4 4 2\nTYPE F F I\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+                  "POINTS 1\nDATA ascii\n1 2 3\n");
+    EXPECT_EQ(error_of([&] { load_scan(integer); }),
+              integer +
+                  ": field z is TYPE I SIZE 2 COUNT 1; coordinates and normals must be "
+                  "TYPE F SIZE 4 or 8 COUNT 1");
+
+    const std::string word =
+        dir.write("word.pcd",
+                  "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+                  "POINTS 1\nDATA ascii\n1 two 3\n");
+    EXPECT_EQ(error_of([&] { load_scan(word); }),
+              word + ": line 9: point 0: 'two' is not a number");
+
+    pcl::PointCloud<pcl::PointXYZ> written;
+    for (int i = 0; i < 100; ++i) written.push_back(pcl::PointXYZ(1.0f * i, 0.0f, 0.0f));
+    const std::string full = dir.path("full.pcd");
+    save_pcd(full, written, PcdFormat::kBinary);
+    std::string bytes;
+    {
+        std::ifstream in(full, std::ios::binary);
+        bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    const std::string truncated = dir.write("truncated.pcd", bytes.substr(0, bytes.size() - 100));
+    EXPECT_EQ(error_of([&] { load_scan(truncated); }),
+              truncated +
+                  ": truncated: the header declares 100 points of 12 bytes (1200 bytes "
+                  "of binary data) but only 1100 bytes follow the header");
+}
+
+TEST(LoadScan, RejectsAZeroLengthNormal) {
+    TempDir dir;
+    pcl::PointCloud<pcl::PointNormal> written = small_cloud_with_normals();
+    written[3].normal_z = 0.0f;
+    const std::string path = dir.path("zero_normal.pcd");
+    save_pcd(path, written, PcdFormat::kBinary);
+    EXPECT_EQ(error_of([&] { load_scan(path); }),
+              path +
+                  ": point 3 has a zero-length normal; normals must have length >= 1e-6 (or "
+                  "be NaN when unknown)");
+}
+
+TEST(LoadScan, RejectsMissingFilesUnknownExtensionsAndBadParams) {
+    EXPECT_EQ(error_of([] { load_scan("/nonexistent/scan.pcd"); }),
+              "/nonexistent/scan.pcd: file not found; expected a scan (.pcd or .ply point set)");
+    TempDir dir;
+    const std::string xyz = dir.write("scan.xyz", "1 2 3\n");
+    EXPECT_EQ(error_of([&] { load_scan(xyz); }),
+              xyz + ": unknown scan extension '.xyz'; expected .pcd or .ply");
+    ScanParams params;
+    params.scale = 0.0;
+    EXPECT_EQ(error_of([&] { load_scan(xyz, params); }),
+              "scale: = 0 must be finite and > 0 (file units to metres, e.g. 0.001 for "
+              "millimetres)");
+}
+
+// ---------------------------------------------------------------------------------------------
+// PLY point sets
+
+TEST(LoadScan, ReadsAsciiPlyWithNormalsAndSkipsTheRangeGrid) {
+    TempDir dir;
+    // Shaped like the Cyberware scans: obj_info lines and a range_grid element after the vertices.
+    const std::string path = dir.write("scan.ply",
+                                       "ply\nformat ascii 1.0\nobj_info num_cols 2\n"
+                                       "element vertex 3\nproperty float x\nproperty float y\n"
+                                       "property float z\nproperty float nx\nproperty float ny\n"
+                                       "property float nz\nelement range_grid 4\n"
+                                       "property list uchar int vertex_indices\nend_header\n"
+                                       "-0.06325 0.0359793 0.0420873 0 0 3\n"
+                                       "1 2 3 0 -2 0\n"
+                                       "nan 0 0 1 0 0\n"
+                                       "1 0\n0\n1 1\n0\n");
+    const Scan scan = load_scan(path);
+    EXPECT_EQ(scan.dropped_non_finite, 1u);
+    ASSERT_EQ(scan.cloud.size(), 2u);
+    // Declared float: the values are the float32 nearest to the text, as a binary file holds.
+    EXPECT_EQ(scan.cloud.positions[0], Eigen::Vector3d(-0.06325f, 0.0359793f, 0.0420873f));
+    EXPECT_EQ(scan.cloud.normals[1], Eigen::Vector3d(0, -1, 0));
+    EXPECT_FALSE(scan.had_viewpoint);
+}
+
+TEST(LoadScan, ReadsBinaryPly) {
+    TempDir dir;
+    std::string bytes =
+        "ply\nformat binary_little_endian 1.0\ncomment test\nelement vertex 2\n"
+        "property uchar flags\nproperty double x\nproperty double y\nproperty float z\n"
+        "end_header\n";
+    const auto append = [&](const auto& value) {
+        bytes.append(reinterpret_cast<const char*>(&value), sizeof value);
+    };
+    append(std::uint8_t{1}), append(0.1), append(0.2), append(0.25f);
+    append(std::uint8_t{2}), append(-1.0), append(-2.0), append(-3.0f);
+    const std::string path = dir.write("binary.ply", bytes);
+    const Scan scan = load_scan(path);
+    ASSERT_EQ(scan.cloud.size(), 2u);
+    EXPECT_EQ(scan.cloud.positions[0], Eigen::Vector3d(0.1, 0.2, 0.25));
+    EXPECT_EQ(scan.cloud.positions[1], Eigen::Vector3d(-1.0, -2.0, -3.0));
+    EXPECT_FALSE(scan.cloud.has_normals());
+
+    const std::string truncated = dir.write("truncated.ply", bytes.substr(0, bytes.size() - 4));
+    EXPECT_EQ(error_of([&] { load_scan(truncated); }),
+              truncated + ": truncated: the binary data ends in vertex 1");
+}
+
+TEST(LoadScan, RefusesAPlyMesh) {
+    TempDir dir;
+    const std::string path = dir.write("mesh.ply",
+                                       "ply\nformat ascii 1.0\nelement vertex 3\n"
+                                       "property float x\nproperty float y\nproperty float z\n"
+                                       "element face 1\nproperty list uchar int vertex_indices\n"
+                                       "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    EXPECT_EQ(error_of([&] { load_scan(path); }),
+              path +
+                  ": has 1 face entries; this is a mesh, expected a point set (load meshes "
+                  "with the mesh source)");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Fusion
+
+TEST(FuseScans, DropsOrganisationHolesAndFieldsNotEveryScanHas) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    Cloud organised;
+    organised.positions = {{0, 0, 1}, {nan, nan, nan}, {1, 0, 1}, {1, 1, 1}};
+    organised.normals.assign(4, Eigen::Vector3d(0, 0, -1));
+    organised.sensor_origins.assign(4, Eigen::Vector3d::Zero());
+    organised.width = 2, organised.height = 2;
+    Cloud plain;
+    plain.positions = {{5, 5, 5}};
+    plain.sensor_origins = {{9, 9, 9}};
+    plain.width = 1;
+
+    const Cloud fused = fuse_scans({organised, plain});
+    ASSERT_EQ(fused.size(), 4u);
+    EXPECT_EQ(fused.width, 4u);
+    EXPECT_EQ(fused.height, 1u);
+    EXPECT_FALSE(fused.has_normals());
+    ASSERT_TRUE(fused.has_sensor_origins());
+    EXPECT_EQ(fused.positions[1], Eigen::Vector3d(1, 0, 1));
+    EXPECT_EQ(fused.positions[3], Eigen::Vector3d(5, 5, 5));
+    EXPECT_EQ(fused.sensor_origins[3], Eigen::Vector3d(9, 9, 9));
+
+    const Cloud with_normals = fuse_scans({organised, organised});
+    EXPECT_EQ(with_normals.size(), 6u);
+    EXPECT_EQ(with_normals.normals.size(), 6u);
+    EXPECT_EQ(fuse_scans({}).size(), 0u);
+}
+
+}  // namespace
+}  // namespace fcgrasp
