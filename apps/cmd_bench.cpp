@@ -68,7 +68,11 @@ std::string machine() {
             model = line.substr(line.find(':') + 2);
             break;
         }
-    return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " hardware threads";
+    std::ifstream load("/proc/loadavg");
+    std::string one_minute = "?";
+    load >> one_minute;
+    return model + ", " + std::to_string(std::thread::hardware_concurrency()) +
+           " hardware threads (load average " + one_minute + " at the start)";
 }
 
 /// Replaces the text between the section's markers in `path` (appending the section if absent).
