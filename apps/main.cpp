@@ -30,7 +30,8 @@ int main(int argc, char** argv) {
     std::map<CLI::App*, fcgrasp::Command> commands;
     for (auto add :
          {fcgrasp::add_grasp_command, fcgrasp::add_verify_command, fcgrasp::add_bench_command,
-          fcgrasp::add_sample_command, fcgrasp::add_run_command, fcgrasp::add_stages_command}) {
+          fcgrasp::add_sample_command, fcgrasp::add_run_command, fcgrasp::add_stages_command,
+          fcgrasp::add_render_command}) {
         const std::size_t before = app.get_subcommands({}).size();
         fcgrasp::Command run = add(app);
         commands[app.get_subcommands({})[before]] = std::move(run);

@@ -2,7 +2,6 @@
 /// The data that flows between pipeline stages.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -47,11 +46,11 @@ struct Cloud {
 /// What a stage needs from its input and what it provides in its output, checked when the
 /// pipeline is built (before any data is touched).
 enum CloudField : std::uint32_t {
-    kFieldNormals = 1u << 0,         ///< normals present
-    kFieldInwardNormals = 1u << 1,   ///< normals oriented inward
-    kFieldSensorOrigins = 1u << 2,   ///< sensor origins present
-    kFieldOrganised = 1u << 3,       ///< organised grid
-    kFieldSupportPlane = 1u << 4,    ///< a support plane was removed
+    kFieldNormals = 1u << 0,        ///< normals present
+    kFieldInwardNormals = 1u << 1,  ///< normals oriented inward
+    kFieldSensorOrigins = 1u << 2,  ///< sensor origins present
+    kFieldOrganised = 1u << 3,      ///< organised grid
+    kFieldSupportPlane = 1u << 4,   ///< a support plane was removed
 };
 
 struct StageContract {

@@ -11,9 +11,9 @@
 #include <cmath>
 #include <limits>
 
+#include "filters/mesh.hpp"
 #include "filters/raycast_scene.hpp"
 #include "grasp/error.hpp"
-#include "filters/mesh.hpp"
 
 namespace fcgrasp {
 

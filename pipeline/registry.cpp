@@ -128,6 +128,7 @@ Entry entry(const char* doc, std::vector<Field<typename S::Params>> fields) {
     const P defaults{};
     for (const auto& f : fields) {
         YAML::Emitter out;
+        out.SetDoublePrecision(15);
         out << YAML::Flow << f.write(defaults);
         e.doc.params.push_back({f.name, f.type, out.c_str(), f.doc});
     }

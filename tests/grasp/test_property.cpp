@@ -1,0 +1,109 @@
+// Property: every grasp the search returns on random shapes passes the independent exact test.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "grasp/force_closure.hpp"
+#include "grasp/planner.hpp"
+#include "grasp/search.hpp"
+
+namespace fcgrasp {
+namespace {
+
+/// Points on a random ellipsoid with axes a, b, c (inward normals = -gradient), sampled by
+/// rejection of uniform directions (not area-uniform; any spread of points will do here).
+SurfacePoints random_ellipsoid(std::uint64_t seed, int n) {
+    std::mt19937_64 rng(seed);
+    const auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+    const Eigen::Vector3d axes(0.03 + 0.07 * uniform(), 0.03 + 0.07 * uniform(),
+                               0.03 + 0.07 * uniform());
+    SurfacePoints p;
+    while (static_cast<int>(p.size()) < n) {
+        const Eigen::Vector3d d(2 * uniform() - 1, 2 * uniform() - 1, 2 * uniform() - 1);
+        if (d.norm() > 1.0 || d.norm() < 1e-3) continue;
+        const Eigen::Vector3d u = d.normalized();
+        const Eigen::Vector3d x = axes.cwiseProduct(u);
+        p.positions.push_back(x);
+        p.normals.push_back(-x.cwiseQuotient(axes.cwiseProduct(axes)).normalized());
+    }
+    return p;
+}
+
+TEST(SearchProperty, EveryReturnedGraspPassesTheExactTestOnRandomEllipsoids) {
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+        const SurfacePoints points = random_ellipsoid(seed, 100);
+        PlanParams plan;
+        plan.search.depth = 2;
+        plan.search.samples_per_cell = 4;
+        plan.search.seed = seed;
+        plan.search.max_grasps = 300;  // the first 300 of the canonical order
+        plan.output_grasps = 0;        // verify and rank every grasp found
+        const PlanResult r = plan_grasps(points, plan);
+        ASSERT_GT(r.stats.num_grasps, 10u) << "seed " << seed;
+        EXPECT_EQ(r.stats.failed_certificate, 0u);
+        EXPECT_EQ(r.stats.verified, r.stats.num_grasps);
+        // Grasps within rounding of a cone's boundary may fail the inscribed test: rare.
+        EXPECT_LE(r.stats.failed_verification, r.stats.num_grasps / 200) << "seed " << seed;
+        EXPECT_EQ(r.grasps.size(), r.stats.num_grasps - r.stats.failed_verification);
+        ForceClosureParams fc;
+        for (const PlannedGrasp& g : r.grasps) {
+            std::array<Eigen::Vector3d, 4> x, n;
+            for (int k = 0; k < 4; ++k) {
+                x[k] = points.positions[g.indices[k]];
+                n[k] = points.normals[g.indices[k]];
+            }
+            ASSERT_TRUE(test_force_closure(x, n, r.frame, fc).force_closure);
+            ASSERT_GT(g.epsilon, 0.0);
+        }
+        for (std::size_t i = 1; i < r.grasps.size(); ++i)
+            ASSERT_GE(r.grasps[i - 1].epsilon, r.grasps[i].epsilon);
+    }
+}
+
+TEST(SearchProperty, RankingOfTheTopFewIsTheExactTopByEpsilon) {
+    const SurfacePoints points = random_ellipsoid(7, 100);
+    PlanParams all;
+    all.search.depth = 1;
+    all.search.samples_per_cell = 4;
+    all.output_grasps = 0;
+    const PlanResult full = plan_grasps(points, all);
+    ASSERT_GT(full.grasps.size(), 30u);
+    PlanParams top = all;
+    top.output_grasps = 10;
+    const PlanResult best = plan_grasps(points, top);
+    ASSERT_EQ(best.grasps.size(), 10u);
+    if (best.stats.ranking_exact) {
+        for (int i = 0; i < 10; ++i) {
+            EXPECT_EQ(best.grasps[i].indices, full.grasps[i].indices);
+            EXPECT_EQ(best.grasps[i].epsilon, full.grasps[i].epsilon);
+        }
+    } else {
+        // Cut ranking: still exact ε, sorted, each no better than the true best.
+        EXPECT_LE(best.grasps[0].epsilon, full.grasps[0].epsilon);
+    }
+}
+
+TEST(SearchProperty, RandomBaselineFindsOnlyForceClosureGrasps) {
+    const SurfacePoints points = random_ellipsoid(3, 200);
+    PlanParams plan;
+    plan.method = SearchMethod::kRandom;
+    plan.max_tests = 2000;
+    plan.output_grasps = 0;
+    const PlanResult r = plan_grasps(points, plan);
+    EXPECT_EQ(r.stats.random_tests, 2000u);
+    ASSERT_GT(r.grasps.size(), 0u);
+    ForceClosureParams fc;
+    for (const PlannedGrasp& g : r.grasps) {
+        std::array<Eigen::Vector3d, 4> x, n;
+        for (int k = 0; k < 4; ++k) {
+            x[k] = points.positions[g.indices[k]];
+            n[k] = points.normals[g.indices[k]];
+        }
+        EXPECT_TRUE(test_force_closure(x, n, r.frame, fc).force_closure);
+        EXPECT_FALSE(g.certificate.has_value());
+    }
+}
+
+}  // namespace
+}  // namespace fcgrasp

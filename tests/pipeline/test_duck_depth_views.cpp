@@ -1,0 +1,361 @@
+// The rendered duck depth sequence (samples/duck_depth_views): fusing its posed frames gives the
+// duck, a render → back-project round trip lies on the mesh, the sample's pipeline orients the
+// normals inward, and `fcgrasp render-depth` regenerates the sample and rejects bad options.
+//
+// Regenerate the sample from the repository root with the command in
+// samples/duck_depth_views/README.md (one line):
+//   build/bin/fcgrasp render-depth samples/duck.ply --units mm -o samples/duck_depth_views
+//       --views 12 --width 320 --height 240 --fx 300 --fy 300 --distance 0.25 --seed 1
+#include <gtest/gtest.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "filters/mesh.hpp"
+#include "filters/render_depth.hpp"
+#include "pipeline/config.hpp"
+#include "pipeline/runner.hpp"
+#include "pipeline/sources/depth.hpp"
+#include "pipeline/sources/pose.hpp"
+
+namespace fcgrasp {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kSamples = std::string(FCGRASP_SOURCE_DIR) + "/samples";
+const std::string kViews = kSamples + "/duck_depth_views";
+constexpr int kNumViews = 12;
+
+std::string frame_path(const std::string& dir, int i) {
+    std::ostringstream name;
+    name << dir << "/depth_" << std::setw(2) << std::setfill('0') << i << ".png";
+    return name.str();
+}
+
+/// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection, 5.1.5).
+Eigen::Vector3d closest_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                    const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+    const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= 0 && d2 <= 0) return a;
+    const Eigen::Vector3d bp = p - b;
+    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= 0 && d4 <= d3) return b;
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+    const Eigen::Vector3d cp = p - c;
+    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= 0 && d5 <= d6) return c;
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+        return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+    const double denom = 1.0 / (va + vb + vc);
+    return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+pcl::PointXYZ to_pcl(const Eigen::Vector3d& p) {
+    return pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                         static_cast<float>(p.z()));
+}
+
+/// Exact distances to the duck mesh: the minimum over the faces whose centroids are the
+/// kCandidates nearest (an upper bound of the true distance, equal to it when the nearest face is
+/// among them, which it is for points near the surface of this finely meshed model).
+class DuckMesh {
+  public:
+    static constexpr int kCandidates = 24;
+
+    DuckMesh() : mesh_(load_mesh(kSamples + "/duck.ply", 0.001)) {
+        auto centroids = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+        for (const auto& f : mesh_.faces)
+            centroids->push_back(
+                to_pcl((mesh_.vertices[f[0]] + mesh_.vertices[f[1]] + mesh_.vertices[f[2]]) / 3.0));
+        tree_.setInputCloud(centroids);
+    }
+    const TriangleMesh& mesh() const { return mesh_; }
+
+    struct Nearest {
+        double distance = std::numeric_limits<double>::infinity();
+        std::uint32_t face = 0;
+    };
+    Nearest nearest(const Eigen::Vector3d& p) const {
+        std::vector<int> ids(kCandidates);
+        std::vector<float> sq(kCandidates);
+        tree_.nearestKSearch(to_pcl(p), kCandidates, ids, sq);
+        Nearest best;
+        for (const int id : ids) {
+            const auto& f = mesh_.faces[static_cast<std::size_t>(id)];
+            const double d = (p - closest_on_triangle(p, mesh_.vertices[f[0]], mesh_.vertices[f[1]],
+                                                      mesh_.vertices[f[2]]))
+                                 .norm();
+            if (d < best.distance) best = {d, static_cast<std::uint32_t>(id)};
+        }
+        return best;
+    }
+    /// The face's unit normal pointing into the duck (its winding is outward: positive volume).
+    Eigen::Vector3d inward_normal(std::uint32_t face) const {
+        const auto& f = mesh_.faces[face];
+        const Eigen::Vector3d& a = mesh_.vertices[f[0]];
+        return -(mesh_.vertices[f[1]] - a).cross(mesh_.vertices[f[2]] - a).normalized();
+    }
+
+  private:
+    TriangleMesh mesh_;
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree_;
+};
+
+class DuckDepthViews : public ::testing::Test {
+  protected:
+    static void SetUpTestSuite() { duck_ = new DuckMesh(); }
+    static void TearDownTestSuite() {
+        delete duck_;
+        duck_ = nullptr;
+    }
+    void SetUp() override {
+        dir_ = fs::path(::testing::TempDir()) /
+               ("fcgrasp_duck_views_" +
+                std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+                std::to_string(::getpid()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override {
+        std::error_code ec;
+        fs::remove_all(dir_, ec);
+    }
+    static std::vector<DepthFrame> sample_frames() {
+        const std::vector<TimedPose> trajectory = read_tum_trajectory(kViews + "/trajectory.txt");
+        EXPECT_EQ(trajectory.size(), static_cast<std::size_t>(kNumViews));
+        std::vector<DepthFrame> frames;
+        for (int i = 0; i < kNumViews && i < static_cast<int>(trajectory.size()); ++i) {
+            DepthFrame f;
+            f.depth_path = frame_path(kViews, i);
+            f.T_world_camera = trajectory[static_cast<std::size_t>(i)].T_world_sensor;
+            frames.push_back(f);
+        }
+        return frames;
+    }
+
+    static DuckMesh* duck_;
+    fs::path dir_;
+};
+
+DuckMesh* DuckDepthViews::duck_ = nullptr;
+
+TEST_F(DuckDepthViews, TheSampleHasTwelveSmallPosedViewsOfOneCamera) {
+    const Intrinsics k = read_intrinsics(kViews + "/intrinsics.json");
+    EXPECT_EQ(k.fx, 300.0);
+    EXPECT_EQ(k.fy, 300.0);
+    EXPECT_EQ(k.cx, 159.5);
+    EXPECT_EQ(k.cy, 119.5);
+    std::uintmax_t bytes = 0;
+    for (const auto& entry : fs::directory_iterator(kViews)) bytes += entry.file_size();
+    EXPECT_LT(bytes, 1000000u);
+    for (int i = 0; i < kNumViews; ++i) {
+        const cv::Mat image = cv::imread(frame_path(kViews, i), cv::IMREAD_UNCHANGED);
+        ASSERT_FALSE(image.empty()) << i;
+        EXPECT_EQ(image.type(), CV_16UC1);
+        EXPECT_EQ(image.cols, 320);
+        EXPECT_EQ(image.rows, 240);
+        EXPECT_GT(cv::countNonZero(image), 5000) << i;
+    }
+    const std::vector<TimedPose> trajectory = read_tum_trajectory(kViews + "/trajectory.txt");
+    ASSERT_EQ(trajectory.size(), static_cast<std::size_t>(kNumViews));
+    for (int i = 0; i < kNumViews; ++i) {
+        EXPECT_EQ(trajectory[static_cast<std::size_t>(i)].timestamp, i);
+        // Every camera is 0.25 m from the bounding-box centre and looks at it.
+        const Eigen::Isometry3d& T = trajectory[static_cast<std::size_t>(i)].T_world_sensor;
+        Eigen::Vector3d lo = duck_->mesh().vertices.front(), hi = lo;
+        for (const auto& v : duck_->mesh().vertices) {
+            lo = lo.cwiseMin(v);
+            hi = hi.cwiseMax(v);
+        }
+        const Eigen::Vector3d centre_camera = T.inverse() * ((lo + hi) / 2.0);
+        EXPECT_NEAR(centre_camera.z(), 0.25, 1e-6) << i;
+        EXPECT_NEAR(centre_camera.head<2>().norm(), 0.0, 1e-6) << i;
+    }
+}
+
+TEST_F(DuckDepthViews, FusedFramesLieOnTheDuckAndCoverIt) {
+    const Cloud cloud =
+        fuse_depth_frames(sample_frames(), read_intrinsics(kViews + "/intrinsics.json"), 0.001);
+    ASSERT_GT(cloud.size(), 50000u);
+    ASSERT_EQ(cloud.sensor_origins.size(), cloud.size());
+
+    double worst = 0.0;
+    for (const Eigen::Vector3d& p : cloud.positions)
+        worst = std::max(worst, duck_->nearest(p).distance);
+    RecordProperty("worst_distance_mm", std::to_string(worst * 1000.0));
+    EXPECT_LT(worst, 0.0015);
+
+    auto fused = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+    for (const Eigen::Vector3d& p : cloud.positions) fused->push_back(to_pcl(p));
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    tree.setInputCloud(fused);
+    MeshSampleParams mp;
+    mp.count = 2000;
+    mp.seed = 7;
+    const SurfacePoints surface = sample_mesh_surface(duck_->mesh(), mp);
+    int covered = 0;
+    std::vector<int> ids(1);
+    std::vector<float> sq(1);
+    for (const Eigen::Vector3d& p : surface.positions) {
+        if (tree.nearestKSearch(to_pcl(p), 1, ids, sq) == 1 && sq[0] < 0.003f * 0.003f) ++covered;
+    }
+    RecordProperty("covered_of_2000", covered);
+    EXPECT_GE(covered, 1900) << "of 2000 mesh points have a fused point within 3 mm";
+}
+
+TEST_F(DuckDepthViews, RenderedThenBackProjectedPointsLieOnTheMesh) {
+    const std::vector<TimedPose> trajectory = read_tum_trajectory(kViews + "/trajectory.txt");
+    ASSERT_GE(trajectory.size(), 4u);
+    const Eigen::Isometry3d T_world_camera = trajectory[3].T_world_sensor;
+    CameraIntrinsics ck;
+    ck.fx = 300.0;
+    ck.fy = 300.0;
+    ck.cx = 159.5;
+    ck.cy = 119.5;
+    ck.width = 320;
+    ck.height = 240;
+    const std::vector<float> depth_m = render_depth(duck_->mesh(), ck, T_world_camera);
+    cv::Mat image(240, 320, CV_16UC1, cv::Scalar(0));
+    for (int v = 0; v < 240; ++v)
+        for (int u = 0; u < 320; ++u)
+            image.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>(
+                std::lround(depth_m[static_cast<std::size_t>(v * 320 + u)] / 0.001));
+    const std::string png = (dir_ / "view.png").string();
+    ASSERT_TRUE(cv::imwrite(png, image));
+
+    const Cloud cloud =
+        depth_to_cloud(png, Intrinsics{300.0, 300.0, 159.5, 119.5}, 0.001, {}, T_world_camera);
+    std::size_t valid = 0;
+    double worst = 0.0;
+    for (const Eigen::Vector3d& p : cloud.positions) {
+        if (!p.allFinite()) continue;
+        ++valid;
+        worst = std::max(worst, duck_->nearest(p).distance);
+    }
+    EXPECT_EQ(valid, static_cast<std::size_t>(cv::countNonZero(image)));
+    EXPECT_GT(valid, 5000u);
+    RecordProperty("round_trip_worst_mm", std::to_string(worst * 1000.0));
+    EXPECT_LT(worst, 0.001);
+
+    // The stored frame is the same rendering: equal to the millimetre, holes included.
+    const cv::Mat stored = cv::imread(frame_path(kViews, 3), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(stored.type(), CV_16UC1);
+    cv::Mat difference;
+    cv::absdiff(stored, image, difference);
+    double max_difference = 0.0;
+    cv::minMaxLoc(difference, nullptr, &max_difference);
+    EXPECT_LE(max_difference, 1.0);
+    EXPECT_LE(cv::countNonZero(difference), 20) << "pixels differ from the stored depth_03.png";
+}
+
+TEST_F(DuckDepthViews, TheSamplePipelineOrientsTheNormalsInward) {
+    ASSERT_GT(duck_->mesh().signed_volume(), 0.0);
+    const PipelineConfig config = load_pipeline_config(kSamples + "/duck_depth_views.yaml");
+    RunOptions options;
+    options.grasp = false;
+    options.output_dir = (dir_ / "out").string();
+    const RunResult result = run_pipeline(config, options);
+    const Cloud& cloud = result.cloud;
+    ASSERT_EQ(cloud.size(), 1200u);
+    ASSERT_TRUE(cloud.normals_inward);
+    ASSERT_EQ(cloud.normals.size(), cloud.size());
+    int inward = 0;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+        const DuckMesh::Nearest n = duck_->nearest(cloud.positions[i]);
+        if (cloud.normals[i].dot(duck_->inward_normal(n.face)) > 0.0) ++inward;
+    }
+    RecordProperty("inward_of_1200", inward);
+    EXPECT_GE(inward, 1164) << "of 1200 normals point into the duck (97% needed)";
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "points.pcd"));
+}
+
+struct CliRun {
+    int code = -1;
+    std::string err;
+};
+
+CliRun run_cli(const std::string& args, const fs::path& dir) {
+    const fs::path err = dir / "stderr.txt";
+    const int status = std::system(
+        (std::string(FCGRASP_BINARY) + " " + args + " 2>" + err.string() + " >/dev/null").c_str());
+    std::ifstream in(err);
+    std::stringstream text;
+    text << in.rdbuf();
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
+}
+
+TEST_F(DuckDepthViews, RenderDepthRegeneratesTheSample) {
+    const fs::path out = dir_ / "views";
+    const CliRun run =
+        run_cli("render-depth " + kSamples + "/duck.ply --units mm -o " + out.string() +
+                    " --views 12 --width 320 --height 240 --fx 300 --fy 300 "
+                    "--distance 0.25 --seed 1 -q",
+                dir_);
+    ASSERT_EQ(run.code, 0) << run.err;
+    for (const char* name : {"trajectory.txt", "intrinsics.json", "README.md"})
+        EXPECT_TRUE(fs::exists(out / name)) << name;
+    for (int i = 0; i < kNumViews; ++i) {
+        const cv::Mat made = cv::imread(frame_path(out.string(), i), cv::IMREAD_UNCHANGED);
+        const cv::Mat stored = cv::imread(frame_path(kViews, i), cv::IMREAD_UNCHANGED);
+        ASSERT_EQ(made.type(), CV_16UC1) << i;
+        cv::Mat difference;
+        cv::absdiff(made, stored, difference);
+        EXPECT_LE(cv::countNonZero(difference), 20) << "depth_" << i;
+    }
+    const std::vector<TimedPose> made = read_tum_trajectory((out / "trajectory.txt").string());
+    const std::vector<TimedPose> stored = read_tum_trajectory(kViews + "/trajectory.txt");
+    ASSERT_EQ(made.size(), stored.size());
+    for (std::size_t i = 0; i < made.size(); ++i)
+        EXPECT_TRUE(made[i].T_world_sensor.isApprox(stored[i].T_world_sensor, 1e-7)) << i;
+    // Nothing is left in the staging folder.
+    for (const auto& entry : fs::directory_iterator(out))
+        EXPECT_NE(entry.path().filename().string().rfind(".tmp", 0), 0u) << entry.path();
+}
+
+TEST_F(DuckDepthViews, RenderDepthRejectsBadOptionsNamingThem) {
+    const std::string base =
+        "render-depth " + kSamples + "/duck.ply -o " + (dir_ / "bad").string() + " ";
+    const std::pair<std::string, std::string> cases[] = {
+        {"--units cm", "fcgrasp: error: --units: 'cm' must be m or mm"},
+        {"--units mm --views 0", "fcgrasp: error: --views: = 0 must be in [1, 1000]"},
+        {"--units mm --width 0", "fcgrasp: error: --width: = 0 must be in [1, 8192]"},
+        {"--units mm --height -2", "fcgrasp: error: --height: = -2 must be in [1, 8192]"},
+        {"--units mm --fx 0", "fcgrasp: error: --fx: = 0 must be finite and > 0"},
+        {"--units mm --fy -1", "fcgrasp: error: --fy: = -1 must be finite and > 0"},
+        {"--units mm --distance 0", "fcgrasp: error: --distance: = 0 must be finite and > 0"},
+        {"--units mm --distance 0.1",
+         "fcgrasp: error: --distance: = 0.1 m: the mesh's bounding sphere (radius 0.064 m) "
+         "does not fit in the view; use >= 0.173 m or a smaller --fx/--fy"},
+    };
+    for (const auto& [args, expected] : cases) {
+        const CliRun run = run_cli(base + args, dir_);
+        EXPECT_EQ(run.code, 2) << args;
+        EXPECT_EQ(run.err, expected + "\n") << args;
+    }
+    EXPECT_FALSE(fs::exists(dir_ / "bad"));
+}
+
+}  // namespace
+}  // namespace fcgrasp
