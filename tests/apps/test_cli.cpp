@@ -8,8 +8,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "pipeline/io/grasp_json.hpp"
 #include "grasp/force_closure.hpp"
+#include "pipeline/io/grasp_json.hpp"
 #include "pipeline/io/pcd.hpp"
 #include "pipeline/sources/torus.hpp"
 

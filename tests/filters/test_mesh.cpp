@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "grasp/error.hpp"
 #include "filters/mesh.hpp"
+#include "grasp/error.hpp"
 
 namespace fcgrasp {
 namespace {

@@ -6,9 +6,9 @@
 #include <random>
 #include <string>
 
+#include "filters/mesh.hpp"
 #include "filters/orient_normals.hpp"
 #include "grasp/error.hpp"
-#include "filters/mesh.hpp"
 #include "pipeline/sources/torus.hpp"
 
 namespace fcgrasp {

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "grasp/error.hpp"
 #include "filters/mesh.hpp"
+#include "grasp/error.hpp"
 #include "pipeline/sources/pose.hpp"
 #include "pipeline/sources/scan.hpp"
 
