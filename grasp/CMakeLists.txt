@@ -6,6 +6,7 @@ add_library(grasp
     enumeration.cpp
     certificate.cpp
     force_closure.cpp
+    wrenches.cpp
     quality.cpp
     random_baseline.cpp
     planner.cpp

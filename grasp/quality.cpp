@@ -15,100 +15,16 @@
 #include <vector>
 
 #include "grasp/error.hpp"
+#include "grasp/wrenches.hpp"
 
 namespace fcgrasp {
 
 namespace {
 
-constexpr int kDim = 6;
-constexpr int kContacts = 4;
-constexpr double kPi = 3.14159265358979323846;
-
-// The wrench construction below must stay identical to the one in force_closure.cpp (same tangent
-// choice, same edge phases) so ε and the exact test describe the same linearized cones.
-
-class Scratch {
-  public:
-    explicit Scratch(std::size_t n) {
-        if (n > inline_.size()) {
-            heap_.resize(n);
-            data_ = heap_.data();
-        } else {
-            data_ = inline_.data();
-        }
-    }
-    Scratch(const Scratch&) = delete;
-    Scratch& operator=(const Scratch&) = delete;
-    double* data() { return data_; }
-
-  private:
-    std::array<double, 1024> inline_;
-    std::vector<double> heap_;
-    double* data_ = nullptr;
-};
-
-std::string format_value(double value) {
-    std::ostringstream out;
-    out << value;
-    return out.str();
-}
+using namespace detail;
 
 void validate(const QualityParams& params) {
-    if (!(params.half_angle_deg > 0.0 && params.half_angle_deg < 90.0)) {
-        throw InputError("half_angle_deg",
-                         "= " + format_value(params.half_angle_deg) + " must be in (0, 90)");
-    }
-    if (params.cone_edges < 3) {
-        throw InputError("cone_edges", "= " + std::to_string(params.cone_edges) + " must be >= 3");
-    }
-}
-
-// Tangent taken from the grasp itself so the cones are invariant under rigid motions and scaling.
-Eigen::Vector3d tangent_of(const std::array<Eigen::Vector3d, 4>& positions, int i,
-                           const Eigen::Vector3d& n) {
-    for (int k = 1; k < kContacts; ++k) {
-        const Eigen::Vector3d d = positions[(i + k) % kContacts] - positions[i];
-        const Eigen::Vector3d t = d - d.dot(n) * n;
-        const double tn = t.norm();
-        if (tn > 0.2 * d.norm() && tn > 0.0) return t / tn;
-    }
-    int axis = 0;
-    n.cwiseAbs().minCoeff(&axis);
-    return n.cross(Eigen::Vector3d::Unit(axis)).normalized();
-}
-
-void build_wrenches(const std::array<Eigen::Vector3d, 4>& positions,
-                    const std::array<Eigen::Vector3d, 4>& normals, const WrenchFrame& frame,
-                    double half_angle_deg, int edges, double* out) {
-    const double theta = half_angle_deg * kPi / 180.0;
-    const double ct = std::cos(theta);
-    const double st = std::sin(theta);
-    if (!(frame.length > 0.0) || !std::isfinite(frame.length)) {
-        throw InputError("frame", "length = " + format_value(frame.length) + " must be > 0");
-    }
-    const double inv_length = 1.0 / frame.length;
-    for (int i = 0; i < kContacts; ++i) {
-        const double nn = normals[i].norm();
-        if (!(nn > 0.0) || !std::isfinite(nn)) {
-            throw InputError("normals", "contact " + std::to_string(i) + " has no direction");
-        }
-        const Eigen::Vector3d n = normals[i] / nn;
-        const Eigen::Vector3d t1 = tangent_of(positions, i, n);
-        const Eigen::Vector3d t2 = n.cross(t1);
-        const Eigen::Vector3d r = (positions[i] - frame.center) * inv_length;
-        for (int k = 0; k < edges; ++k) {
-            const double phi = 2.0 * kPi * k / edges;
-            const Eigen::Vector3d f = ct * n + st * (std::cos(phi) * t1 + std::sin(phi) * t2);
-            const Eigen::Vector3d tau = r.cross(f);
-            double* w = out + kDim * (i * edges + k);
-            w[0] = f.x();
-            w[1] = f.y();
-            w[2] = f.z();
-            w[3] = tau.x();
-            w[4] = tau.y();
-            w[5] = tau.z();
-        }
-    }
+    validate_cones(params.half_angle_deg, params.cone_edges);
 }
 
 // ±e_i and (±e_i ± e_j)/√2: 72 directions spread evenly enough that the bound is reasonably tight
