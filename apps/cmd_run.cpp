@@ -1,27 +1,48 @@
 // fcgrasp run CONFIG.yaml: source → stages → grasp search; fcgrasp stages: the stage reference.
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "apps/commands.hpp"
 #include "grasp/error.hpp"
+#include "pipeline/default_config.hpp"
 #include "pipeline/registry.hpp"
 #include "pipeline/runner.hpp"
 
 namespace fcgrasp {
 
+namespace {
+
+std::string json_escape(const std::string& s) { return nlohmann::json(s).dump(); }
+
+bool is_config(const std::string& path) {
+    std::string e = std::filesystem::path(path).extension().string();
+    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+    return e == ".yaml" || e == ".yml";
+}
+
+}  // namespace
+
 Command add_run_command(CLI::App& app) {
     struct Options {
-        std::string config, output;
+        std::string input, output, intrinsics, units;
+        int count = 1200;
         std::vector<std::string> overrides;
         std::string until;
-        bool dump_stages = false, quiet = false, no_grasp = false;
+        bool dump_stages = false, quiet = false, json_progress = false, no_grasp = false;
     };
     auto o = std::make_shared<Options>();
     CLI::App* cmd = app.add_subcommand(
         "run",
-        "Run a pipeline config: source, stages, grasp search; writes points.pcd, "
-        "config.resolved.yaml, stages.json and grasps.json into the output folder");
-    cmd->add_option("config", o->config, "pipeline YAML")->required();
+        "Run a pipeline: source, stages, grasp search, verification, hand filters, ranking; writes "
+        "grasps.json, grasps.ply, report.png, points.pcd, config.resolved.yaml and stages.json "
+        "into the output folder. Give a config (YAML) or a scan (PCD/PLY), a mesh (OBJ/STL/PLY) "
+        "or a depth image (PNG/TIFF, with --intrinsics) for a default pipeline");
+    cmd->add_option("input", o->input, "pipeline YAML, or a scan, mesh or depth image")->required();
     cmd->add_option("-o,--output", o->output, "output folder (overrides output.dir)");
     cmd->add_option("--set", o->overrides,
                     "KEY=VALUE override, e.g. grasp.half_angle_deg=15 or "
@@ -29,28 +50,85 @@ Command add_run_command(CLI::App& app) {
     cmd->add_option("--until", o->until, "stop after this stage (a name, or an index)");
     cmd->add_flag("--dump-stages", o->dump_stages, "write each stage's cloud to DIR/stages/");
     cmd->add_flag("--no-grasp", o->no_grasp, "run the stages only");
+    cmd->add_option("--intrinsics", o->intrinsics,
+                    "default pipeline of a depth image: the intrinsics file (ROS CameraInfo YAML "
+                    "or JSON with fx, fy, cx, cy)");
+    cmd->add_option("--units", o->units,
+                    "default pipeline: the file's units, m or mm (default: mm when the bounding "
+                    "box is over 5 units across)");
+    cmd->add_option("--count", o->count, "default pipeline: points given to the search")
+        ->capture_default_str();
     cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
+    cmd->add_flag("--json-progress", o->json_progress,
+                  "progress on stderr as one JSON object per line");
     return [o]() {
-        const PipelineConfig config = load_pipeline_config(o->config, o->overrides);
+        PipelineConfig config;
+        if (is_config(o->input)) {
+            config = load_pipeline_config(o->input, o->overrides);
+        } else {
+            DefaultPipelineOptions d;
+            d.intrinsics = o->intrinsics;
+            d.units = o->units;
+            d.count = o->count;
+            const DefaultPipeline p = default_pipeline(o->input, d);
+            if (!o->quiet && !o->json_progress)
+                std::cerr << "fcgrasp run: no config given; " << o->input << " is " << p.note
+                          << " (the pipeline is written to config.resolved.yaml)" << std::endl;
+            config = parse_pipeline_config(p.yaml, std::filesystem::current_path().string(),
+                                           o->overrides, o->input);
+        }
         RunOptions options;
         options.output_dir = o->output;
         if (!o->until.empty()) options.until = o->until;
         options.dump_stages = o->dump_stages;
         options.grasp = !o->no_grasp;
         options.cancel = &g_interrupted;
-        if (!o->quiet)
-            options.progress = [](const std::string& line) {
-                std::cerr << "fcgrasp run: " << line << std::endl;
+        if (o->json_progress) {
+            options.progress = [](const RunProgress& p) {
+                std::cerr << "{\"event\": \"progress\", \"step\": " << json_escape(p.step)
+                          << ", \"points\": " << p.points << ", \"grasps\": " << p.grasps
+                          << ", \"cells_fraction\": " << p.cells_fraction
+                          << ", \"elapsed_s\": " << p.elapsed_s
+                          << ", \"message\": " << json_escape(p.message) << "}" << std::endl;
             };
+        } else if (!o->quiet) {
+            options.progress = [](const RunProgress& p) {
+                char t[32];
+                std::snprintf(t, sizeof(t), "%7.2f s", p.elapsed_s);
+                std::cerr << "fcgrasp run: [" << t << "] " << p.message << std::endl;
+            };
+        }
         const RunResult r = run_pipeline(config, options);
         if (g_interrupted) {
             std::cerr << "fcgrasp: error: interrupted: stopped by Ctrl-C, nothing written"
                       << std::endl;
             return 130;
         }
-        if (!o->quiet)
+        const std::filesystem::path dir(r.output_dir);
+        if (o->json_progress) {
+            nlohmann::json done = {{"event", "done"},
+                                   {"output_dir", r.output_dir},
+                                   {"points", r.cloud.size()},
+                                   {"seconds", r.total_seconds}};
+            if (r.grasps) {
+                done["grasps_json"] = (dir / "grasps.json").string();
+                done["report_png"] = (dir / "report.png").string();
+                done["num_grasps"] = r.grasps->stats.num_grasps;
+                done["num_output"] = r.grasps->grasps.size();
+            }
+            std::cerr << done.dump() << std::endl;
+        } else if (!o->quiet) {
             std::cerr << "fcgrasp run: " << r.cloud.size()
                       << " points after the stages; outputs in " << r.output_dir << std::endl;
+            if (r.grasps) {
+                std::cerr << "fcgrasp run: " << r.grasps->grasps.size() << " grasps ranked of "
+                          << r.grasps->stats.num_grasps << " found" << std::endl;
+                std::cerr << "fcgrasp run: grasps: " << (dir / "grasps.json").string() << std::endl;
+                if (std::filesystem::exists(dir / "report.png"))
+                    std::cerr << "fcgrasp run: report: " << (dir / "report.png").string()
+                              << std::endl;
+            }
+        }
         return 0;
     };
 }

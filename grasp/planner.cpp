@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <map>
 #include <numeric>
 
 #include "grasp/error.hpp"
@@ -26,6 +28,20 @@ std::array<Eigen::Vector3d, 4> gather(const std::vector<Eigen::Vector3d>& v,
     return {v[q[0]], v[q[1]], v[q[2]], v[q[3]]};
 }
 
+}  // namespace
+
+double points_diagonal(const SurfacePoints& points) {
+    if (points.size() == 0) return 0.0;
+    Eigen::Vector3d lo = points.positions[0], hi = lo;
+    for (const auto& p : points.positions) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    return (hi - lo).norm();
+}
+
+namespace {
+
 bool better(const PlannedGrasp& a, const PlannedGrasp& b) {
     if (a.epsilon != b.epsilon) return a.epsilon > b.epsilon;
     return a.indices < b.indices;
@@ -43,8 +59,39 @@ SearchMethod parse_search_method(const std::string& s) {
     throw InputError("method", "'" + s + "' is not a method; use paper or random");
 }
 
+void HandParams::validate() const {
+    const auto non_negative = [](double v, const char* key) {
+        if (!(v >= 0.0) || !std::isfinite(v))
+            throw InputError(std::string("grasp.") + key,
+                             "= " + std::to_string(v) + " must be a distance >= 0 (metres)");
+    };
+    non_negative(min_contact_separation, "min_contact_separation");
+    non_negative(max_span, "max_span");
+    non_negative(finger_length, "finger_length");
+    non_negative(diversity_distance, "diversity_distance");
+    if (max_span > 0.0 && min_contact_separation >= max_span)
+        throw InputError("grasp.max_span", "= " + std::to_string(max_span) +
+                                               " must be larger than min_contact_separation");
+}
+
+bool similar_grasps(const std::array<Eigen::Vector3d, 4>& a,
+                    const std::array<Eigen::Vector3d, 4>& b, double distance) {
+    const double d2 = distance * distance;
+    const auto covered = [d2](const std::array<Eigen::Vector3d, 4>& x,
+                              const std::array<Eigen::Vector3d, 4>& y) {
+        for (const auto& p : x) {
+            bool near = false;
+            for (const auto& q : y) near = near || (p - q).squaredNorm() <= d2;
+            if (!near) return false;
+        }
+        return true;
+    };
+    return covered(a, b) && covered(b, a);
+}
+
 void PlanParams::validate() const {
     search.validate();
+    hand.validate();
     if (verify_cone_edges < 16)
         throw InputError("verify_cone_edges",
                          "= " + std::to_string(verify_cone_edges) + " must be >= 16");
@@ -55,8 +102,16 @@ void PlanParams::validate() const {
         throw InputError("method", "random needs a time budget or a maximum number of tests");
 }
 
-PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params) {
+PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
+                       const std::vector<std::uint8_t>& reachable) {
     params.validate();
+    if (!reachable.empty() && reachable.size() != points.size())
+        throw InputError("reachable", "has " + std::to_string(reachable.size()) + " entries for " +
+                                          std::to_string(points.size()) + " points");
+    if (params.hand.require_reachable && reachable.empty())
+        throw InputError("grasp.require_reachable",
+                         "needs the object's surface to cast finger rays against; it is "
+                         "available in `fcgrasp run`, not for a bare point file");
     PlanResult result;
     PlanStats& stats = result.stats;
     result.frame = WrenchFrame::of(points);
@@ -86,7 +141,8 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params) {
                 ++stats.failed_certificate;
                 continue;
             }
-            candidates.push_back({found.grasps[i].indices, found.grasps[i].certificate, 0.0});
+            candidates.push_back(
+                {found.grasps[i].indices, found.grasps[i].certificate, 0.0, std::nullopt});
         }
     } else {
         RandomBaselineParams rp;
@@ -105,12 +161,57 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params) {
         stats.search_s = found.search_s;
         stats.random_tests = found.tests;
         stats.random_tests_per_s = found.search_s > 0 ? found.tests / found.search_s : 0.0;
-        for (const auto& q : found.grasps) candidates.push_back({q, std::nullopt, 0.0});
+        for (const auto& q : found.grasps)
+            candidates.push_back({q, std::nullopt, 0.0, std::nullopt});
     }
     stats.num_grasps = candidates.size();
+
+    // 2. The hand's hard filters (issue 4), before ranking so that they never empty a full list.
+    const HandParams& hand = params.hand;
+    const double diagonal = points_diagonal(points);
+    stats.finger_length = hand.finger_length > 0 ? hand.finger_length : 0.5 * diagonal;
+    stats.diversity_distance =
+        hand.diversity ? (hand.diversity_distance > 0 ? hand.diversity_distance : 0.05 * diagonal)
+                       : 0.0;
+    {
+        const double sep2 = hand.min_contact_separation * hand.min_contact_separation;
+        const double span2 = hand.max_span * hand.max_span;
+        std::vector<PlannedGrasp> kept_candidates;
+        kept_candidates.reserve(candidates.size());
+        for (PlannedGrasp& g : candidates) {
+            const auto x = gather(points.positions, g.indices);
+            double closest = std::numeric_limits<double>::infinity(), farthest = 0.0;
+            for (int a = 0; a < 4; ++a)
+                for (int b = a + 1; b < 4; ++b) {
+                    const double d2 = (x[a] - x[b]).squaredNorm();
+                    closest = std::min(closest, d2);
+                    farthest = std::max(farthest, d2);
+                }
+            if (sep2 > 0 && closest < sep2) {
+                ++stats.removed_min_contact_separation;
+                continue;
+            }
+            if (span2 > 0 && farthest > span2) {
+                ++stats.removed_max_span;
+                continue;
+            }
+            if (!reachable.empty()) {
+                std::array<bool, 4> r{};
+                for (int f = 0; f < 4; ++f) r[f] = reachable[g.indices[f]] != 0;
+                g.reachable = r;
+                if (hand.require_reachable && !(r[0] && r[1] && r[2] && r[3])) {
+                    ++stats.removed_unreachable;
+                    continue;
+                }
+            }
+            kept_candidates.push_back(std::move(g));
+        }
+        candidates = std::move(kept_candidates);
+    }
+    stats.num_output_candidates = candidates.size();
     const bool needs_exact_test = params.method == SearchMethod::kPaper;
 
-    // 2. Exact test and exact ε, for as few grasps as the output needs (see plan_grasps' doc).
+    // 3. Exact test and exact ε, for as few grasps as the output needs (see plan_grasps' doc).
     const auto verify_start = Clock::now();
     ForceClosureParams fc;
     fc.half_angle_deg = params.search.half_angle_deg;
@@ -189,6 +290,51 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params) {
         begin = end;
     }
     std::sort(kept.begin(), kept.end(), better);
+    if (stats.diversity_distance > 0.0) {
+        // 4. Diversity: greedy in ε order; a grasp too close to a better kept one is skipped.
+        // Kept grasps are indexed by the grid cells (side d) of their four contacts: a similar
+        // grasp has a contact within d of this grasp's first contact, so 27 cells hold it.
+        const double d = stats.diversity_distance;
+        const auto cell = [d](const Eigen::Vector3d& p) {
+            return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(p.x() / d)),
+                                               static_cast<std::int64_t>(std::floor(p.y() / d)),
+                                               static_cast<std::int64_t>(std::floor(p.z() / d))};
+        };
+        std::map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>> grid;
+        std::vector<PlannedGrasp> diverse;
+        std::vector<std::array<Eigen::Vector3d, 4>> taken;
+        for (PlannedGrasp& g : kept) {
+            if (want > 0 && diverse.size() >= want) break;
+            const auto x = gather(points.positions, g.indices);
+            const auto c = cell(x[0]);
+            bool close = false;
+            for (std::int64_t i = -1; i <= 1 && !close; ++i)
+                for (std::int64_t j = -1; j <= 1 && !close; ++j)
+                    for (std::int64_t k = -1; k <= 1 && !close; ++k) {
+                        const auto it = grid.find({c[0] + i, c[1] + j, c[2] + k});
+                        if (it == grid.end()) continue;
+                        for (const std::uint32_t t : it->second)
+                            if (similar_grasps(x, taken[t], d)) {
+                                close = true;
+                                break;
+                            }
+                    }
+            if (close) {
+                ++stats.removed_diversity;
+                continue;
+            }
+            const auto id = static_cast<std::uint32_t>(taken.size());
+            taken.push_back(x);
+            std::array<std::array<std::int64_t, 3>, 4> cells{};
+            for (int f = 0; f < 4; ++f) {
+                cells[f] = cell(x[f]);
+                if (std::find(cells.begin(), cells.begin() + f, cells[f]) == cells.begin() + f)
+                    grid[cells[f]].push_back(id);
+            }
+            diverse.push_back(std::move(g));
+        }
+        kept = std::move(diverse);
+    }
     if (kept.size() > want) kept.resize(want);
     result.grasps = std::move(kept);
     stats.verify_s = verify_s;

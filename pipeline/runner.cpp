@@ -10,9 +10,13 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "filters/reachability.hpp"
 #include "grasp/error.hpp"
 #include "pipeline/io/cloud_pcd.hpp"
 #include "pipeline/io/grasp_json.hpp"
+#include "pipeline/io/grasps_ply.hpp"
+#include "pipeline/io/report.hpp"
+#include "pipeline/provenance.hpp"
 #include "pipeline/source.hpp"
 
 namespace fcgrasp {
@@ -25,14 +29,13 @@ double seconds_since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-SurfacePoints surface_points(const Cloud& c) {
-    SurfacePoints p;
-    for (std::size_t i = 0; i < c.size(); ++i) {
-        if (!c.positions[i].allFinite() || !c.normals[i].allFinite()) continue;
-        p.positions.push_back(c.positions[i]);
-        p.normals.push_back(c.normals[i]);
-    }
-    return p;
+/// The points with finite positions and normals: what the search gets and points.pcd holds.
+std::vector<std::uint32_t> searchable(const Cloud& c) {
+    std::vector<std::uint32_t> keep;
+    for (std::size_t i = 0; i < c.size(); ++i)
+        if (c.positions[i].allFinite() && c.normals[i].allFinite())
+            keep.push_back(static_cast<std::uint32_t>(i));
+    return keep;
 }
 
 /// The index of the stage `until` names: a stage name (its only occurrence) or an index.
@@ -62,8 +65,14 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
     r.output_dir = options.output_dir.empty() ? config.output_dir : options.output_dir;
     const std::size_t last = options.until ? until_index(config, *options.until)
                                            : config.stages.size() - (config.stages.empty() ? 0 : 1);
-    const auto say = [&](const std::string& line) {
-        if (options.progress) options.progress(line);
+    const auto say = [&](const std::string& step, std::size_t points, const std::string& line) {
+        if (!options.progress) return;
+        RunProgress p;
+        p.step = step;
+        p.points = points;
+        p.elapsed_s = seconds_since(start);
+        p.message = line;
+        options.progress(p);
     };
 
     // Outputs go to a private folder first and are moved into place together at the end.
@@ -91,7 +100,11 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
     r.source_seconds = seconds_since(t_source);
     r.source_points = source.cloud.size();
     r.source_dropped_non_finite = source.dropped_non_finite;
-    say("source: " + std::to_string(r.source_points) + " points");
+    say("source", r.source_points,
+        "source: " + std::to_string(r.source_points) + " points" +
+            (r.source_dropped_non_finite
+                 ? " (" + std::to_string(r.source_dropped_non_finite) + " non-finite dropped)"
+                 : ""));
     if (options.dump_stages) fs::create_directories(tmp / "stages");
 
     Cloud cloud = std::move(source.cloud);
@@ -106,8 +119,9 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
         rec.seconds = seconds_since(t);
         rec.points_out = next.size();
         cloud = std::move(next);
-        say(rec.name + ": " + std::to_string(rec.points_in) + " -> " +
-            std::to_string(rec.points_out) + " points");
+        say(rec.name, rec.points_out,
+            rec.name + ": " + std::to_string(rec.points_in) + " -> " +
+                std::to_string(rec.points_out) + " points");
         if (options.dump_stages) {
             std::ostringstream name;
             name << std::setw(2) << std::setfill('0') << i << "_" << rec.name << ".pcd";
@@ -129,34 +143,74 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
             throw InputError("grasp",
                              "the search needs inward normals; end the stages with "
                              "estimate_normals and orient_normals");
-        const SurfacePoints points = surface_points(cloud);
+        // The search and points.pcd get the same points, so grasp indices refer to points.pcd.
+        const std::vector<std::uint32_t> keep = searchable(cloud);
+        if (keep.size() != cloud.size()) cloud = cloud.subset(keep);
+        SurfacePoints points;
+        points.positions = cloud.positions;
+        points.normals = cloud.normals;
         PlanParams plan = config.grasp;
         plan.search.cancel = options.cancel;
-        say("grasp: searching " + std::to_string(points.size()) + " points");
+        if (options.progress)
+            plan.search.progress = [&](const SearchProgress& sp) {
+                RunProgress p;
+                p.step = "search";
+                p.points = points.size();
+                p.grasps = sp.grasps;
+                p.cells_fraction =
+                    sp.cells_total ? static_cast<double>(sp.cells_done) / sp.cells_total : 1.0;
+                p.elapsed_s = seconds_since(start);
+                p.message = "search: " + std::to_string(sp.cells_done) + "/" +
+                            std::to_string(sp.cells_total) + " cells, " +
+                            std::to_string(sp.grasps) + " grasps";
+                options.progress(p);
+            };
+        say("grasp", points.size(),
+            "grasp: searching " + std::to_string(points.size()) + " points");
+        nlohmann::json doc;
         if (points.size() >= 4) {
-            r.grasps = plan_grasps(points, plan);
-            nlohmann::json doc = grasps_document(points, plan, *r.grasps);
-            doc["run_id"] = run_id;
-            write_json_atomically((tmp / "grasps.json").string(), doc);
-            say("grasp: " + std::to_string(r.grasps->stats.num_grasps) + " grasps found");
+            // Per-point finger reachability against the dense object points and the table.
+            ReachabilityParams reach;
+            reach.finger_length = plan.hand.finger_length > 0 ? plan.hand.finger_length
+                                                              : 0.5 * points_diagonal(points);
+            plan.hand.finger_length = reach.finger_length;
+            std::vector<std::uint8_t> reachable;
+            if (reach.finger_length > 0)
+                reachable = contact_reachability(
+                    points.positions, points.normals,
+                    cloud.dense_positions.empty() ? cloud.positions : cloud.dense_positions,
+                    cloud.support_plane, reach);
+            r.grasps = plan_grasps(points, plan, reachable);
+            doc = grasps_document(points, plan, *r.grasps);
+            say("grasp", points.size(),
+                "grasp: " + std::to_string(r.grasps->stats.num_grasps) + " grasps found, " +
+                    std::to_string(r.grasps->grasps.size()) + " in the output");
         } else {
-            nlohmann::json doc = {{"format", "fcgrasp.grasps/1"},
-                                  {"units", "m"},
-                                  {"run_id", run_id},
-                                  {"grasps", nlohmann::json::array()},
-                                  {"reason", "only " + std::to_string(points.size()) +
-                                                 " points reached the search; it needs at "
-                                                 "least 4: loosen the stages' filters"}};
-            write_json_atomically((tmp / "grasps.json").string(), doc);
+            doc = {{"format", "fcgrasp.grasps/1"},
+                   {"units", "m"},
+                   {"grasps", nlohmann::json::array()},
+                   {"stats", {{"num_points", points.size()}, {"num_grasps", 0}}},
+                   {"reason", "only " + std::to_string(points.size()) +
+                                  " points reached the search; it needs at least 4: loosen the "
+                                  "stages' filters or check the source"}};
         }
+        if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
+        doc["run_id"] = run_id;
+        doc["provenance"] = provenance(config);
+        write_json_atomically((tmp / "grasps.json").string(), doc);
+        if (points.size() > 0) {
+            write_grasps_ply((tmp / "grasps.ply").string(), points.positions, points.normals, doc);
+            write_report_png((tmp / "report.png").string(), points.positions, points.normals, doc);
+        }
+        say("outputs", points.size(), "outputs: grasps.json, grasps.ply, report.png");
     }
     if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
     r.total_seconds = seconds_since(start);
 
-    write_cloud_pcd((tmp / "points.pcd").string(), cloud);
+    write_cloud_pcd((tmp / "points.pcd").string(), cloud, "fcgrasp run_id " + run_id);
     {
         std::ofstream yaml(tmp / "config.resolved.yaml");
-        yaml << config.resolved << "\n";
+        yaml << "# fcgrasp run_id " << run_id << "\n" << config.resolved << "\n";
     }
     nlohmann::json stages_doc = {{"run_id", run_id},
                                  {"source",

@@ -10,13 +10,23 @@
 
 namespace fcgrasp {
 
+/// One progress event of a run: a finished step, or a snapshot of the running search.
+struct RunProgress {
+    std::string step;           ///< "source", a stage name, "grasp", "filters", "outputs"
+    std::size_t points = 0;     ///< points after the step (or entering the search)
+    std::uint64_t grasps = 0;   ///< distinct grasps found so far (search steps)
+    double cells_fraction = 0;  ///< search: share of top-level cells done, [0, 1]
+    double elapsed_s = 0.0;     ///< since the run started
+    std::string message;        ///< one line for a person
+};
+
 struct RunOptions {
     std::string output_dir;            ///< overrides config.output_dir when not empty
     std::optional<std::string> until;  ///< stop after this stage (a name, or an index)
     bool dump_stages = false;          ///< write each stage's cloud to DIR/stages/NN_name.pcd
     bool grasp = true;                 ///< run the grasp search after the stages
     const std::atomic<bool>* cancel = nullptr;
-    std::function<void(const std::string&)> progress;  ///< one line per step, or empty
+    std::function<void(const RunProgress&)> progress;  ///< per step and about every 0.5 s of search
 };
 
 struct StageRecord {
@@ -36,9 +46,10 @@ struct RunResult {
 };
 
 /// Runs everything in-process and writes DIR/points.pcd, DIR/config.resolved.yaml,
-/// DIR/stages.json and (when the search ran) DIR/grasps.json. The files are written to
-/// DIR/.tmp-RUNID/ and moved into place together at the end, so a failed run leaves no mixture
-/// of old and new outputs. Throws InputError naming the stage or file that failed.
+/// DIR/stages.json and, when the search ran, DIR/grasps.json (with provenance and per-finger
+/// reachability), DIR/grasps.ply and DIR/report.png. Every file carries the run id. The files are
+/// written to DIR/.tmp-RUNID/ and moved into place together at the end, so a failed run leaves no
+/// mixture of old and new outputs. Throws InputError naming the stage or file that failed.
 RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options);
 
 }  // namespace fcgrasp

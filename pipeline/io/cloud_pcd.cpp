@@ -6,14 +6,16 @@
 
 namespace fcgrasp {
 
-void write_cloud_pcd(const std::string& path, const Cloud& cloud) {
+void write_cloud_pcd(const std::string& path, const Cloud& cloud, const std::string& comment) {
     std::ofstream out(path, std::ios::binary);
     if (!out) throw InputError(path, "cannot write the file (does its folder exist?)");
     const bool normals = cloud.has_normals();
     const std::size_t n = cloud.size();
     const std::size_t width = cloud.organised() ? cloud.width : n;
     const std::size_t height = cloud.organised() ? cloud.height : 1;
-    out << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n"
+    out << "# .PCD v0.7 - Point Cloud Data file format\n";
+    if (!comment.empty()) out << "# " << comment << "\n";
+    out << "VERSION 0.7\n"
         << (normals ? "FIELDS x y z normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4\nTYPE F F F F F "
                       "F\nCOUNT 1 1 1 1 1 1\n"
                     : "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n")

@@ -15,6 +15,28 @@ nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 std::string describe_empty(const PlanResult& r, const PlanParams& params) {
     const SearchStats& s = r.stats.search;
+    const PlanStats& st = r.stats;
+    if (st.num_grasps > 0 && st.num_output_candidates == 0) {
+        // Name the filter that removed the most; each grasp is counted by its first failed filter.
+        std::string name = "min_contact_separation", advice = "lower it (it is the finger width)";
+        std::uint64_t most = st.removed_min_contact_separation;
+        if (st.removed_max_span > most) {
+            most = st.removed_max_span;
+            name = "max_span";
+            advice = "raise it (it is the hand's size)";
+        }
+        if (st.removed_unreachable > most) {
+            most = st.removed_unreachable;
+            name = "require_reachable";
+            advice = "shorten finger_length or turn the filter off";
+        }
+        return "all " + std::to_string(st.num_grasps) +
+               " force-closure grasps found were removed by the hand filters (" +
+               std::to_string(st.removed_min_contact_separation) + " by min_contact_separation, " +
+               std::to_string(st.removed_max_span) + " by max_span, " +
+               std::to_string(st.removed_unreachable) + " by require_reachable); most by grasp." +
+               name + ": " + advice;
+    }
     if (r.stats.num_grasps > 0)
         return "every grasp found failed the exact force-closure test (" +
                std::to_string(r.stats.failed_verification) + " of " +
@@ -59,20 +81,35 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                          {"output_grasps", params.output_grasps},
                          {"verify_cone_edges", params.verify_cone_edges},
                          {"quality_cone_edges", params.quality_cone_edges}};
-    json stats = {{"num_points", points.size()},
-                  {"num_grasps", st.num_grasps},
-                  {"num_output", result.grasps.size()},
-                  {"failed_certificate", st.failed_certificate},
-                  {"verified", st.verified},
-                  {"failed_verification", st.failed_verification},
-                  {"threads", sp.threads > 0 ? sp.threads : -1},
-                  {"first_grasp_s", st.first_grasp_s >= 0 ? json(st.first_grasp_s) : json()},
-                  {"search_s", st.search_s},
-                  {"verify_s", st.verify_s},
-                  {"rank_s", st.rank_s},
-                  {"total_s", st.total_s},
-                  {"ranking_exact", st.ranking_exact},
-                  {"stopped_early", st.stopped_early.empty() ? json() : json(st.stopped_early)}};
+    json stats = {
+        {"num_points", points.size()},
+        {"num_grasps", st.num_grasps},
+        {"num_output", result.grasps.size()},
+        {"failed_certificate", st.failed_certificate},
+        {"verified", st.verified},
+        {"failed_verification", st.failed_verification},
+        {"threads", sp.threads > 0 ? sp.threads : -1},
+        {"first_grasp_s", st.first_grasp_s >= 0 ? json(st.first_grasp_s) : json()},
+        {"search_s", st.search_s},
+        {"verify_s", st.verify_s},
+        {"rank_s", st.rank_s},
+        {"total_s", st.total_s},
+        {"ranking_exact", st.ranking_exact},
+        {"num_output_candidates", st.num_output_candidates},
+        {"filters",
+         {{"min_contact_separation",
+           {{"value", params.hand.min_contact_separation},
+            {"removed", st.removed_min_contact_separation}}},
+          {"max_span", {{"value", params.hand.max_span}, {"removed", st.removed_max_span}}},
+          {"require_reachable",
+           {{"value", params.hand.require_reachable},
+            {"finger_length", st.finger_length},
+            {"removed", st.removed_unreachable}}},
+          {"diversity",
+           {{"value", params.hand.diversity},
+            {"distance", st.diversity_distance},
+            {"removed", st.removed_diversity}}}}},
+        {"stopped_early", st.stopped_early.empty() ? json() : json(st.stopped_early)}};
     if (params.method == SearchMethod::kPaper) {
         stats["cells_searched"] = st.search.cells_searched;
         stats["cells_pruned"] = st.search.cells_pruned;
@@ -101,6 +138,9 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                       {"normals", normals},
                       {"concurrency_point", g.certificate ? vec(g.certificate->point) : json()},
                       {"epsilon", g.epsilon}};
+        if (g.reachable)
+            entry["reachable"] = {(*g.reachable)[0], (*g.reachable)[1], (*g.reachable)[2],
+                                  (*g.reachable)[3]};
         if (g.certificate) {
             const auto l = certificate_coefficients(points, g.indices, *g.certificate, cos_theta);
             if (l) entry["certificate_lambda"] = {(*l)[0], (*l)[1], (*l)[2], (*l)[3]};

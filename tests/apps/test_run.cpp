@@ -2,13 +2,20 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "grasp/force_closure.hpp"
+#include "grasp/planner.hpp"
 #include "pipeline/io/grasp_json.hpp"
+#include "pipeline/io/pcd.hpp"
+#include "pipeline/io/report.hpp"
+#include "pipeline/provenance.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -49,7 +56,8 @@ class RunTest : public ::testing::Test {
     }
     /// Checks the output set and returns grasps.json.
     nlohmann::json check_outputs(const fs::path& out) const {
-        for (const char* f : {"points.pcd", "config.resolved.yaml", "stages.json", "grasps.json"})
+        for (const char* f : {"points.pcd", "config.resolved.yaml", "stages.json", "grasps.json",
+                              "grasps.ply", "report.png"})
             EXPECT_TRUE(fs::exists(out / f)) << f;
         for (const auto& e : fs::directory_iterator(out))
             EXPECT_NE(e.path().filename().string().rfind(".tmp-", 0), 0u) << e.path();
@@ -58,6 +66,34 @@ class RunTest : public ::testing::Test {
         const auto grasps = read_json((out / "grasps.json").string());
         EXPECT_EQ(grasps["format"], "fcgrasp.grasps/1");
         EXPECT_EQ(grasps["run_id"], stages["run_id"]);
+        const std::string run_id = grasps["run_id"].get<std::string>();
+        EXPECT_FALSE(run_id.empty());
+        // Every file of the set carries the run id.
+        for (const char* f : {"points.pcd", "config.resolved.yaml", "grasps.ply"})
+            EXPECT_NE(read_text(out / f, 4096).find(run_id), std::string::npos) << f;
+        // The points the indices refer to: points.pcd holds them in order.
+        const SurfacePoints points = read_surface_points_pcd((out / "points.pcd").string());
+        EXPECT_EQ(points.size(), grasps["stats"]["num_points"].get<std::size_t>());
+        const YAML::Node resolved = YAML::LoadFile((out / "config.resolved.yaml").string());
+        EXPECT_TRUE(resolved["grasp"]["diversity"]);
+        // Provenance: the version, and a SHA-256 per input file that matches the file.
+        const auto& prov = grasps["provenance"];
+        EXPECT_EQ(prov["program"], "fcgrasp");
+        EXPECT_FALSE(prov["version"].get<std::string>().empty());
+        EXPECT_TRUE(prov["resolved_config"].is_object());
+        for (const auto& input : prov["inputs"]) {
+            EXPECT_EQ(input["sha256"].get<std::string>().size(), 64u);
+            EXPECT_EQ(input["sha256"], sha256_file(input["path"].get<std::string>()));
+        }
+        // The picture: the documented size, not blank.
+        const cv::Mat report = cv::imread((out / "report.png").string());
+        EXPECT_EQ(report.cols, kReportWidth);
+        EXPECT_EQ(report.rows, kReportHeight);
+        if (!report.empty()) {
+            cv::Scalar mean, stddev;
+            cv::meanStdDev(report, mean, stddev);
+            EXPECT_GT(stddev[0] + stddev[1] + stddev[2], 10.0);
+        }
         ForceClosureParams fc;
         fc.half_angle_deg = grasps["parameters"]["half_angle_deg"].get<double>();
         double previous = 1e9;
@@ -69,10 +105,31 @@ class RunTest : public ::testing::Test {
                     n[k][a] = g["normals"][k][a].get<double>();
                 }
             EXPECT_TRUE(test_force_closure(x, n, WrenchFrame{}, fc).force_closure);
+            for (int k = 0; k < 4; ++k) {  // indices refer to points.pcd
+                const auto i = g["indices"][k].get<std::size_t>();
+                if (i >= points.size()) {
+                    ADD_FAILURE() << "index " << i << " past points.pcd";
+                    continue;
+                }
+                EXPECT_LT((points.positions[i] - x[k]).norm(), 1e-6);
+            }
             EXPECT_LE(g["epsilon"].get<double>(), previous);
             previous = g["epsilon"].get<double>();
         }
         return grasps;
+    }
+    static std::string read_text(const fs::path& path, std::size_t max_bytes) {
+        std::ifstream in(path, std::ios::binary);
+        std::string text(max_bytes, '\0');
+        in.read(&text[0], static_cast<std::streamsize>(max_bytes));
+        text.resize(static_cast<std::size_t>(in.gcount()));
+        return text;
+    }
+    static std::array<Eigen::Vector3d, 4> contacts(const nlohmann::json& g) {
+        std::array<Eigen::Vector3d, 4> x;
+        for (int k = 0; k < 4; ++k)
+            for (int a = 0; a < 3; ++a) x[k][a] = g["positions"][k][a].get<double>();
+        return x;
     }
     fs::path dir_;
     std::string last_line_;
@@ -86,7 +143,9 @@ TEST_F(RunTest, TorusSample) {
                   " --set source.count=300" + kSmall),
               0)
         << last_line_;
-    EXPECT_EQ(check_outputs(dir_)["grasps"].size(), 20u);
+    const auto grasps = check_outputs(dir_);
+    EXPECT_GT(grasps["grasps"].size(), 10u);
+    EXPECT_LE(grasps["grasps"].size(), 20u);
 }
 
 TEST_F(RunTest, DuckSample) {
@@ -94,7 +153,9 @@ TEST_F(RunTest, DuckSample) {
                   " --set source.count=300" + kSmall),
               0)
         << last_line_;
-    EXPECT_EQ(check_outputs(dir_)["grasps"].size(), 20u);
+    const auto grasps = check_outputs(dir_);
+    EXPECT_GT(grasps["grasps"].size(), 10u);
+    EXPECT_LE(grasps["grasps"].size(), 20u);
 }
 
 TEST_F(RunTest, BunnyScansFusedAndOrientedByRayCasting) {
@@ -113,6 +174,158 @@ TEST_F(RunTest, SingleKinectViewGivesNoGraspAndSaysWhy) {
     const auto grasps = check_outputs(dir_);
     EXPECT_TRUE(grasps["grasps"].empty());
     EXPECT_NE(grasps["reason"].get<std::string>().find("fuse more views"), std::string::npos);
+}
+
+TEST_F(RunTest, DuckDepthViewsFused) {
+    ASSERT_EQ(run("run " + sample("duck_depth_views.yaml") + " -o " + dir_.string() +
+                  " --set stages.sample.count=300" + kSmall),
+              0)
+        << last_line_;
+    EXPECT_GT(check_outputs(dir_)["grasps"].size(), 0u);
+}
+
+// The real single views: no concurrent grasp, and the reason says to fuse more views.
+class SingleView : public RunTest, public ::testing::WithParamInterface<const char*> {};
+TEST_P(SingleView, GivesNoGraspAndSaysWhy) {
+    ASSERT_EQ(run("run " + sample(GetParam()) + " -o " + dir_.string() +
+                  " --set stages.sample.count=300" + kSmall),
+              0)
+        << last_line_;
+    const auto grasps = check_outputs(dir_);
+    EXPECT_TRUE(grasps["grasps"].empty());
+    EXPECT_NE(grasps["reason"].get<std::string>().find("fuse more views"), std::string::npos)
+        << grasps["reason"];
+}
+INSTANTIATE_TEST_SUITE_P(Samples, SingleView,
+                         ::testing::Values("milk_carton.yaml", "mug_on_table.yaml"));
+
+TEST_F(RunTest, MugOnTableKeepsTheTableForReachability) {
+    ASSERT_EQ(run("run " + sample("mug_on_table.yaml") + " -o " + dir_.string() +
+                  " --set stages.sample.count=300 --no-grasp -q"),
+              0)
+        << last_line_;
+    const auto stages = read_json((dir_ / "stages.json").string());
+    bool removed = false;
+    for (const auto& s : stages["stages"])
+        if (s["name"] == "remove_plane") removed = s["points_out"] < s["points_in"];
+    EXPECT_TRUE(removed);
+}
+
+TEST_F(RunTest, HandFiltersHold) {
+    // Torus R = 0.1, r = 0.05: separation 4 cm, span 25 cm, fingers of 15 cm that cannot reach
+    // into the 10 cm hole, and diversity at 2 cm.
+    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + dir_.string() +
+                  " --set source.count=300 --set grasp.min_contact_separation=0.04"
+                  " --set grasp.max_span=0.25 --set grasp.require_reachable=true"
+                  " --set grasp.finger_length=0.15 --set grasp.diversity_distance=0.02" +
+                  kSmall),
+              0)
+        << last_line_;
+    const auto doc = check_outputs(dir_);
+    const auto& f = doc["stats"]["filters"];
+    EXPECT_GT(f["min_contact_separation"]["removed"].get<int>(), 0);
+    EXPECT_GT(f["require_reachable"]["removed"].get<int>(), 0);
+    EXPECT_EQ(doc["stats"]["num_output_candidates"].get<int>() +
+                  f["min_contact_separation"]["removed"].get<int>() +
+                  f["max_span"]["removed"].get<int>() +
+                  f["require_reachable"]["removed"].get<int>(),
+              doc["stats"]["num_grasps"].get<int>());
+    ASSERT_GT(doc["grasps"].size(), 0u);
+    std::vector<std::array<Eigen::Vector3d, 4>> seen;
+    for (const auto& g : doc["grasps"]) {
+        const auto x = contacts(g);
+        for (int a = 0; a < 4; ++a) {
+            EXPECT_TRUE(g["reachable"][a].get<bool>());
+            // Nothing on the inner half of the tube facing the hole (distance to the axis < R).
+            const double radial = std::hypot(x[a].x(), x[a].y());
+            const Eigen::Vector3d n(g["normals"][a][0], g["normals"][a][1], g["normals"][a][2]);
+            const Eigen::Vector3d away(x[a].x() / radial, x[a].y() / radial, 0.0);
+            EXPECT_FALSE(radial < 0.1 - 0.03 && n.dot(away) > 0.9) << x[a].transpose();
+            for (int b = a + 1; b < 4; ++b) {
+                EXPECT_GE((x[a] - x[b]).norm(), 0.04 - 1e-9);
+                EXPECT_LE((x[a] - x[b]).norm(), 0.25 + 1e-9);
+            }
+        }
+        for (const auto& t : seen) EXPECT_FALSE(similar_grasps(x, t, 0.02));
+        seen.push_back(x);
+    }
+}
+
+TEST_F(RunTest, FiltersThatRemoveEverythingAreNamed) {
+    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + dir_.string() +
+                  " --set source.count=300 --set grasp.max_span=0.01" + kSmall),
+              0)
+        << last_line_;
+    const auto doc = check_outputs(dir_);
+    EXPECT_TRUE(doc["grasps"].empty());
+    EXPECT_NE(doc["reason"].get<std::string>().find("grasp.max_span"), std::string::npos)
+        << doc["reason"];
+}
+
+TEST_F(RunTest, DefaultPipelineForAMeshInMillimetres) {
+    // The duck is in millimetres; the default pipeline must notice and work in metres.
+    ASSERT_EQ(run("run " + sample("duck.ply") + " -o " + dir_.string() + " --count 300" + kSmall),
+              0)
+        << last_line_;
+    const auto doc = check_outputs(dir_);
+    EXPECT_GT(doc["grasps"].size(), 0u);
+    const YAML::Node resolved = YAML::LoadFile((dir_ / "config.resolved.yaml").string());
+    EXPECT_EQ(resolved["source"]["type"].as<std::string>(), "mesh");
+    EXPECT_EQ(resolved["source"]["units"].as<std::string>(), "mm");
+    EXPECT_LT(doc["torque_reference"]["length"].get<double>(), 1.0);  // metres, not millimetres
+}
+
+TEST_F(RunTest, DefaultPipelineForAScan) {
+    ASSERT_EQ(run("run " + std::string(FCGRASP_SOURCE_DIR) + "/samples/pcl_scans/milk.pcd -o " +
+                  dir_.string() + " --count 300" + kSmall),
+              0)
+        << last_line_;
+    const auto doc = check_outputs(dir_);
+    EXPECT_FALSE(doc.contains("reason") && doc["grasps"].size() > 0);
+    const YAML::Node resolved = YAML::LoadFile((dir_ / "config.resolved.yaml").string());
+    EXPECT_EQ(resolved["stages"][0]["voxel_downsample"]["leaf_size"].as<double>() > 0.0, true);
+}
+
+TEST_F(RunTest, DefaultPipelineErrors) {
+    EXPECT_EQ(run("run " + std::string(FCGRASP_SOURCE_DIR) +
+                  "/tests/data/kinect_depth/frame_20121214T142255.814212_depth.tiff -o " +
+                  (dir_ / "o").string() + " -q"),
+              2);
+    EXPECT_NE(last_line_.find("--intrinsics"), std::string::npos) << last_line_;
+    EXPECT_FALSE(fs::exists(dir_ / "o"));
+    EXPECT_EQ(run("run " + (dir_ / "missing.pcd").string() + " -q"), 2);
+    EXPECT_NE(last_line_.find("missing.pcd: no such file"), std::string::npos) << last_line_;
+    std::ofstream(dir_ / "notes.txt") << "hello";
+    EXPECT_EQ(run("run " + (dir_ / "notes.txt").string() + " -q"), 2);
+    EXPECT_NE(last_line_.find("notes.txt: '.txt' is not a known input"), std::string::npos)
+        << last_line_;
+}
+
+TEST_F(RunTest, JsonProgressIsOneObjectPerLine) {
+    const std::string err = (dir_ / "progress.txt").string();
+    const int status = std::system(
+        (std::string(FCGRASP_BINARY) + " run " + sample("torus.yaml") + " -o " +
+         (dir_ / "o").string() + " --set source.count=300 --set grasp.depth=2 --json-progress 2>" +
+         err + " >/dev/null")
+            .c_str());
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    std::ifstream in(err);
+    int lines = 0;
+    nlohmann::json last;
+    for (std::string line; std::getline(in, line); ++lines) {
+        ASSERT_NO_THROW(last = nlohmann::json::parse(line)) << line;
+        EXPECT_TRUE(last.contains("event"));
+    }
+    EXPECT_GE(lines, 3);
+    EXPECT_EQ(last["event"], "done");
+    EXPECT_TRUE(fs::exists(last["report_png"].get<std::string>()));
+}
+
+TEST_F(RunTest, QuietPrintsNothing) {
+    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + dir_.string() +
+                  " --set source.count=200 --set grasp.depth=1 -q"),
+              0);
+    EXPECT_TRUE(last_line_.empty()) << last_line_;
 }
 
 TEST_F(RunTest, UntilStopsAfterTheStageAndDumpsStages) {

@@ -1,0 +1,32 @@
+#pragma once
+/// `fcgrasp run SCAN`: a default pipeline chosen from the file, with sizes relative to the
+/// object's bounding box so that the same defaults work in metres and in millimetres.
+#include <string>
+
+namespace fcgrasp {
+
+struct DefaultPipelineOptions {
+    std::string intrinsics;  ///< depth images: the intrinsics file (ROS CameraInfo YAML or JSON)
+    std::string units;       ///< m | mm | "" (auto: a bounding box over 5 m means millimetres)
+    int count = 1200;        ///< points given to the search
+    std::string output_dir;  ///< output.dir of the config ("" = out/<file stem>)
+};
+
+struct DefaultPipeline {
+    std::string yaml;  ///< the configuration, as a user would write it
+    std::string kind;  ///< "mesh", "scan" or "depth"
+    std::string note;  ///< one line for the user: what was chosen and why
+};
+
+/// Looks at `scan_path` (extension, PLY faces, bounding box) and writes a pipeline for it:
+/// - mesh (OBJ, STL, PLY with faces): sampled by area to `count` points, normals from the faces;
+/// - scan (PCD, PLY without faces): voxel grid of 1/100 of the bounding-box diagonal, statistical
+///   outlier removal, normals from 16 neighbours, oriented by ray casting, `count` points;
+/// - depth (PNG, TIFF; needs `intrinsics`): range 0.2 to 3 m, table plane removed, 4 mm voxel
+///   grid, the largest cluster, normals oriented away from the camera, `count` points.
+/// Throws InputError(scan_path, ...) for an unknown extension or a depth image without
+/// intrinsics.
+DefaultPipeline default_pipeline(const std::string& scan_path,
+                                 const DefaultPipelineOptions& options);
+
+}  // namespace fcgrasp

@@ -1,0 +1,108 @@
+#include "pipeline/provenance.hpp"
+
+#include <openssl/evp.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "grasp/error.hpp"
+#include "pipeline/sources/pose.hpp"
+
+#ifndef FCGRASP_VERSION
+#define FCGRASP_VERSION "unknown"
+#endif
+
+namespace fcgrasp {
+
+const char* program_version() { return FCGRASP_VERSION; }
+
+std::string sha256_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, "cannot open the file to hash it");
+    std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
+    if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1)
+        throw InputError("provenance", "OpenSSL cannot start a SHA-256");
+    std::vector<char> buffer(1 << 16);
+    while (in) {
+        in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+        const std::streamsize n = in.gcount();
+        if (n > 0) EVP_DigestUpdate(ctx.get(), buffer.data(), static_cast<std::size_t>(n));
+    }
+    if (in.bad()) throw InputError(path, "reading the file failed while hashing it");
+    unsigned char digest[EVP_MAX_MD_SIZE];
+    unsigned int length = 0;
+    EVP_DigestFinal_ex(ctx.get(), digest, &length);
+    std::string hex;
+    char two[3];
+    for (unsigned int i = 0; i < length; ++i) {
+        std::snprintf(two, sizeof(two), "%02x", digest[i]);
+        hex += two;
+    }
+    return hex;
+}
+
+std::vector<std::string> source_input_files(const YAML::Node& source) {
+    std::vector<std::string> files;
+    const auto add = [&files](const YAML::Node& n) {
+        if (!n || !n.IsScalar()) return;
+        const std::string f = n.as<std::string>();
+        if (std::find(files.begin(), files.end(), f) == files.end()) files.push_back(f);
+    };
+    if (!source || !source.IsMap()) return files;
+    for (const char* key : {"path", "depth", "mask", "intrinsics", "trajectory", "conf"})
+        add(source[key]);
+    for (const char* list : {"scans", "frames"})
+        if (source[list] && source[list].IsSequence())
+            for (const YAML::Node& item : source[list])
+                if (item.IsMap())
+                    for (const char* key : {"path", "depth", "mask"}) add(item[key]);
+    if (source["conf"] && source["conf"].IsScalar())
+        for (const NamedPose& scan : read_bunny_conf(source["conf"].as<std::string>()))
+            add(YAML::Node(scan.path));
+    return files;
+}
+
+nlohmann::json yaml_to_json(const YAML::Node& node) {
+    using nlohmann::json;
+    if (!node || node.IsNull()) return nullptr;
+    if (node.IsMap()) {
+        json o = json::object();
+        for (const auto& kv : node) o[kv.first.as<std::string>()] = yaml_to_json(kv.second);
+        return o;
+    }
+    if (node.IsSequence()) {
+        json a = json::array();
+        for (const auto& item : node) a.push_back(yaml_to_json(item));
+        return a;
+    }
+    const std::string s = node.Scalar();
+    if (node.Tag() == "!") return s;  // quoted in the YAML: a string
+    long long i = 0;
+    double d = 0.0;
+    bool b = false;
+    if (YAML::convert<long long>::decode(node, i)) return i;
+    if (YAML::convert<double>::decode(node, d)) return d;
+    if (YAML::convert<bool>::decode(node, b)) return b;
+    return s;
+}
+
+nlohmann::json provenance(const PipelineConfig& config) {
+    using nlohmann::json;
+    json p = {{"program", "fcgrasp"}, {"version", program_version()}};
+    if (!config.path.empty())
+        p["config"] = {{"path", config.path}, {"sha256", sha256_file(config.path)}};
+    json inputs = json::array();
+    for (const std::string& f : source_input_files(config.source)) {
+        std::error_code ec;
+        const auto bytes = std::filesystem::file_size(f, ec);
+        inputs.push_back({{"path", f}, {"sha256", sha256_file(f)}, {"bytes", ec ? 0 : bytes}});
+    }
+    p["inputs"] = inputs;
+    p["resolved_config"] = yaml_to_json(config.resolved);
+    return p;
+}
+
+}  // namespace fcgrasp
