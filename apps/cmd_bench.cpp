@@ -1,7 +1,9 @@
 // fcgrasp bench paper-tables: Tables I and II of the paper, re-measured beside the paper's figures.
+// fcgrasp bench pipeline CONFIG.yaml: median in-process seconds of the source and of each stage.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +17,8 @@
 #include "filters/mesh.hpp"
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
+#include "pipeline/config.hpp"
+#include "pipeline/source.hpp"
 #include "pipeline/sources/torus.hpp"
 
 namespace fcgrasp {
@@ -96,11 +100,92 @@ void write_section(const std::string& path, const std::string& name, const std::
 }
 
 struct Options {
-    std::string table, output = "BENCHMARKS.md", duck = "samples/duck.ply";
+    std::string table, config, output = "BENCHMARKS.md", duck = "samples/duck.ply";
     int runs = 5, threads = 0;
     std::vector<int> rows{400, 800, 1200, 1600, 2000};
     std::vector<std::string> objects{"torus", "duck"};
+    std::vector<std::string> overrides;
+    std::string until;
 };
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+/// The number of stages to run: all, or up to and including `until` (a stage name or an index).
+std::size_t stage_count(const PipelineConfig& config, const std::string& until) {
+    if (until.empty()) return config.stages.size();
+    for (std::size_t i = 0; i < config.stages.size(); ++i) {
+        if (config.stages[i]->name() == until) return i + 1;
+    }
+    char* end = nullptr;
+    const long i = std::strtol(until.c_str(), &end, 10);
+    if (end != nullptr && *end == '\0' && i >= 0 &&
+        static_cast<std::size_t>(i) < config.stages.size()) {
+        return static_cast<std::size_t>(i) + 1;
+    }
+    throw InputError("--until", "'" + until + "' is neither a stage of the config nor an index");
+}
+
+std::string ms(double seconds) {
+    std::ostringstream s;
+    s << std::fixed << std::setprecision(seconds < 0.01 ? 2 : 1) << 1e3 * seconds;
+    return s.str();
+}
+
+/// `fcgrasp bench pipeline`: runs the source and the stages `runs` times in-process (no grasp
+/// search, no files) and prints the median and minimum milliseconds of each step.
+int bench_pipeline(const Options& o) {
+    if (o.config.empty()) throw InputError("bench pipeline", "a CONFIG.yaml argument is required");
+    const PipelineConfig config = load_pipeline_config(o.config, o.overrides);
+    const std::size_t stages = stage_count(config, o.until);
+    const std::string load_at_start = machine();
+    // rows[0] is the source, rows[1 + i] stage i; totals with and without the source.
+    std::vector<std::vector<double>> rows(stages + 1);
+    std::vector<double> total, total_stages;
+    std::vector<std::size_t> points(stages + 1, 0);
+    for (int run = 0; run < o.runs; ++run) {
+        const auto start = Clock::now();
+        SourceResult source = load_source(config.source);
+        rows[0].push_back(seconds_since(start));
+        points[0] = source.cloud.size();
+        Cloud cloud = std::move(source.cloud);
+        double stage_sum = 0.0;
+        for (std::size_t i = 0; i < stages; ++i) {
+            if (g_interrupted) {
+                std::cerr << "fcgrasp: error: interrupted: stopped by Ctrl-C" << std::endl;
+                return 130;
+            }
+            StageReport report;
+            const auto t = Clock::now();
+            Cloud next = config.stages[i]->run(cloud, report);
+            const double s = seconds_since(t);
+            rows[i + 1].push_back(s);
+            stage_sum += s;
+            points[i + 1] = next.size();
+            cloud = std::move(next);
+        }
+        total.push_back(seconds_since(start));
+        total_stages.push_back(stage_sum);
+        std::cerr << "bench pipeline run " << run + 1 << ": " << ms(total.back()) << " ms"
+                  << std::endl;
+    }
+    std::cout << "Config: " << o.config << ", " << o.runs << " runs, in-process (no grasp search, "
+              << "no files). Machine: " << load_at_start << ".\n\n"
+              << "| step | points out | median (ms) | min (ms) |\n|---|---|---|---|\n";
+    for (std::size_t i = 0; i <= stages; ++i) {
+        const std::string name = i == 0 ? "source" : config.stages[i - 1]->name();
+        std::cout << "| " << name << " | " << points[i] << " | " << ms(median(rows[i])) << " | "
+                  << ms(*std::min_element(rows[i].begin(), rows[i].end())) << " |\n";
+    }
+    std::cout << "| total, stages only | | " << ms(median(total_stages)) << " | "
+              << ms(*std::min_element(total_stages.begin(), total_stages.end())) << " |\n"
+              << "| total with the source | | " << ms(median(total)) << " | "
+              << ms(*std::min_element(total.begin(), total.end())) << " |\n";
+    return 0;
+}
 
 }  // namespace
 
@@ -109,13 +194,20 @@ Command add_bench_command(CLI::App& app) {
     CLI::App* cmd = app.add_subcommand(
         "bench",
         "Benchmarks; `bench paper-tables` reproduces Tables I and II of the paper and "
-        "rewrites its section of BENCHMARKS.md");
-    cmd->add_option("table", o->table, "paper-tables")
+        "rewrites its section of BENCHMARKS.md; `bench pipeline CONFIG.yaml` prints the median "
+        "in-process time of the source and of each stage");
+    cmd->add_option("table", o->table, "paper-tables | pipeline")
         ->required()
-        ->check(CLI::IsMember({"paper-tables"}));
-    cmd->add_option("--runs", o->runs, "runs per row, each on a fresh sample")
+        ->check(CLI::IsMember({"paper-tables", "pipeline"}));
+    cmd->add_option("config", o->config, "pipeline YAML (bench pipeline)");
+    cmd->add_option("--runs", o->runs,
+                    "runs per row, each on a fresh sample (paper-tables); runs of the whole "
+                    "pipeline (pipeline)")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
+    cmd->add_option("--set", o->overrides, "KEY=VALUE config override (bench pipeline)");
+    cmd->add_option("--until", o->until,
+                    "last stage to run, a name or an index (bench pipeline; default all)");
     cmd->add_option("--threads", o->threads, "worker threads, 0 = all cores")
         ->capture_default_str();
     cmd->add_option("--rows", o->rows, "point counts")->capture_default_str();
@@ -127,6 +219,11 @@ Command add_bench_command(CLI::App& app) {
         ->capture_default_str();
 
     return [o]() {
+        if (o->table == "pipeline") return bench_pipeline(*o);
+        if (!o->config.empty()) {
+            throw InputError("bench paper-tables",
+                             "takes no config argument, got '" + o->config + "'");
+        }
         std::ostringstream md;
         const auto now = std::time(nullptr);
         md << "Measured " << std::put_time(std::gmtime(&now), "%Y-%m-%d") << " on " << machine()

@@ -19,5 +19,6 @@ Command add_sample_command(CLI::App& app);
 Command add_run_command(CLI::App& app);
 Command add_stages_command(CLI::App& app);
 Command add_render_command(CLI::App& app);
+Command add_report_command(CLI::App& app);
 
 }  // namespace fcgrasp

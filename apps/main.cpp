@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
     for (auto add :
          {fcgrasp::add_grasp_command, fcgrasp::add_verify_command, fcgrasp::add_bench_command,
           fcgrasp::add_sample_command, fcgrasp::add_run_command, fcgrasp::add_stages_command,
-          fcgrasp::add_render_command}) {
+          fcgrasp::add_render_command, fcgrasp::add_report_command}) {
         const std::size_t before = app.get_subcommands({}).size();
         fcgrasp::Command run = add(app);
         commands[app.get_subcommands({})[before]] = std::move(run);
@@ -53,6 +53,10 @@ int main(int argc, char** argv) {
             if (sub->parsed()) return run();
         return fail("usage", "no command given", 2);
     } catch (const fcgrasp::InputError& e) {
+        // A stage or the runner gives up on Ctrl-C by throwing; that is an interruption, not bad
+        // input.
+        if (fcgrasp::g_interrupted)
+            return fail("interrupted", "stopped by Ctrl-C, nothing written", 130);
         return fail(e.subject(), e.message(), 2);
     } catch (const std::exception& e) {
         return fail("internal", e.what(), 1);

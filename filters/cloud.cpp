@@ -1,19 +1,25 @@
 #include "filters/cloud.hpp"
 
 namespace fcgrasp {
+namespace {
+
+std::vector<Eigen::Vector3d> gather(const std::vector<Eigen::Vector3d>& field,
+                                    const std::vector<std::uint32_t>& keep) {
+    std::vector<Eigen::Vector3d> out;
+    if (field.empty()) return out;
+    out.resize(keep.size());
+    for (std::size_t j = 0; j < keep.size(); ++j) out[j] = field[keep[j]];
+    return out;
+}
+
+}  // namespace
 
 Cloud Cloud::subset(const std::vector<std::uint32_t>& keep) const {
     Cloud out;
-    out.positions.reserve(keep.size());
-    for (const std::uint32_t i : keep) out.positions.push_back(positions[i]);
-    if (has_normals()) {
-        out.normals.reserve(keep.size());
-        for (const std::uint32_t i : keep) out.normals.push_back(normals[i]);
-    }
-    if (has_sensor_origins()) {
-        out.sensor_origins.reserve(keep.size());
-        for (const std::uint32_t i : keep) out.sensor_origins.push_back(sensor_origins[i]);
-    }
+    out.positions = gather(positions, keep);
+    out.normals = gather(normals, keep);
+    out.sensor_origins = gather(sensor_origins, keep);
+    out.sensor_axes = gather(sensor_axes, keep);
     out.normals_inward = normals_inward;
     out.width = static_cast<std::uint32_t>(keep.size());
     out.height = 1;

@@ -26,6 +26,9 @@ struct Cloud {
     bool normals_inward = false;
     /// World position of the sensor that saw each point, or empty when unknown.
     std::vector<Eigen::Vector3d> sensor_origins;
+    /// Unit optical axis (camera +z) of the camera that saw each point, world frame, or empty
+    /// when unknown (e.g. PCD scans, whose VIEWPOINT gives only an origin).
+    std::vector<Eigen::Vector3d> sensor_axes;
     /// Organised clouds (height > 1, width·height == size) keep non-finite points as holes in
     /// the grid until a stage drops the structure (then width = size, height = 1).
     std::uint32_t width = 0, height = 1;
@@ -38,6 +41,7 @@ struct Cloud {
     bool organised() const { return height > 1; }
     bool has_normals() const { return !normals.empty(); }
     bool has_sensor_origins() const { return !sensor_origins.empty(); }
+    bool has_sensor_axes() const { return !sensor_axes.empty(); }
     /// A copy of the fields of the points `keep` (in that order), unorganised; the support plane
     /// and dense points carry over.
     Cloud subset(const std::vector<std::uint32_t>& keep) const;

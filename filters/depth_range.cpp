@@ -28,17 +28,23 @@ Cloud DepthRange::run(const Cloud& in, StageReport& report) const {
                          "input has no sensor origins; the range is measured from each point's "
                          "sensor origin");
     }
+    const bool along_axis = in.has_sensor_axes();
+    const std::size_t n = in.size();
+    // One pass that only classifies, so the output fields are allocated once at their final size.
     std::vector<std::uint32_t> keep;
+    keep.reserve(n);
     std::size_t non_finite = 0, near = 0, far = 0;
-    for (std::size_t i = 0; i < in.size(); ++i) {
-        if (!in.positions[i].allFinite()) {
+    for (std::size_t i = 0; i < n; ++i) {
+        const Eigen::Vector3d& p = in.positions[i];
+        if (!p.allFinite()) {
             ++non_finite;
             continue;
         }
-        const double range = (in.positions[i] - in.sensor_origins[i]).norm();
-        if (range < params_.min) {
+        const Eigen::Vector3d d = p - in.sensor_origins[i];
+        const double depth = along_axis ? d.dot(in.sensor_axes[i]) : d.norm();
+        if (depth < params_.min) {
             ++near;
-        } else if (range > params_.max) {
+        } else if (depth > params_.max) {
             ++far;
         } else {
             keep.push_back(static_cast<std::uint32_t>(i));
@@ -47,10 +53,12 @@ Cloud DepthRange::run(const Cloud& in, StageReport& report) const {
     report.add("non_finite_dropped", static_cast<double>(non_finite));
     report.add("near_dropped", static_cast<double>(near));
     report.add("far_dropped", static_cast<double>(far));
-    require_points_left(kName, keep.size(), in.size(),
-                        std::to_string(near) + " nearer than min = " + number_text(params_.min) +
-                            ", " + std::to_string(far) + " farther than max = " +
-                            number_text(params_.max) + " (metres from the sensor origin)");
+    report.add("along_optical_axis", along_axis ? 1.0 : 0.0);
+    require_points_left(
+        kName, keep.size(), in.size(),
+        std::to_string(near) + " nearer than min = " + number_text(params_.min) + ", " +
+            std::to_string(far) + " farther than max = " + number_text(params_.max) +
+            (along_axis ? " (metres along the optical axis)" : " (metres from the sensor origin)"));
     return in.subset(keep);
 }
 

@@ -20,7 +20,8 @@ class EstimateNormals {
     explicit EstimateNormals(const Params& p);
     /// Per point, the unit eigenvector of the smallest eigenvalue of the neighbourhood
     /// covariance (the k nearest, or all within radius, query included; as
-    /// pcl::NormalEstimation), computed in double on all cores. Sign arbitrary
+    /// pcl::NormalEstimation; an exact kd-tree for k, FLANN for radius), computed in double on
+    /// all cores with the closed-form 3x3 eigen solver. Sign arbitrary
     /// (normals_inward = false), existing normals replaced. Points with fewer than 3 neighbours
     /// (radius mode) are dropped (counter "too_few_neighbors_dropped"), and so are points whose
     /// neighbourhood is collinear or coincident so that the normal is undefined (counter

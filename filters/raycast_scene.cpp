@@ -198,6 +198,36 @@ std::uint32_t RaycastScene::add_discs(const std::vector<Eigen::Vector3d>& center
     return id;
 }
 
+std::uint32_t RaycastScene::add_spheres(const std::vector<Eigen::Vector3d>& centers,
+                                        double radius) {
+    if (centers.empty()) throw InputError(kSubject, "add_spheres: no spheres");
+    if (!(radius > 0.0) || !std::isfinite(radius))
+        throw InputError(kSubject,
+                         "add_spheres: radius = " + std::to_string(radius) + " must be finite and > 0");
+    for (std::size_t i = 0; i < centers.size(); ++i)
+        if (!fits_float(centers[i]))
+            throw InputError(kSubject,
+                             "add_spheres: sphere " + std::to_string(i) + " has a non-finite centre");
+    RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+    auto* vertex_buffer = static_cast<float*>(rtcSetNewGeometryBuffer(
+        geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), centers.size()));
+    if (vertex_buffer != nullptr) {
+        for (std::size_t i = 0; i < centers.size(); ++i) {
+            for (int k = 0; k < 3; ++k)
+                vertex_buffer[4 * i + k] = static_cast<float>(centers[i][k]);
+            vertex_buffer[4 * i + 3] = static_cast<float>(radius);
+        }
+    }
+    rtcCommitGeometry(geometry);
+    const unsigned id = rtcAttachGeometry(scene_, geometry);
+    rtcReleaseGeometry(geometry);
+    throw_if_error("adding spheres");
+    committed_ = false;
+    geometries_.resize(std::max<std::size_t>(geometries_.size(), id + 1));
+    geometries_[id] = Geometry{};
+    return id;
+}
+
 void RaycastScene::commit() {
     rtcCommitScene(scene_);
     throw_if_error("committing the scene");
@@ -250,7 +280,13 @@ RayHit RaycastScene::intersect(const Ray& ray) const {
     result.t = static_cast<double>(query.ray.tfar);
     result.geometry_id = query.hit.geomID;
     result.primitive_id = query.hit.primID;
-    result.normal = geometries_[result.geometry_id].normals[result.primitive_id];
+    const Geometry& g = geometries_[result.geometry_id];
+    if (g.normals.empty()) {  // spheres: Embree's geometric normal
+        result.normal = Eigen::Vector3d(query.hit.Ng_x, query.hit.Ng_y, query.hit.Ng_z);
+        if (result.normal.squaredNorm() > 0.0) result.normal.normalize();
+    } else {
+        result.normal = g.normals[result.primitive_id];
+    }
     return result;
 }
 

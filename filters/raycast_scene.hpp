@@ -67,6 +67,11 @@ class RaycastScene {
                             const std::vector<Eigen::Vector3d>& normals,
                             const std::vector<double>& radii);
 
+    /// Adds spheres of one radius (Embree's RTC_GEOMETRY_TYPE_SPHERE_POINT) centred at `centers`
+    /// (metres): points without normals as solid obstacles. Hits report the sphere's normal.
+    /// Throws InputError("raycast_scene", ...) for no spheres, non-finite centres or radius <= 0.
+    std::uint32_t add_spheres(const std::vector<Eigen::Vector3d>& centers, double radius);
+
     /// Builds the acceleration structure. Throws InputError("raycast_scene", ...) with Embree's
     /// message if Embree reported an error.
     void commit();

@@ -4,6 +4,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -14,49 +15,77 @@ namespace fcgrasp {
 namespace {
 
 constexpr double kConfidence = 0.99;
+// Hypotheses are scored on at most this many points drawn once per run (the preemptive scoring
+// of R-RANSAC); the inlier ratio is then known to about 0.4 %, and the winner is refit and
+// counted on every point.
+constexpr std::size_t kScoringPoints = 16384;
+constexpr std::size_t kGrain = 8192;
 
 struct PlaneFit {
     Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
     double offset = 0.0;
+    bool holds(const Eigen::Vector3d& p, double distance) const {
+        return std::abs(normal.dot(p) + offset) <= distance;
+    }
 };
 
-std::size_t count_inliers(const std::vector<Eigen::Vector3d>& points, const PlaneFit& plane,
+// Sums over a plane's inliers relative to a reference point (for a well-conditioned covariance).
+struct Moments {
+    std::size_t count = 0;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+};
+
+Moments inlier_moments(const std::vector<Eigen::Vector3d>& positions,
+                       const std::vector<std::uint32_t>& finite, const PlaneFit& plane,
+                       double distance, const Eigen::Vector3d& reference) {
+    // Deterministic reduction, so a seed gives bitwise the same plane on every run.
+    return tbb::parallel_deterministic_reduce(
+        tbb::blocked_range<std::size_t>(0, finite.size(), kGrain), Moments{},
+        [&](const tbb::blocked_range<std::size_t>& range, Moments m) {
+            for (std::size_t j = range.begin(); j != range.end(); ++j) {
+                const Eigen::Vector3d& p = positions[finite[j]];
+                if (!plane.holds(p, distance)) continue;
+                const Eigen::Vector3d d = p - reference;
+                ++m.count;
+                m.sum += d;
+                m.outer += d * d.transpose();
+            }
+            return m;
+        },
+        [](Moments a, const Moments& b) {
+            a.count += b.count;
+            a.sum += b.sum;
+            a.outer += b.outer;
+            return a;
+        },
+        tbb::simple_partitioner());
+}
+
+// Total least squares: the normal is the eigenvector of the smallest covariance eigenvalue.
+PlaneFit fit_plane(const Moments& m, const Eigen::Vector3d& reference) {
+    const double k = static_cast<double>(m.count);
+    const Eigen::Vector3d mean = m.sum / k;
+    const Eigen::Matrix3d covariance = m.outer - k * mean * mean.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+    PlaneFit fit;
+    fit.normal = solver.eigenvectors().col(0).normalized();
+    fit.offset = -fit.normal.dot(reference + mean);
+    return fit;
+}
+
+std::size_t count_inliers(const std::vector<Eigen::Vector3d>& positions,
+                          const std::vector<std::uint32_t>& finite, const PlaneFit& plane,
                           double distance) {
     return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, points.size(), 4096), std::size_t{0},
-        [&](const auto& range, std::size_t count) {
-            for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                if (std::abs(plane.normal.dot(points[i]) + plane.offset) <= distance) ++count;
+        tbb::blocked_range<std::size_t>(0, finite.size(), kGrain), std::size_t{0},
+        [&](const tbb::blocked_range<std::size_t>& range, std::size_t count) {
+            for (std::size_t j = range.begin(); j != range.end(); ++j) {
+                if (plane.holds(positions[finite[j]], distance)) ++count;
             }
             return count;
         },
         [](std::size_t a, std::size_t b) { return a + b; });
-}
-
-// Total least squares: the normal is the eigenvector of the smallest covariance eigenvalue.
-PlaneFit fit_plane(const std::vector<Eigen::Vector3d>& points, const PlaneFit& current,
-                   double distance) {
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    std::size_t count = 0;
-    for (const Eigen::Vector3d& p : points) {
-        if (std::abs(current.normal.dot(p) + current.offset) <= distance) {
-            mean += p;
-            ++count;
-        }
-    }
-    mean /= static_cast<double>(count);
-    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-    for (const Eigen::Vector3d& p : points) {
-        if (std::abs(current.normal.dot(p) + current.offset) <= distance) {
-            const Eigen::Vector3d d = p - mean;
-            covariance += d * d.transpose();
-        }
-    }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
-    PlaneFit fit;
-    fit.normal = solver.eigenvectors().col(0).normalized();
-    fit.offset = -fit.normal.dot(mean);
-    return fit;
 }
 
 }  // namespace
@@ -82,45 +111,72 @@ RemovePlane::RemovePlane(const Params& p) : params_(p) { params_.validate(); }
 
 Cloud RemovePlane::run(const Cloud& in, StageReport& report) const {
     check_stage_input(kName, in);
-    Cloud finite = finite_copy(in, report);
-    const std::vector<Eigen::Vector3d>& points = finite.positions;
-    const std::size_t n = points.size();
+    const std::vector<std::uint32_t> finite = finite_indices(in);
+    report.add("non_finite_dropped", static_cast<double>(in.size() - finite.size()));
+    const std::vector<Eigen::Vector3d>& positions = in.positions;
+    const std::size_t n = finite.size();
+    const double distance = params_.distance;
+
+    // The scoring points: every point when there are few, else a seeded draw (sorted for
+    // locality; repeats are harmless).
+    std::vector<Eigen::Vector3d> scoring;
+    if (n <= kScoringPoints) {
+        scoring.reserve(n);
+        for (const std::uint32_t i : finite) scoring.push_back(positions[i]);
+    } else {
+        std::mt19937_64 draw(params_.seed ^ 0x5eed5c0e1234abcdull);
+        std::vector<std::uint32_t> picks(kScoringPoints);
+        for (std::uint32_t& j : picks) j = static_cast<std::uint32_t>(uniform_below(draw, n));
+        std::sort(picks.begin(), picks.end());
+        scoring.reserve(kScoringPoints);
+        for (const std::uint32_t j : picks) scoring.push_back(positions[finite[j]]);
+    }
+    const std::size_t m = scoring.size();
 
     PlaneFit best;
-    std::size_t best_count = 0;
+    Eigen::Vector3d best_point = Eigen::Vector3d::Zero();  // on the plane, near its inliers
+    std::size_t best_score = 0;
     int iterations = 0;
-    if (n >= 3) {
+    if (m >= 3) {
         std::mt19937_64 rng(params_.seed);
         double needed = static_cast<double>(params_.max_iterations);
         while (iterations < params_.max_iterations && iterations < needed) {
             ++iterations;
-            const std::uint64_t a = uniform_below(rng, n);
-            std::uint64_t b = uniform_below(rng, n - 1);
+            const std::uint64_t a = uniform_below(rng, m);
+            std::uint64_t b = uniform_below(rng, m - 1);
             if (b >= a) ++b;
-            std::uint64_t c = uniform_below(rng, n - 2);
-            // Map c onto [0, n) \ {a, b} by skipping the two taken indices in ascending order.
+            std::uint64_t c = uniform_below(rng, m - 2);
+            // Map c onto [0, m) \ {a, b} by skipping the two taken indices in ascending order.
             if (c >= std::min(a, b)) ++c;
             if (c >= std::max(a, b)) ++c;
-            const Eigen::Vector3d cross = (points[b] - points[a]).cross(points[c] - points[a]);
+            const Eigen::Vector3d cross = (scoring[b] - scoring[a]).cross(scoring[c] - scoring[a]);
             const double length = cross.norm();
             if (!(length > 0.0)) continue;
             PlaneFit hypothesis;
             hypothesis.normal = cross / length;
-            hypothesis.offset = -hypothesis.normal.dot(points[a]);
-            const std::size_t count = count_inliers(points, hypothesis, params_.distance);
-            if (count > best_count) {
-                best_count = count;
+            hypothesis.offset = -hypothesis.normal.dot(scoring[a]);
+            std::size_t score = 0;
+            for (const Eigen::Vector3d& p : scoring) score += hypothesis.holds(p, distance);
+            if (score > best_score) {
+                best_score = score;
                 best = hypothesis;
+                best_point = scoring[a];
                 // Standard RANSAC stopping rule: hypotheses needed to draw an all-inlier sample
                 // with probability kConfidence at the current inlier ratio.
-                const double w = static_cast<double>(count) / static_cast<double>(n);
+                const double w = static_cast<double>(score) / static_cast<double>(m);
                 const double p_good = w * w * w;
                 needed = p_good >= 1.0 ? 0.0 : std::log(1.0 - kConfidence) / std::log1p(-p_good);
             }
         }
+    }
+    std::size_t best_count = 0;
+    if (best_score >= 3) {
+        // Refit on every inlier of the winner; keep the refit unless it holds fewer points.
+        const Moments moments = inlier_moments(positions, finite, best, distance, best_point);
+        best_count = moments.count;
         if (best_count >= 3) {
-            const PlaneFit refined = fit_plane(points, best, params_.distance);
-            const std::size_t refined_count = count_inliers(points, refined, params_.distance);
+            const PlaneFit refined = fit_plane(moments, best_point);
+            const std::size_t refined_count = count_inliers(positions, finite, refined, distance);
             if (refined_count >= best_count) {
                 best = refined;
                 best_count = refined_count;
@@ -131,14 +187,14 @@ Cloud RemovePlane::run(const Cloud& in, StageReport& report) const {
     report.add("plane_inliers", static_cast<double>(best_count));
     if (best_count < static_cast<std::size_t>(params_.min_inliers)) {
         report.add("plane_found", 0);
-        return finite;
+        return in.subset(finite);
     }
     report.add("plane_found", 1);
 
     double side = 0.0;
-    if (finite.has_sensor_origins()) {
+    if (in.has_sensor_origins()) {
         Eigen::Vector3d mean_origin = Eigen::Vector3d::Zero();
-        for (const Eigen::Vector3d& o : finite.sensor_origins) mean_origin += o;
+        for (const std::uint32_t i : finite) mean_origin += in.sensor_origins[i];
         mean_origin /= static_cast<double>(n);
         side = best.normal.dot(mean_origin) + best.offset;
     }
@@ -153,18 +209,18 @@ Cloud RemovePlane::run(const Cloud& in, StageReport& report) const {
     plane.offset = best.offset;
     plane.inliers.reserve(best_count);
     std::vector<std::uint32_t> keep;
-    keep.reserve(n - best_count);
-    for (std::size_t i = 0; i < n; ++i) {
-        if (std::abs(best.normal.dot(points[i]) + best.offset) <= params_.distance) {
-            plane.inliers.push_back(points[i]);
+    keep.reserve(n - std::min(n, best_count));
+    for (const std::uint32_t i : finite) {
+        if (best.holds(positions[i], distance)) {
+            plane.inliers.push_back(positions[i]);
         } else {
-            keep.push_back(static_cast<std::uint32_t>(i));
+            keep.push_back(i);
         }
     }
     require_points_left(kName, keep.size(), in.size(),
-                        "every point is within distance = " + number_text(params_.distance) +
+                        "every point is within distance = " + number_text(distance) +
                             " m of the plane; lower distance");
-    Cloud out = finite.subset(keep);
+    Cloud out = in.subset(keep);
     out.support_plane = std::move(plane);
     return out;
 }

@@ -26,11 +26,12 @@ class RemovePlane {
     static StageContract contract();
     explicit RemovePlane(const Params& p);
     /// RANSAC over plane hypotheses through 3 sampled points (deterministic for a seed; stops
-    /// early once a better plane is unlikely at 99 % confidence), then a least-squares refit on
-    /// the inliers. If the plane has >= min_inliers points within `distance`, they are removed
-    /// and stored in support_plane with the normal pointing toward the mean sensor origin (or
-    /// +z without origins); otherwise every point is kept, support_plane is left as in the
-    /// input and "plane_found" is 0 (a legal case). Non-finite points are dropped (counter
+    /// early once a better plane is unlikely at 99 % confidence), each scored on the same seeded
+    /// draw of at most 16384 points (all of them when fewer), then a least-squares refit on the
+    /// winner's inliers among all points. If the plane has >= min_inliers points within `distance`,
+    /// they are removed and stored in support_plane with the normal pointing toward the mean sensor
+    /// origin (or +z without origins); otherwise every point is kept, support_plane is left as in
+    /// the input and "plane_found" is 0 (a legal case). Non-finite points are dropped (counter
     /// "non_finite_dropped"); the output is unorganised, in input order. Counters
     /// "plane_found", "plane_inliers", "ransac_iterations". Throws InputError if the plane holds
     /// every point.

@@ -20,6 +20,7 @@ void check_stage_input(const char* stage, const Cloud& in) {
     };
     check_field(in.normals, "normals");
     check_field(in.sensor_origins, "sensor origins");
+    check_field(in.sensor_axes, "sensor axes");
     if (in.organised() && static_cast<std::uint64_t>(in.width) * in.height != n) {
         throw InputError(stage, "organised input is " + std::to_string(in.width) + " x " +
                                     std::to_string(in.height) + " but has " + std::to_string(n) +
@@ -71,6 +72,60 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr to_pcl_xyz(const std::vector<Eigen::Vector3d
     out->is_dense = true;
     return out;
 }
+
+bool cell_of(const Eigen::Vector3d& p, double cell_size, CellKey& key) {
+    constexpr double kMaxKey = 4.611686018427387904e18;  // 2^62
+    for (int a = 0; a < 3; ++a) {
+        const double cell = std::floor(p[a] / cell_size);
+        if (!(std::abs(cell) < kMaxKey)) return false;
+        key[a] = static_cast<std::int64_t>(cell);
+    }
+    return true;
+}
+
+CellIndex::CellIndex(std::size_t expected) {
+    std::size_t size = 16;
+    while (size < 2 * expected) size *= 2;
+    slots_.assign(size, kNone);
+    mask_ = size - 1;
+    keys_.reserve(expected);
+}
+
+std::size_t CellIndex::slot_of(const CellKey& key) const {
+    // Multiply-xorshift mixing (as in splitmix64) of the three coordinates.
+    std::uint64_t h = static_cast<std::uint64_t>(key[0]) * 0x9e3779b97f4a7c15ull;
+    h ^= static_cast<std::uint64_t>(key[1]) + 0x632be59bd9b4e019ull + (h << 6) + (h >> 2);
+    h *= 0xbf58476d1ce4e5b9ull;
+    h ^= static_cast<std::uint64_t>(key[2]) + 0x94d049bb133111ebull + (h << 6) + (h >> 2);
+    h ^= h >> 31;
+    h *= 0x94d049bb133111ebull;
+    h ^= h >> 29;
+    std::size_t slot = static_cast<std::size_t>(h) & mask_;
+    while (slots_[slot] != kNone && keys_[slots_[slot]] != key) slot = (slot + 1) & mask_;
+    return slot;
+}
+
+void CellIndex::grow() {
+    slots_.assign(2 * slots_.size(), kNone);
+    mask_ = slots_.size() - 1;
+    for (std::uint32_t id = 0; id < keys_.size(); ++id) slots_[slot_of(keys_[id])] = id;
+}
+
+std::uint32_t CellIndex::insert(const CellKey& key) {
+    std::size_t slot = slot_of(key);
+    if (slots_[slot] != kNone) return slots_[slot];
+    if (2 * (keys_.size() + 1) > slots_.size()) {
+        keys_.push_back(key);
+        grow();
+        return static_cast<std::uint32_t>(keys_.size() - 1);
+    }
+    const auto id = static_cast<std::uint32_t>(keys_.size());
+    keys_.push_back(key);
+    slots_[slot] = id;
+    return id;
+}
+
+std::uint32_t CellIndex::find(const CellKey& key) const { return slots_[slot_of(key)]; }
 
 std::uint64_t uniform_below(std::mt19937_64& rng, std::uint64_t bound) {
     // Reject the lowest 2^64 mod bound values so every residue is equally likely.

@@ -4,6 +4,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <array>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -31,6 +32,35 @@ void require_points_left(const char* stage, std::size_t kept, std::size_t in,
 
 /// The positions as float32 PCL points (metres), same order. Positions must be finite.
 pcl::PointCloud<pcl::PointXYZ>::Ptr to_pcl_xyz(const std::vector<Eigen::Vector3d>& positions);
+
+/// The integer cell floor(p / cell_size) of the grid through the origin, per axis.
+using CellKey = std::array<std::int64_t, 3>;
+
+/// Sets `key` to the cell of `p` and returns true, or returns false when a coordinate /
+/// cell_size is not below 2^62 in magnitude (or not finite). cell_size > 0.
+bool cell_of(const Eigen::Vector3d& p, double cell_size, CellKey& key);
+
+/// A hash map from cells to dense ids 0, 1, ... in first-insertion order (open addressing;
+/// the grids of voxel_downsample and select_cluster).
+class CellIndex {
+  public:
+    /// Room for about `expected` cells before the table grows.
+    explicit CellIndex(std::size_t expected = 0);
+    /// The id of `key`, added as the next id when new.
+    std::uint32_t insert(const CellKey& key);
+    /// The id of `key`, or kNone when absent.
+    std::uint32_t find(const CellKey& key) const;
+    /// The cells by id.
+    const std::vector<CellKey>& keys() const { return keys_; }
+    static constexpr std::uint32_t kNone = 0xffffffffu;
+
+  private:
+    std::size_t slot_of(const CellKey& key) const;
+    void grow();
+    std::vector<std::uint32_t> slots_;
+    std::vector<CellKey> keys_;
+    std::size_t mask_ = 0;
+};
 
 /// A uniform integer in [0, bound) from `rng` by rejection, identical on every platform (unlike
 /// std::uniform_int_distribution, whose algorithm is implementation-defined). `bound` > 0.

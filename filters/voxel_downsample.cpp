@@ -24,73 +24,95 @@ VoxelDownsample::VoxelDownsample(const Params& p) : params_(p) { params_.validat
 
 Cloud VoxelDownsample::run(const Cloud& in, StageReport& report) const {
     check_stage_input(kName, in);
-    const Cloud finite = finite_copy(in, report);
-    const std::size_t n = finite.size();
+    const std::vector<std::uint32_t> finite = finite_indices(in);
+    report.add("non_finite_dropped", static_cast<double>(in.size() - finite.size()));
+    const bool normals = in.has_normals(), origins = in.has_sensor_origins(),
+               axes = in.has_sensor_axes();
 
     // Unlike pcl::VoxelGrid (which warns and returns the input when the grid overflows int32),
     // 64-bit keys make any grid fit; only keys beyond 2^62 are refused.
-    constexpr double kMaxKey = 4.611686018427387904e18;
-    using Key = std::array<std::int64_t, 3>;
-    std::vector<Key> keys(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        for (int a = 0; a < 3; ++a) {
-            const double cell = std::floor(finite.positions[i][a] / params_.leaf_size);
-            if (!(std::abs(cell) < kMaxKey)) {
-                throw InputError(kName, "leaf_size = " + number_text(params_.leaf_size) +
-                                            " is too small for point " +
-                                            vector_text(finite.positions[i]) +
-                                            "; the voxel index exceeds 2^62");
-            }
-            keys[i][a] = static_cast<std::int64_t>(cell);
+    CellIndex voxels(finite.size() / 4);
+    std::vector<std::uint32_t> voxel_of(finite.size());
+    for (std::size_t j = 0; j < finite.size(); ++j) {
+        CellKey key;
+        if (!cell_of(in.positions[finite[j]], params_.leaf_size, key)) {
+            throw InputError(kName, "leaf_size = " + number_text(params_.leaf_size) +
+                                        " is too small for point " +
+                                        vector_text(in.positions[finite[j]]) +
+                                        "; the voxel index exceeds 2^62");
         }
+        voxel_of[j] = voxels.insert(key);
     }
-    std::vector<std::uint32_t> order(n);
+    // Output slots in (z, y, x) voxel order, as pcl::VoxelGrid.
+    const std::vector<CellKey>& keys = voxels.keys();
+    const std::size_t num_voxels = keys.size();
+    std::vector<std::uint32_t> order(num_voxels);
     std::iota(order.begin(), order.end(), 0u);
-    // Stable, so the first point of a voxel is its first in input order (the normal reference).
-    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-        const Key& ka = keys[a];
-        const Key& kb = keys[b];
+    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+        const CellKey& ka = keys[a];
+        const CellKey& kb = keys[b];
         return std::tie(ka[2], ka[1], ka[0]) < std::tie(kb[2], kb[1], kb[0]);
     });
+    std::vector<std::uint32_t> slot(num_voxels);
+    for (std::uint32_t r = 0; r < num_voxels; ++r) slot[order[r]] = r;
 
+    // Sums straight into the output fields (exact sizes, so memory is touched once), in input
+    // order per voxel; the first point of a voxel is its normal reference.
     Cloud out;
-    out.normals_inward = finite.normals_inward;
-    out.support_plane = finite.support_plane;
-    out.dense_positions = in.dense_positions.empty() ? finite.positions : in.dense_positions;
-    std::size_t opposing = 0;
-    for (std::size_t begin = 0; begin < n;) {
-        std::size_t end = begin + 1;
-        while (end < n && keys[order[end]] == keys[order[begin]]) ++end;
-        const double count = static_cast<double>(end - begin);
-        Eigen::Vector3d position = Eigen::Vector3d::Zero();
-        Eigen::Vector3d normal = Eigen::Vector3d::Zero();
-        Eigen::Vector3d origin = Eigen::Vector3d::Zero();
-        const Eigen::Vector3d reference =
-            finite.has_normals() ? finite.normals[order[begin]] : Eigen::Vector3d::Zero();
-        for (std::size_t j = begin; j < end; ++j) {
-            const std::uint32_t i = order[j];
-            position += finite.positions[i];
-            if (finite.has_normals()) {
-                const Eigen::Vector3d& m = finite.normals[i];
-                normal += (!finite.normals_inward && m.dot(reference) < 0.0) ? -m : m;
-            }
-            if (finite.has_sensor_origins()) origin += finite.sensor_origins[i];
+    out.normals_inward = in.normals_inward;
+    out.support_plane = in.support_plane;
+    out.positions.assign(num_voxels, Eigen::Vector3d::Zero());
+    if (normals) out.normals.assign(num_voxels, Eigen::Vector3d::Zero());
+    if (origins) out.sensor_origins.assign(num_voxels, Eigen::Vector3d::Zero());
+    if (axes) out.sensor_axes.assign(num_voxels, Eigen::Vector3d::Zero());
+    std::vector<std::uint32_t> first(num_voxels, 0), count(num_voxels, 0);
+    for (std::size_t j = 0; j < finite.size(); ++j) {
+        const std::uint32_t i = finite[j];
+        const std::uint32_t v = slot[voxel_of[j]];
+        if (count[v]++ == 0) first[v] = i;
+        out.positions[v] += in.positions[i];
+        if (normals) {
+            const Eigen::Vector3d& m = in.normals[i];
+            const bool flip = !in.normals_inward && m.dot(in.normals[first[v]]) < 0.0;
+            out.normals[v] += flip ? Eigen::Vector3d(-m) : m;
         }
-        begin = end;
-        if (finite.has_normals()) {
-            const double length = normal.norm();
-            if (!(length > 1e-9 * count)) {
+        if (origins) out.sensor_origins[v] += in.sensor_origins[i];
+        if (axes) out.sensor_axes[v] += in.sensor_axes[i];
+    }
+    // Averages, compacting away the voxels whose normals cancel.
+    std::size_t kept = 0, opposing = 0;
+    for (std::size_t v = 0; v < num_voxels; ++v) {
+        const double n = static_cast<double>(count[v]);
+        if (normals) {
+            const double length = out.normals[v].norm();
+            if (!(length > 1e-9 * n)) {
                 ++opposing;
                 continue;
             }
-            out.normals.push_back(normal / length);
+            out.normals[kept] = out.normals[v] / length;
         }
-        out.positions.push_back(position / count);
-        if (finite.has_sensor_origins()) out.sensor_origins.push_back(origin / count);
+        out.positions[kept] = out.positions[v] / n;
+        if (origins) out.sensor_origins[kept] = out.sensor_origins[v] / n;
+        if (axes) {
+            const double length = out.sensor_axes[v].norm();
+            out.sensor_axes[kept] = length > 1e-9 * n ? Eigen::Vector3d(out.sensor_axes[v] / length)
+                                                      : in.sensor_axes[first[v]];
+        }
+        ++kept;
     }
-    if (finite.has_normals()) {
-        report.add("opposing_normal_voxels_dropped", static_cast<double>(opposing));
+    out.positions.resize(kept);
+    if (normals) out.normals.resize(kept);
+    if (origins) out.sensor_origins.resize(kept);
+    if (axes) out.sensor_axes.resize(kept);
+    if (!in.dense_positions.empty()) {
+        out.dense_positions = in.dense_positions;
+    } else {
+        out.dense_positions.resize(finite.size());
+        for (std::size_t j = 0; j < finite.size(); ++j) {
+            out.dense_positions[j] = in.positions[finite[j]];
+        }
     }
+    if (normals) report.add("opposing_normal_voxels_dropped", static_cast<double>(opposing));
     require_points_left(kName, out.size(), in.size(),
                         "every voxel had opposing inward normals; lower leaf_size");
     out.width = static_cast<std::uint32_t>(out.size());

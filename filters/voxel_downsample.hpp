@@ -23,10 +23,11 @@ class VoxelDownsample {
     /// Normals are averaged and renormalised: unoriented normals are first flipped to agree with
     /// the voxel's first normal (so ±n do not cancel); inward normals are summed as they are, and
     /// a voxel whose sum vanishes is dropped (counter "opposing_normal_voxels_dropped"). Sensor
-    /// origins are averaged. If the input has no dense_positions, the output's are the input's
-    /// finite positions (kept for ray casting), else they carry over. Non-finite points are
-    /// dropped (counter "non_finite_dropped"); the output is unorganised. Throws InputError if a
-    /// coordinate / leaf_size exceeds 2^62.
+    /// origins are averaged; sensor axes are averaged and renormalised (the voxel's first axis
+    /// if they cancel). Hash grid, linear in the points plus a sort of the voxels. If the input has
+    /// no dense_positions, the output's are the input's finite positions (kept for ray casting),
+    /// else they carry over. Non-finite points are dropped (counter "non_finite_dropped"); the
+    /// output is unorganised. Throws InputError if a coordinate / leaf_size exceeds 2^62.
     Cloud run(const Cloud& in, StageReport& report) const;
 
   private:

@@ -186,13 +186,17 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
                 "grasp: " + std::to_string(r.grasps->stats.num_grasps) + " grasps found, " +
                     std::to_string(r.grasps->grasps.size()) + " in the output");
         } else {
+            const std::string why =
+                !source.empty_reason.empty()
+                    ? source.empty_reason
+                    : "only " + std::to_string(points.size()) +
+                          " points reached the search; it needs at least 4: loosen the stages' "
+                          "filters or check the source";
             doc = {{"format", "fcgrasp.grasps/1"},
                    {"units", "m"},
                    {"grasps", nlohmann::json::array()},
                    {"stats", {{"num_points", points.size()}, {"num_grasps", 0}}},
-                   {"reason", "only " + std::to_string(points.size()) +
-                                  " points reached the search; it needs at least 4: loosen the "
-                                  "stages' filters or check the source"}};
+                   {"reason", why}};
         }
         if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
         doc["run_id"] = run_id;
@@ -216,6 +220,7 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
                                  {"source",
                                   {{"points", r.source_points},
                                    {"dropped_non_finite", r.source_dropped_non_finite},
+                                   {"dropped_degenerate_faces", source.dropped_degenerate_faces},
                                    {"seconds", r.source_seconds}}},
                                  {"stages", stages_json},
                                  {"total_seconds", r.total_seconds}};

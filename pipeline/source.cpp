@@ -1,5 +1,8 @@
 #include "pipeline/source.hpp"
 
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
 #include <set>
 
 #include "filters/mesh.hpp"
@@ -55,6 +58,42 @@ Cloud from_surface_points(const SurfacePoints& p) {
     return c;
 }
 
+bool is_ply_path(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return ext == ".ply";
+}
+
+bool is_ply_mesh(const std::string& path) { return is_ply_path(path) && ply_face_count(path) > 0; }
+
+SourceResult mesh(const YAML::Node& s, double scale, const std::string& type) {
+    for (const auto& kv : s) {
+        const std::string key = kv.first.as<std::string>();
+        if (key != "type" && key != "path" && key != "count" && key != "seed" && key != "units") {
+            throw InputError("source." + key,
+                             type == "mesh"
+                                 ? "unknown key; known keys: count, path, seed, type, units"
+                                 : "unknown key for a PLY with faces, which is read as a mesh; "
+                                   "known keys: count, path, seed, type, units");
+        }
+    }
+    if (!s["path"]) throw InputError("source.path", "missing: the mesh file");
+    const TriangleMesh triangles = load_mesh(s["path"].as<std::string>(), scale);
+    MeshSampleParams p;
+    if (s["count"]) p.count = value<int>(s["count"], "source.count", "an integer");
+    if (s["seed"]) p.seed = value<std::uint64_t>(s["seed"], "source.seed", "an integer");
+    const MeshSample sample = sample_mesh(triangles, p);
+    SourceResult r;
+    r.cloud = from_surface_points(sample.points);
+    r.dropped_degenerate_faces = sample.dropped_faces;
+    if (sample.points.size() == 0) {
+        r.empty_reason = "all " + std::to_string(triangles.faces.size()) + " faces of " +
+                         s["path"].as<std::string>() + " have zero area";
+    }
+    return r;
+}
+
 SourceResult scans(const YAML::Node& s, double scale) {
     check_keys(s, "source", {"path", "pose", "scans", "conf", "units", "normals"});
     std::vector<std::pair<std::string, std::optional<Eigen::Isometry3d>>> inputs;
@@ -80,6 +119,13 @@ SourceResult scans(const YAML::Node& s, double scale) {
             inputs.emplace_back(np.path, np.T_world_scan);
     }
     if (inputs.empty()) throw InputError("source", "give path, scans or conf");
+    for (const auto& input : inputs) {
+        if (is_ply_mesh(input.first)) {
+            throw InputError(input.first,
+                             "is a PLY with faces (a mesh) among several scans; give it alone as "
+                             "source: {type: ply, path: ...}, or give point sets only");
+        }
+    }
     SourceResult r;
     std::vector<Cloud> clouds;
     for (const auto& [path, pose] : inputs) {
@@ -164,23 +210,23 @@ SourceResult depth(const YAML::Node& s, double scale_units) {
 
 }  // namespace
 
+bool source_is_mesh(const YAML::Node& source) {
+    const std::string type = source["type"] ? source["type"].as<std::string>() : "";
+    if (type == "mesh") return true;
+    if (type != "pcd" && type != "ply") return false;
+    if (!source["path"] || !source["path"].IsScalar()) return false;
+    return is_ply_mesh(source["path"].as<std::string>());
+}
+
 SourceResult load_source(const YAML::Node& source) {
     const std::string type = value<std::string>(source["type"], "source.type", "a string");
     const double scale = units_scale(source);
-    if (type == "pcd" || type == "ply") return scans(source, scale);
-    if (type == "depth") return depth(source, scale);
-    if (type == "mesh") {
-        check_keys(source, "source", {"path", "count", "seed", "units"});
-        if (!source["path"]) throw InputError("source.path", "missing: the mesh file");
-        const TriangleMesh mesh = load_mesh(source["path"].as<std::string>(), scale);
-        MeshSampleParams p;
-        if (source["count"]) p.count = value<int>(source["count"], "source.count", "an integer");
-        if (source["seed"])
-            p.seed = value<std::uint64_t>(source["seed"], "source.seed", "an integer");
-        SourceResult r;
-        r.cloud = from_surface_points(sample_mesh_surface(mesh, p));
-        return r;
+    if (type == "pcd" || type == "ply") {
+        if (source_is_mesh(source)) return mesh(source, scale, type);
+        return scans(source, scale);
     }
+    if (type == "depth") return depth(source, scale);
+    if (type == "mesh") return mesh(source, scale, type);
     if (type == "torus") {
         check_keys(source, "source", {"major_radius", "minor_radius", "count", "seed", "units"});
         TorusParams p;

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cstddef>
+#include <string>
 
 #include "filters/cloud.hpp"
 
@@ -10,11 +11,21 @@ namespace fcgrasp {
 
 struct SourceResult {
     Cloud cloud;
-    std::size_t dropped_non_finite = 0;  ///< points with a non-finite coordinate, dropped
+    std::size_t dropped_non_finite = 0;        ///< points with a non-finite coordinate, dropped
+    std::size_t dropped_degenerate_faces = 0;  ///< mesh faces of zero area, never sampled
+    /// Why the cloud is empty for a valid input (e.g. every mesh face has zero area), else "".
+    std::string empty_reason;
 };
 
+/// True when `source` is read as a mesh: `type: mesh`, or `type: pcd|ply` whose `path:` is a
+/// `.ply` declaring faces (`element face N`, N > 0). Reads that PLY's header only; throws
+/// InputError(path, ...) if it is missing or not a PLY.
+bool source_is_mesh(const YAML::Node& source);
+
 /// Reads the source described by `source` (paths already resolved). Units: `units: mm` scales
-/// coordinates to metres on load. Throws InputError naming the file or key.
+/// coordinates to metres on load. `type: pcd|ply` with `path:` a PLY with faces is a mesh: sampled
+/// by area to `count` points (default 1200, `seed` 1) with inward normals from the winding, as
+/// `type: mesh`; a PLY without faces is a scan. Throws InputError naming the file or key.
 SourceResult load_source(const YAML::Node& source);
 
 }  // namespace fcgrasp

@@ -1,7 +1,8 @@
 # A real single-view scan of a milk carton from PCL's test data (already segmented, two faces
 # visible). Normals are oriented away from the sensor (PCD VIEWPOINT at the origin). One view
 # shows one side of the carton, so the search is expected to find no concurrent grasp and say why.
-source: { type: pcd, path: pcl_scans/milk.pcd }
+# The scan is in the camera frame: the identity pose puts the sensor at the origin.
+source: { type: pcd, path: pcl_scans/milk.pcd, pose: [0, 0, 0, 0, 0, 0, 1] }
 stages:
   - voxel_downsample: { leaf_size: 0.004 }
   - statistical_outlier_removal: { k: 16, std_mul: 2.0 }

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# The demo: sample the duck (the paper's second object), search, verify, rank.
+# The demo: the paper's second object, the duck, through the whole pipeline (mesh sampled by
+# area, grasp search, exact verification, hand filters, ranking, pictures), then re-verified.
 set -euo pipefail
 build=${1:-build}
 out=out/demo
-mkdir -p "$out"
-"$build/bin/fcgrasp" sample samples/duck.ply --units mm --count 1200 --seed 1 -o "$out/duck_points.pcd"
-"$build/bin/fcgrasp" grasp "$out/duck_points.pcd" -o "$out/grasps.json" --output-grasps 100
+"$build/bin/fcgrasp" run samples/duck.yaml -o "$out"
 "$build/bin/fcgrasp" verify "$out/grasps.json"
-echo "demo: points in $out/duck_points.pcd, ranked grasps in $out/grasps.json"
+echo "demo: picture     $out/report.png"
+echo "demo: grasps      $out/grasps.json (fcgrasp.grasps/1, ranked by epsilon)"
+echo "demo: 3D view     $out/grasps.ply (MeshLab, CloudCompare)"

@@ -3,9 +3,12 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
 
 #include "filters/depth_range.hpp"
 #include "grasp/error.hpp"
+#include "pipeline/sources/depth.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -47,9 +50,100 @@ TEST(DepthRange, KeepsTheClosedRangeFromEachSensor) {
         EXPECT_GE(range, 0.7);
         EXPECT_LE(range, 2.1);
     }
-    ASSERT_EQ(report.counters.size(), 3u);
+    ASSERT_EQ(report.counters.size(), 4u);
     EXPECT_EQ(report.counters[1], (std::pair<std::string, double>("near_dropped", 4.0)));
     EXPECT_EQ(report.counters[2], (std::pair<std::string, double>("far_dropped", 8.0)));
+    // No sensor axes: the Euclidean range is used, and the report says so.
+    EXPECT_EQ(report.counters[3], (std::pair<std::string, double>("along_optical_axis", 0.0)));
+}
+
+// A camera at (0.5, 0, 1) looking down (-z). Depth along the axis / Euclidean range:
+// A = o + 1.0 a: 1.0 / 1.0; B = o + 1.4 a + 0.8 x: 1.4 / sqrt(1.4^2 + 0.8^2) = 1.612;
+// C = o + 1.6 a: 1.6 / 1.6; D = o + 0.2 a + 0.5 x: 0.2 / sqrt(0.2^2 + 0.5^2) = 0.539.
+Cloud camera_points() {
+    const Eigen::Vector3d o(0.5, 0.0, 1.0), a(0.0, 0.0, -1.0), x = Eigen::Vector3d::UnitX();
+    Cloud c;
+    c.positions = {o + 1.0 * a, o + 1.4 * a + 0.8 * x, o + 1.6 * a, o + 0.2 * a + 0.5 * x};
+    c.sensor_origins.assign(4, o);
+    c.sensor_axes.assign(4, a);
+    c.width = 4;
+    return c;
+}
+
+TEST(DepthRange, UsesZAlongTheOpticalAxisWhenAxesAreKnown) {
+    DepthRange::Params p;
+    p.min = 0.3;
+    p.max = 1.5;
+    const Cloud in = camera_points();
+    StageReport report;
+    const Cloud out = DepthRange(p).run(in, report);
+    // B is kept although its range (1.612) exceeds max: its z depth is 1.4. D (z = 0.2) is near.
+    ASSERT_EQ(out.size(), 2u);
+    EXPECT_EQ(out.positions[0], in.positions[0]);
+    EXPECT_EQ(out.positions[1], in.positions[1]);
+    EXPECT_EQ(out.sensor_axes, std::vector<Eigen::Vector3d>(2, Eigen::Vector3d(0, 0, -1)));
+    EXPECT_EQ(out.sensor_origins.size(), 2u);
+    EXPECT_EQ(report.counters[1], (std::pair<std::string, double>("near_dropped", 1.0)));
+    EXPECT_EQ(report.counters[2], (std::pair<std::string, double>("far_dropped", 1.0)));
+    EXPECT_EQ(report.counters[3], (std::pair<std::string, double>("along_optical_axis", 1.0)));
+}
+
+TEST(DepthRange, FallsBackToTheRangeWithoutAxes) {
+    DepthRange::Params p;
+    p.min = 0.3;
+    p.max = 1.5;
+    Cloud in = camera_points();
+    in.sensor_axes.clear();
+    StageReport report;
+    const Cloud out = DepthRange(p).run(in, report);
+    // Ranges 1.0, 1.612, 1.6, 0.539: A and D are kept.
+    ASSERT_EQ(out.size(), 2u);
+    EXPECT_EQ(out.positions[0], in.positions[0]);
+    EXPECT_EQ(out.positions[1], in.positions[3]);
+    EXPECT_TRUE(out.sensor_axes.empty());
+    EXPECT_EQ(report.counters[2], (std::pair<std::string, double>("far_dropped", 2.0)));
+    EXPECT_EQ(report.counters[3], (std::pair<std::string, double>("along_optical_axis", 0.0)));
+}
+
+TEST(DepthRange, KinectFrameKeepsThePixelsWhoseDepthIsInRange) {
+    // The real Kinect frame from a posed camera: the depth source gives sensor axes, so the
+    // kept points are exactly the pixels whose raw depth (whole millimetres) is in
+    // [0.3005, 1.4995] m, whatever the pose.
+    const std::string path = std::string(FCGRASP_SOURCE_DIR) +
+                             "/tests/data/kinect_depth/frame_20121214T142255.814212_depth.tiff";
+    const cv::Mat depth = cv::imread(path, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(depth.type(), CV_16UC1);
+    std::size_t expected = 0;
+    for (int v = 0; v < depth.rows; ++v) {
+        for (int u = 0; u < depth.cols; ++u) {
+            const int d = depth.at<std::uint16_t>(v, u);
+            if (d >= 301 && d <= 1499) ++expected;
+        }
+    }
+    const Eigen::Isometry3d T =
+        Eigen::Translation3d(0.2, -0.4, 1.1) *
+        Eigen::AngleAxisd(2.0, Eigen::Vector3d(1.0, -0.5, 0.3).normalized());
+    const Cloud cloud =
+        depth_to_cloud(path, Intrinsics{525.0, 525.0, 320.0, 240.0}, 0.001, std::nullopt, T);
+    ASSERT_EQ(cloud.sensor_axes.size(), cloud.size());
+    EXPECT_LT((cloud.sensor_axes[0] - T.linear().col(2)).norm(), 1e-15);
+    DepthRange::Params p;
+    p.min = 0.3005;
+    p.max = 1.4995;
+    StageReport report;
+    const Cloud out = DepthRange(p).run(cloud, report);
+    EXPECT_GT(expected, 100000u);
+    EXPECT_EQ(out.size(), expected);
+    EXPECT_EQ(report.counters[3], (std::pair<std::string, double>("along_optical_axis", 1.0)));
+}
+
+TEST(DepthRange, RejectsMismatchedSensorAxes) {
+    Cloud in = camera_points();
+    in.sensor_axes.pop_back();
+    StageReport report;
+    expect_input_error([&] { DepthRange(DepthRange::Params{}).run(in, report); },
+                       "depth_range: input has 3 sensor axes for 4 points; expected none or one "
+                       "per point");
 }
 
 TEST(DepthRange, DropsNonFiniteAndOrganisation) {
@@ -86,6 +180,16 @@ TEST(DepthRange, RemovingEveryPointIsAnError) {
     expect_input_error([&] { DepthRange(p).run(rays(), report); },
                        "depth_range: removed every point (24 in): 24 nearer than min = 5, 0 "
                        "farther than max = 6 (metres from the sensor origin)");
+}
+
+TEST(DepthRange, RemovingEveryPointAlongTheAxisIsAnError) {
+    DepthRange::Params p;
+    p.min = 2.0;
+    p.max = 3.0;
+    StageReport report;
+    expect_input_error([&] { DepthRange(p).run(camera_points(), report); },
+                       "depth_range: removed every point (4 in): 4 nearer than min = 2, 0 farther "
+                       "than max = 3 (metres along the optical axis)");
 }
 
 TEST(DepthRange, ValidateRejectsEachRule) {

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <random>
 #include <set>
 #include <sstream>
 #include <string>
@@ -592,8 +593,12 @@ TEST(MeshSample, DegenerateFacesAreNeverChosen) {
     mesh.vertices.push_back({0.5, 0.0, 0.0});
     mesh.faces.insert(mesh.faces.begin(), {0, 0, 1});
     mesh.faces.push_back({0, 8, 1});
-    const SurfacePoints s = sample_mesh_surface(mesh, {5000, 4});
-    for (const auto& n : s.normals) ASSERT_NEAR(n.norm(), 1.0, 1e-12);
+    const MeshSample sample = sample_mesh(mesh, {5000, 4});
+    for (const auto& n : sample.points.normals) ASSERT_NEAR(n.norm(), 1.0, 1e-12);
+    EXPECT_EQ(sample.dropped_faces, 2u);
+    // The zero-area faces do not open the cube.
+    EXPECT_EQ(sample.orientation.closed_components, 1u);
+    EXPECT_EQ(sample.orientation.boundary_edges, 0u);
 }
 
 TEST(MeshSample, SameSeedSamePoints) {
@@ -610,17 +615,18 @@ TEST(MeshSample, SameSeedSamePoints) {
     EXPECT_EQ(same_as_c, 0);
 }
 
-TEST(MeshSample, ZeroTotalAreaIsAnError) {
+TEST(MeshSample, ZeroTotalAreaGivesNoPointsAndCountsTheFaces) {
     TriangleMesh mesh;
     mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
     mesh.faces = {{0, 1, 2}, {1, 1, 2}};
-    try {
-        sample_mesh_surface(mesh, {10, 1});
-        ADD_FAILURE() << "zero-area mesh accepted";
-    } catch (const InputError& e) {
-        EXPECT_EQ(e.subject(), "mesh");
-        EXPECT_NE(e.message().find("area is zero"), std::string::npos) << e.message();
-    }
+    const MeshSample sample = sample_mesh(mesh, {10, 1});
+    EXPECT_EQ(sample.points.size(), 0u);
+    EXPECT_EQ(sample.points.normals.size(), 0u);
+    EXPECT_EQ(sample.dropped_faces, 2u);
+    EXPECT_EQ(sample.orientation.degenerate_faces, 2u);
+    EXPECT_EQ(sample_mesh_surface(mesh, {10, 1}).size(), 0u);
+    // No faces at all is degenerate in the same way.
+    EXPECT_EQ(sample_mesh(TriangleMesh{}, {10, 1}).points.size(), 0u);
 }
 
 TEST(MeshSample, BadCountAndBadIndices) {
@@ -634,6 +640,278 @@ TEST(MeshSample, BadCountAndBadIndices) {
     TriangleMesh bad = cube;
     bad.faces[3][1] = 99;
     EXPECT_THROW(sample_mesh_surface(bad, {10, 1}), InputError);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Orientation: closed parts by signed volume, open parts by ray casting
+
+// Reverses each face's winding with probability 1/2 (seeded).
+TriangleMesh flip_randomly(TriangleMesh mesh, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    for (auto& f : mesh.faces) {
+        if (rng() & 1u) std::swap(f[1], f[2]);
+    }
+    return mesh;
+}
+
+std::size_t differing_windings(const TriangleMesh& a, const TriangleMesh& b) {
+    std::size_t n = 0;
+    for (std::size_t f = 0; f < a.faces.size(); ++f) n += a.faces[f] != b.faces[f];
+    return n;
+}
+
+TEST(MeshOrient, ClosedCubeIsDecidedBySignedVolume) {
+    const TriangleMesh cube = reference_box(Box{}, false);
+    const OrientedMesh kept = orient_faces_outward(cube);
+    EXPECT_EQ(kept.mesh.faces, cube.faces);
+    EXPECT_EQ(kept.stats.components, 1u);
+    EXPECT_EQ(kept.stats.closed_components, 1u);
+    EXPECT_EQ(kept.stats.open_components, 0u);
+    EXPECT_EQ(kept.stats.boundary_edges, 0u);
+    EXPECT_EQ(kept.stats.voted_faces, 0u);
+    EXPECT_EQ(kept.stats.flipped_faces, 0u);
+
+    const OrientedMesh reversed = orient_faces_outward(reference_box(Box{}, true));
+    EXPECT_EQ(reversed.stats.flipped_faces, 12u);
+    EXPECT_EQ(face_signature(reversed.mesh), face_signature(cube));
+}
+
+TEST(MeshOrient, ClosedBoxWithRandomlyFlippedFacesStillSamplesInward) {
+    const Box box{1.0, 2.0, 3.0};
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+        SCOPED_TRACE(seed);
+        const TriangleMesh mixed = flip_randomly(reference_box(box, false), seed);
+        ASSERT_GT(differing_windings(mixed, reference_box(box, false)), 0u);
+        const OrientedMesh oriented = orient_faces_outward(mixed);
+        EXPECT_EQ(oriented.stats.closed_components, 1u);
+        EXPECT_EQ(face_signature(oriented.mesh), face_signature(reference_box(box, false)));
+        check_box_sample(mixed, box, 6000);
+    }
+}
+
+// The unit box without its top (z = 1): ten triangles, the top rim is four boundary edges.
+TriangleMesh open_box() {
+    TriangleMesh mesh = reference_box(Box{}, false);
+    mesh.faces.erase(mesh.faces.begin() + 2, mesh.faces.begin() + 4);
+    return mesh;
+}
+
+TEST(MeshOrient, OpenBoxWithRandomlyFlippedFacesGetsInwardNormals) {
+    const Eigen::Vector3d inward[6] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(),
+                                       Eigen::Vector3d::UnitY(), -Eigen::Vector3d::UnitY(),
+                                       Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
+    for (std::uint64_t seed : {1u, 2u, 3u, 4u}) {
+        SCOPED_TRACE(seed);
+        const TriangleMesh mixed = flip_randomly(open_box(), seed);
+        const int n = 4000;
+        const MeshSample sample = sample_mesh(mixed, {n, seed});
+        ASSERT_EQ(sample.points.size(), static_cast<std::size_t>(n));
+        EXPECT_EQ(sample.orientation.components, 1u);
+        EXPECT_EQ(sample.orientation.open_components, 1u);
+        EXPECT_EQ(sample.orientation.boundary_edges, 4u);
+        EXPECT_EQ(sample.orientation.winding_conflicts, 0u);
+        EXPECT_EQ(sample.orientation.voted_faces, 10u);
+        EXPECT_EQ(sample.orientation.unresolved_faces, 0u);
+        int right = 0;
+        for (std::size_t i = 0; i < sample.points.size(); ++i) {
+            const int side = box_side(sample.points.positions[i], Box{});
+            ASSERT_NE(side, 5) << "a point on the removed top";
+            right += (sample.points.normals[i] - inward[side]).norm() < 1e-12;
+        }
+        EXPECT_GE(right, n * 99 / 100);
+        std::cout << "open box, seed " << seed << ": " << right << " of " << n << " inward\n";
+    }
+}
+
+// A hemisphere of radius r about the origin, z <= 0 (a bowl opening upwards): a pole fan and
+// `rings` - 1 bands of `segments` quads; its inside is the concave side, towards the origin.
+TriangleMesh hemisphere_bowl(double r, int rings, int segments) {
+    TriangleMesh mesh;
+    mesh.vertices.push_back({0.0, 0.0, -r});
+    for (int i = 1; i <= rings; ++i) {
+        const double polar = 0.5 * M_PI * i / rings;  // from the bottom pole to the rim
+        for (int j = 0; j < segments; ++j) {
+            const double azimuth = 2.0 * M_PI * j / segments;
+            mesh.vertices.push_back({r * std::sin(polar) * std::cos(azimuth),
+                                     r * std::sin(polar) * std::sin(azimuth),
+                                     -r * std::cos(polar)});
+        }
+    }
+    const auto at = [segments](int ring, int j) {
+        return static_cast<std::uint32_t>(1 + (ring - 1) * segments + (j % segments));
+    };
+    for (int j = 0; j < segments; ++j) mesh.faces.push_back({0, at(1, j), at(1, j + 1)});
+    for (int i = 1; i < rings; ++i) {
+        for (int j = 0; j < segments; ++j) {
+            mesh.faces.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+            mesh.faces.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+        }
+    }
+    return mesh;
+}
+
+TEST(MeshOrient, DuplicateFacesFollowTheirFirstCopy) {
+    // The open box with one face repeated as stored and one repeated reversed: their edges would
+    // be used by three faces; as duplicates they leave the rim and the winding alone.
+    TriangleMesh mesh = open_box();
+    const std::size_t n = mesh.faces.size();
+    mesh.faces.push_back(mesh.faces[0]);
+    mesh.faces.push_back({mesh.faces[5][1], mesh.faces[5][0], mesh.faces[5][2]});
+    const OrientedMesh oriented = orient_faces_outward(flip_randomly(mesh, 3));
+    EXPECT_EQ(oriented.stats.duplicate_faces, 2u);
+    EXPECT_EQ(oriented.stats.non_manifold_edges, 0u);
+    EXPECT_EQ(oriented.stats.boundary_edges, 4u);
+    EXPECT_EQ(oriented.stats.components, 1u);
+    const std::vector<std::array<std::uint32_t, 3>> outward(mesh.faces.begin(),
+                                                            mesh.faces.begin() + n);
+    for (std::size_t f = 0; f < n; ++f) EXPECT_EQ(oriented.mesh.faces[f], outward[f]) << f;
+    const auto signature = [](TriangleMesh m, std::size_t f) {
+        m.faces = {m.faces[f]};
+        return face_signature(m);
+    };
+    EXPECT_EQ(signature(oriented.mesh, n), signature(oriented.mesh, 0));
+    EXPECT_EQ(signature(oriented.mesh, n + 1), signature(oriented.mesh, 5));
+}
+
+TEST(MeshOrient, HemisphereBowlNormalsPointToTheConcaveSide) {
+    const double r = 0.05;
+    const TriangleMesh bowl = hemisphere_bowl(r, 12, 32);
+    for (std::uint64_t seed : {5u, 6u}) {
+        SCOPED_TRACE(seed);
+        const int n = 3000;
+        const MeshSample sample = sample_mesh(flip_randomly(bowl, seed), {n, seed});
+        EXPECT_EQ(sample.orientation.open_components, 1u);
+        EXPECT_EQ(sample.orientation.boundary_edges, 32u);
+        int right = 0;
+        for (std::size_t i = 0; i < sample.points.size(); ++i) {
+            const Eigen::Vector3d& p = sample.points.positions[i];
+            ASSERT_LE(p.z(), 1e-12);
+            ASSERT_NEAR(p.norm(), r, 0.01 * r);
+            // Flat facets of a 12 x 32 tessellation tilt less than 10 degrees from the radius.
+            right += sample.points.normals[i].dot(-p.normalized()) > std::cos(10.0 * M_PI / 180.0);
+        }
+        EXPECT_GE(right, n * 99 / 100);
+        std::cout << "bowl, seed " << seed << ": " << right << " of " << n << " inward\n";
+    }
+}
+
+TEST(MeshOrient, TwoPartsAreDecidedEachOnItsOwn) {
+    // A closed reversed cube and, beside it, an open box with flipped faces.
+    TriangleMesh both = reference_box(Box{}, true);
+    const TriangleMesh box = flip_randomly(open_box(), 9);
+    for (const auto& v : box.vertices) both.vertices.push_back(v + Eigen::Vector3d(3.0, 0.0, 0.0));
+    for (const auto& f : box.faces) both.faces.push_back({f[0] + 8, f[1] + 8, f[2] + 8});
+    const OrientedMesh oriented = orient_faces_outward(both);
+    EXPECT_EQ(oriented.stats.components, 2u);
+    EXPECT_EQ(oriented.stats.closed_components, 1u);
+    EXPECT_EQ(oriented.stats.open_components, 1u);
+    TriangleMesh expected = reference_box(Box{}, false);
+    for (const auto& f : open_box().faces) expected.faces.push_back({f[0] + 8, f[1] + 8, f[2] + 8});
+    expected.vertices = both.vertices;
+    EXPECT_EQ(oriented.mesh.faces, expected.faces);
+}
+
+TEST(MeshOrient, MobiusStripIsVotedPerFaceWithoutThrowing) {
+    // A non-orientable strip: the winding cannot agree all the way round.
+    TriangleMesh strip;
+    const int segments = 48;
+    for (int j = 0; j < segments; ++j) {
+        const double a = 2.0 * M_PI * j / segments;
+        for (const double w : {-0.2, 0.2}) {
+            const double radial = 1.0 + w * std::cos(0.5 * a);
+            strip.vertices.push_back(
+                {radial * std::cos(a), radial * std::sin(a), w * std::sin(0.5 * a)});
+        }
+    }
+    for (int j = 0; j < segments; ++j) {
+        const auto i0 = static_cast<std::uint32_t>(2 * j);
+        const bool last = j + 1 == segments;
+        // The last band joins the first with its sides exchanged (the half twist).
+        const std::uint32_t n0 = last ? 1u : i0 + 2, n1 = last ? 0u : i0 + 3;
+        strip.faces.push_back({i0, n0, n1});
+        strip.faces.push_back({i0, n1, i0 + 1});
+    }
+    const OrientedMesh oriented = orient_faces_outward(strip);
+    EXPECT_EQ(oriented.stats.components, 1u);
+    EXPECT_GE(oriented.stats.winding_conflicts, 1u);
+    EXPECT_EQ(oriented.stats.voted_faces, strip.faces.size());
+    for (std::size_t f = 0; f < strip.faces.size(); ++f) {
+        auto before = strip.faces[f], after = oriented.mesh.faces[f];
+        std::sort(before.begin(), before.end());
+        std::sort(after.begin(), after.end());
+        EXPECT_EQ(before, after) << "face " << f << " changed its corners";
+    }
+    EXPECT_EQ(oriented.stats.unresolved_faces, 0u);
+}
+
+TEST(MeshOrient, BadParamsNameTheParameter) {
+    MeshOrientParams params;
+    params.rays_per_side = 0;
+    try {
+        orient_faces_outward(open_box(), params);
+        ADD_FAILURE() << "rays_per_side 0 accepted";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.subject(), "rays_per_side");
+        EXPECT_EQ(e.message(), "= 0 must be >= 1");
+    }
+    params = MeshOrientParams{};
+    params.max_voting_faces = -3;
+    try {
+        orient_faces_outward(open_box(), params);
+        ADD_FAILURE() << "max_voting_faces -3 accepted";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.subject(), "max_voting_faces");
+    }
+    TriangleMesh bad = open_box();
+    bad.faces[0][2] = 8;
+    EXPECT_THROW(orient_faces_outward(bad), InputError);
+}
+
+// ---------------------------------------------------------------------------------------------
+// PLY headers: faces or not
+
+TEST(PlyFaceCount, CountsDeclaredFacesFromTheHeaderOnly) {
+    TempDir tmp;
+    EXPECT_EQ(ply_face_count(tmp.write("a.ply", ascii_ply(Box{}, false))), 6u);
+    EXPECT_EQ(ply_face_count(tmp.write("b.ply", binary_ply(Box{}, true))), 6u);
+    const std::string points =
+        "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+        "property float z\nend_header\n0 0 0\n1 1 1\n";
+    EXPECT_EQ(ply_face_count(tmp.write("points.ply", points)), 0u);
+    std::string empty_faces = points;
+    empty_faces.replace(empty_faces.find("end_header"), 10,
+                        "element face 0\nproperty list uchar int vertex_indices\nend_header");
+    EXPECT_EQ(ply_face_count(tmp.write("zero.ply", empty_faces)), 0u);
+    // A body that is not a valid mesh does not matter: only the header is read.
+    EXPECT_EQ(ply_face_count(tmp.write("cut.ply", ascii_ply(Box{}, false).substr(0, 400))), 6u);
+}
+
+TEST(PlyFaceCount, Errors) {
+    TempDir tmp;
+    const std::string missing = tmp.write("gone.ply", "");
+    fs::remove(missing);
+    EXPECT_THROW(ply_face_count(missing), InputError);
+    try {
+        ply_face_count(tmp.write("x.ply", "solid x\n"));
+        ADD_FAILURE() << "not a PLY accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(e.message().find("not a PLY file"), std::string::npos);
+    }
+    try {
+        ply_face_count(tmp.write("noend.ply", "ply\nformat ascii 1.0\nelement face 3\n"));
+        ADD_FAILURE() << "header without end_header accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(e.message().find("no end_header"), std::string::npos);
+    }
+    try {
+        ply_face_count(tmp.write("badcount.ply",
+                                 "ply\nformat ascii 1.0\nelement face x\n"
+                                 "end_header\n"));
+        ADD_FAILURE() << "bad face count accepted";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.message(),
+                  "line 3: expected 'element face <count >= 0>', found 'element face x'");
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -719,6 +997,78 @@ TEST(MeshDuck, SampledNormalsPointInside) {
     // Thin parts (tail, beak) could be under 4 mm across, so allow a few steps to cross them.
     EXPECT_GE(inside, n * 99 / 100);
     EXPECT_GE(outside_behind, n * 99 / 100);
+}
+
+// Fraction of sampled points whose normal points inside the closed reference: a step of `step`
+// along the normal is inside it and a step against it is not.
+double fraction_inward(const SurfacePoints& s, const InsideTest& reference, double step) {
+    std::size_t right = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        right += reference.inside(s.positions[i] + step * s.normals[i]) &&
+                 !reference.inside(s.positions[i] - step * s.normals[i]);
+    }
+    return static_cast<double>(right) / static_cast<double>(s.size());
+}
+
+TEST(MeshDuck, ReversedWindingStillSamplesInward) {
+    TriangleMesh duck = load_mesh(kDuck, 0.001);
+    const InsideTest test(duck);
+    for (auto& f : duck.faces) std::swap(f[1], f[2]);
+    const MeshSample sample = sample_mesh(duck, {2000, 7});
+    EXPECT_EQ(sample.orientation.closed_components, 1u);
+    EXPECT_EQ(sample.orientation.flipped_faces, duck.faces.size());
+    EXPECT_GE(fraction_inward(sample.points, test, 0.002), 0.98);
+}
+
+TEST(MeshDuck, OpenDuckWithRandomWindingsIsOrientedByRayCasting) {
+    // Cut off the top of the duck (faces with a centroid above z = 20 mm) and shuffle windings;
+    // the closed duck is the reference for inside.
+    const TriangleMesh duck = load_mesh(kDuck, 0.001);
+    const InsideTest test(duck);
+    TriangleMesh open = duck;
+    open.faces.clear();
+    for (const auto& f : duck.faces) {
+        const double z =
+            (duck.vertices[f[0]].z() + duck.vertices[f[1]].z() + duck.vertices[f[2]].z()) / 3.0;
+        if (z < 0.02) open.faces.push_back(f);
+    }
+    ASSERT_LT(open.faces.size(), duck.faces.size() * 9 / 10);
+    const MeshSample sample = sample_mesh(flip_randomly(open, 11), {2000, 3});
+    EXPECT_GE(sample.orientation.open_components, 1u);
+    EXPECT_GT(sample.orientation.boundary_edges, 0u);
+    EXPECT_EQ(sample.orientation.winding_conflicts, 0u);
+    const double inward = fraction_inward(sample.points, test, 0.002);
+    std::cout << "open duck: " << sample.orientation.components << " components, "
+              << sample.orientation.boundary_edges << " boundary edges, "
+              << sample.orientation.voted_faces << " voting faces ("
+              << sample.orientation.undecided_faces << " tied), inward fraction " << inward << "\n";
+    EXPECT_GE(inward, 0.98);
+}
+
+const std::string kBanana = std::string(FCGRASP_SOURCE_DIR) + "/tests/data/ycb_banana.obj";
+
+TEST(MeshBanana, ClosedAndOpenSamplesPointInside) {
+    const TriangleMesh banana = load_mesh(kBanana);
+    const InsideTest test(banana);
+    const MeshSample closed = sample_mesh(flip_randomly(banana, 4), {2000, 1});
+    EXPECT_EQ(closed.orientation.components, 1u);
+    EXPECT_EQ(closed.orientation.closed_components, 1u);
+    EXPECT_EQ(closed.orientation.boundary_edges, 0u);
+    // The banana is about 3 cm thick: 1 mm steps stay within it.
+    EXPECT_GE(fraction_inward(closed.points, test, 0.001), 0.99);
+
+    // Open it: drop the faces of one end (x > 90 mm).
+    TriangleMesh open = banana;
+    open.faces.clear();
+    for (const auto& f : banana.faces) {
+        if (banana.vertices[f[0]].x() < 0.09) open.faces.push_back(f);
+    }
+    ASSERT_LT(open.faces.size(), banana.faces.size());
+    const MeshSample opened = sample_mesh(flip_randomly(open, 5), {2000, 2});
+    EXPECT_GE(opened.orientation.open_components, 1u);
+    const double inward = fraction_inward(opened.points, test, 0.001);
+    std::cout << "open banana: inward fraction " << inward << "\n";
+    EXPECT_GE(inward, 0.98);
 }
 
 }  // namespace

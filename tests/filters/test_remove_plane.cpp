@@ -74,6 +74,34 @@ TEST(RemovePlane, RemovesTheTableAndKeepsIt) {
     EXPECT_LE(counter(report, "ransac_iterations"), 1000.0);
 }
 
+TEST(RemovePlane, LargeSceneScoredOnADrawFindsEveryInlier) {
+    // 60,000 table points (uniform noise within +-2 mm) and 20,000 clutter points at least
+    // 2 cm above: more than the 16384 scoring points, so hypotheses are scored on a draw, and
+    // the refit on all points must still find exactly the table.
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const Eigen::Vector3d a = kTableNormal.unitOrthogonal();
+    const Eigen::Vector3d b = kTableNormal.cross(a);
+    const Eigen::Vector3d on_plane = -kTableOffset * kTableNormal;
+    Cloud in;
+    for (int i = 0; i < 80000; ++i) {
+        const double height = i % 4 == 3 ? 0.02 + 0.3 * (u(rng) + 1.0) : 0.002 * u(rng);
+        in.positions.push_back(on_plane + 0.5 * u(rng) * a + 0.5 * u(rng) * b +
+                               height * kTableNormal);
+    }
+    in.width = static_cast<std::uint32_t>(in.size());
+    RemovePlane::Params p;
+    p.distance = 0.005;
+    StageReport report;
+    const Cloud out = RemovePlane(p).run(in, report);
+    EXPECT_EQ(out.size(), 20000u);
+    ASSERT_TRUE(out.support_plane.has_value());
+    EXPECT_EQ(out.support_plane->inliers.size(), 60000u);
+    EXPECT_GT(out.support_plane->normal.dot(kTableNormal), std::cos(0.1 * M_PI / 180.0));
+    EXPECT_NEAR(out.support_plane->offset, kTableOffset, 2e-4);
+    EXPECT_LT(counter(report, "ransac_iterations"), 100.0);
+}
+
 TEST(RemovePlane, OrientsTheNormalTowardTheSensors) {
     Cloud in = table_with_ball();
     in.sensor_origins.assign(in.size(), Eigen::Vector3d(0.0, 0.0, -2.0));  // below the table

@@ -99,6 +99,75 @@ TEST(SelectCluster, LargestMatchesPcl) {
     }
 }
 
+TEST(SelectCluster, ChainsLinkAcrossGridCells) {
+    // 200 points on a diagonal line: steps of 0.9 tolerance chain into one cluster across
+    // many grid cells; steps of 1.1 tolerance leave 200 singletons.
+    const Eigen::Vector3d direction = Eigen::Vector3d(1, 2, -2).normalized();
+    for (const double step : {0.9, 1.1}) {
+        Cloud in;
+        for (int i = 0; i < 200; ++i) {
+            in.positions.push_back(Eigen::Vector3d(0.3, -0.1, 0.7) + step * 0.02 * i * direction);
+        }
+        in.width = 200;
+        SelectCluster::Params p;
+        p.min_size = 1;
+        StageReport report;
+        const Cloud out = SelectCluster(p).run(in, report);
+        EXPECT_EQ(out.size(), step < 1.0 ? 200u : 1u) << "step " << step;
+        EXPECT_EQ(report.counters[1].second, step < 1.0 ? 1.0 : 200.0) << "step " << step;
+        // Ties between equal clusters go to the lowest input index.
+        EXPECT_EQ(out.positions[0], in.positions[0]);
+    }
+}
+
+TEST(SelectCluster, ClustersMatchPclOnAManyCellScene) {
+    // Ten random blobs of varied density in a 1 m box, tolerance 0.01: every component (sizes and
+    // members) equals PCL's.
+    std::mt19937_64 rng(31);
+    std::normal_distribution<double> g(0.0, 1.0);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Cloud in;
+    for (int b = 0; b < 10; ++b) {
+        const Eigen::Vector3d centre(u(rng), u(rng), u(rng));
+        const double spread = 0.01 + 0.03 * u(rng);
+        for (int i = 0; i < 800; ++i) {
+            in.positions.push_back(centre + spread * Eigen::Vector3d(g(rng), g(rng), g(rng)));
+        }
+    }
+    in.width = static_cast<std::uint32_t>(in.size());
+    const auto xyz = to_pcl_xyz(in.positions);
+    auto tree = pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+    pcl::EuclideanClusterExtraction<pcl::PointXYZ> oracle;
+    oracle.setClusterTolerance(0.01);
+    oracle.setMinClusterSize(1);
+    oracle.setSearchMethod(tree);
+    oracle.setInputCloud(xyz);
+    std::vector<pcl::PointIndices> clusters;
+    oracle.extract(clusters);
+    ASSERT_GE(clusters.size(), 20u);
+    SelectCluster::Params p;
+    p.tolerance = 0.01;
+    p.min_size = 1;
+    StageReport report;
+    const Cloud out = SelectCluster(p).run(in, report);
+    EXPECT_EQ(report.counters[1].second, static_cast<double>(clusters.size()));
+    ASSERT_EQ(out.size(), clusters[0].indices.size());
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        EXPECT_EQ(out.positions[i], in.positions[clusters[0].indices[i]]);
+    }
+    // Every PCL cluster, picked as the nearest to one of its points, comes back whole.
+    p.pick = ClusterPick::kNearest;
+    for (std::size_t c = 0; c < clusters.size(); c += 7) {
+        const Eigen::Vector3d q = in.positions[clusters[c].indices.front()];
+        p.point = {q.x(), q.y(), q.z()};
+        const Cloud picked = SelectCluster(p).run(in, report);
+        ASSERT_EQ(picked.size(), clusters[c].indices.size()) << "cluster " << c;
+        for (std::size_t i = 0; i < picked.size(); ++i) {
+            EXPECT_EQ(picked.positions[i], in.positions[clusters[c].indices[i]]);
+        }
+    }
+}
+
 TEST(SelectCluster, OrganisedInputDropsHoles) {
     Cloud in = three_blobs();
     in.width = 5;
@@ -118,6 +187,16 @@ TEST(SelectCluster, NoLargeEnoughClusterIsAnError) {
     expect_input_error([&] { SelectCluster(p).run(three_blobs(), report); },
                        "select_cluster: removed every point (505 in): no cluster has min_size = "
                        "301 points at tolerance = 0.02 m; raise tolerance or lower min_size");
+}
+
+TEST(SelectCluster, RefusesAnOverflowingGrid) {
+    Cloud in;
+    in.positions = {{0, 1e300, 0}};
+    in.width = 1;
+    StageReport report;
+    expect_input_error([&] { SelectCluster(SelectCluster::Params{}).run(in, report); },
+                       "select_cluster: tolerance = 0.02 is too small for point [0, 1e+300, "
+                       "0]; the grid index exceeds 2^62");
 }
 
 TEST(SelectCluster, ValidateRejectsEachRule) {

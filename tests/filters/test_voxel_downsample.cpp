@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 #include <pcl/filters/voxel_grid.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -77,6 +79,52 @@ TEST(VoxelDownsample, AveragesNormalsAndOrigins) {
     const Cloud inward = VoxelDownsample(p).run(in, report);
     EXPECT_EQ(inward.normals[0], Eigen::Vector3d(0, -1, 0));
     EXPECT_TRUE(inward.normals_inward);
+}
+
+TEST(VoxelDownsample, AveragesAndRenormalisesSensorAxes) {
+    Cloud in;
+    in.positions = {
+        {0.1, 0.1, 0.1}, {0.3, 0.5, 0.9}, {0.8, 0.3, 0.2}, {1.5, 0.5, 0.5}, {1.6, 0.6, 0.6}};
+    in.sensor_origins.assign(5, Eigen::Vector3d::Zero());
+    in.sensor_axes = {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 1, 0),
+                      Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(-1, 0, 0)};
+    in.width = 5;
+    VoxelDownsample::Params p;
+    p.leaf_size = 1.0;
+    StageReport report;
+    const Cloud out = VoxelDownsample(p).run(in, report);
+    ASSERT_EQ(out.sensor_axes.size(), 2u);
+    EXPECT_LT((out.sensor_axes[0] - Eigen::Vector3d(0, 1, 2).normalized()).norm(), 1e-15);
+    // Opposite axes cancel: the voxel keeps its first point's axis.
+    EXPECT_EQ(out.sensor_axes[1], Eigen::Vector3d(1, 0, 0));
+}
+
+TEST(VoxelDownsample, OutputOrderAndCentroidsMatchASortedReference) {
+    // Negative and positive cells, many points per voxel: the hash grid gives the same voxels,
+    // in (z, y, x) order, as sorting the points by cell.
+    const Cloud in = random_box(30000, 8);
+    VoxelDownsample::Params p;
+    p.leaf_size = 0.013;
+    StageReport report;
+    const Cloud out = VoxelDownsample(p).run(in, report);
+    std::vector<std::pair<std::array<std::int64_t, 3>, Eigen::Vector3d>> cells;
+    for (const Eigen::Vector3d& q : in.positions) {
+        cells.push_back({{static_cast<std::int64_t>(std::floor(q.z() / 0.013)),
+                          static_cast<std::int64_t>(std::floor(q.y() / 0.013)),
+                          static_cast<std::int64_t>(std::floor(q.x() / 0.013))},
+                         q});
+    }
+    std::stable_sort(cells.begin(), cells.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::vector<Eigen::Vector3d> expected;
+    for (std::size_t b = 0; b < cells.size();) {
+        std::size_t e = b;
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        for (; e < cells.size() && cells[e].first == cells[b].first; ++e) sum += cells[e].second;
+        expected.push_back(sum / static_cast<double>(e - b));
+        b = e;
+    }
+    EXPECT_EQ(out.positions, expected);
 }
 
 TEST(VoxelDownsample, OpposingInwardNormalsDropTheVoxel) {

@@ -1,0 +1,91 @@
+// fcgrasp render GRASPS.json -o FIG.png: the report picture of a grasp search (Figs. 8 and 9 of
+// the paper) from a grasps document and the points it was planned on.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "apps/commands.hpp"
+#include "grasp/error.hpp"
+#include "pipeline/io/grasp_json.hpp"
+#include "pipeline/io/grasps_ply.hpp"
+#include "pipeline/io/pcd.hpp"
+#include "pipeline/io/report.hpp"
+
+namespace fcgrasp {
+
+Command add_report_command(CLI::App& app) {
+    struct Options {
+        std::string grasps, output, points, ply;
+        int ply_best = 10;
+        ReportOptions report;
+        bool quiet = false;
+    };
+    auto o = std::make_shared<Options>();
+    CLI::App* cmd = app.add_subcommand(
+        "render",
+        "Draw the report picture of a grasps file (" + std::to_string(kReportWidth) + "x" +
+            std::to_string(kReportHeight) +
+            " PNG): (a) the points, (b) the concurrency points of all its grasps, (c) and (d) the "
+            "two best grasps with contacts, friction cones and lines of force; with no grasps, "
+            "the document's reason instead of (c) and (d)");
+    cmd->add_option("grasps", o->grasps, "grasps file (fcgrasp.grasps/1 JSON)")->required();
+    cmd->add_option("-o,--output", o->output, "output PNG")->required();
+    cmd->add_option("--points", o->points,
+                    "PCD of the points the grasps were planned on (default: points.pcd beside "
+                    "the grasps file)");
+    cmd->add_option("--ply", o->ply,
+                    "also write the points and the best grasps as a coloured PLY with the lines "
+                    "of force as edges (MeshLab, CloudCompare)");
+    cmd->add_option("--ply-best", o->ply_best, "number of grasps in the PLY, >= 0")
+        ->capture_default_str();
+    cmd->add_option("--tilt", o->report.tilt_deg,
+                    "tilt of the view away from the smallest principal axis of the points, "
+                    "towards the image's up, degrees, [-89, 89]")
+        ->capture_default_str();
+    cmd->add_option("--turn", o->report.turn_deg,
+                    "turn of the view about the image's up, degrees, [-180, 180]")
+        ->capture_default_str();
+    cmd->add_flag("-q,--quiet", o->quiet, "no summary on stderr");
+    return [o]() {
+        namespace fs = std::filesystem;
+        try {
+            o->report.validate();
+        } catch (const InputError& e) {
+            throw InputError(e.message().find("tilt") == 0 ? "--tilt" : "--turn", e.message());
+        }
+        if (fs::path(o->output).extension() != ".png")
+            throw InputError("--output", "'" + o->output + "' must end in .png");
+        if (!o->ply.empty() && fs::path(o->ply).extension() != ".ply")
+            throw InputError("--ply", "'" + o->ply + "' must end in .ply");
+        if (o->ply_best < 0)
+            throw InputError("--ply-best", "= " + std::to_string(o->ply_best) + " must be >= 0");
+        const nlohmann::json doc = read_json(o->grasps);
+        const std::string points_path =
+            o->points.empty() ? (fs::path(o->grasps).parent_path() / "points.pcd").string()
+                              : o->points;
+        std::error_code ec;
+        if (!fs::exists(points_path, ec))
+            throw InputError(
+                points_path,
+                "missing: the points the grasps were planned on are needed (" +
+                    std::string(o->points.empty() ? "fcgrasp run writes them beside grasps.json; "
+                                                    "or give --points"
+                                                  : "--points") +
+                    ")");
+        // The format first, so that a document of another kind is named before its points.
+        check_grasps_document(doc, o->grasps);
+        const SurfacePoints points = read_surface_points_pcd(points_path);
+        check_grasps_points(doc, points.positions, points_path);
+        write_report_png(o->output, points.positions, points.normals, doc, o->report);
+        if (!o->ply.empty())
+            write_grasps_ply(o->ply, points.positions, points.normals, doc, o->ply_best);
+        if (!o->quiet)
+            std::cerr << "fcgrasp render: " << doc["grasps"].size() << " grasps on "
+                      << points.size() << " points drawn to " << o->output
+                      << (o->ply.empty() ? "" : " and " + o->ply) << std::endl;
+        return 0;
+    };
+}
+
+}  // namespace fcgrasp

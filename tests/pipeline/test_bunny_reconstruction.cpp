@@ -1,0 +1,204 @@
+// The ten Stanford bunny scans, fused and oriented by samples/bunny_scans.yaml, against the
+// zippered reconstruction (tests/data/bunny_scans/bun_zipper_res2.ply, see tests/data/SOURCE.md):
+// the points lie on its surface and their inward normals agree with its faces'.
+#include <gtest/gtest.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "filters/mesh.hpp"
+#include "pipeline/config.hpp"
+#include "pipeline/source.hpp"
+
+namespace fcgrasp {
+namespace {
+
+const std::string kSamples = std::string(FCGRASP_SOURCE_DIR) + "/samples";
+const std::string kReconstruction =
+    std::string(FCGRASP_SOURCE_DIR) + "/tests/data/bunny_scans/bun_zipper_res2.ply";
+
+// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection, section 5.1.5).
+Eigen::Vector3d closest_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                    const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+    const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= 0 && d2 <= 0) return a;
+    const Eigen::Vector3d bp = p - b;
+    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= 0 && d4 <= d3) return b;
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+    const Eigen::Vector3d cp = p - c;
+    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= 0 && d5 <= d6) return c;
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+        return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+    const double denom = 1.0 / (va + vb + vc);
+    return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+TEST(ClosestOnTriangle, RegionsByHand) {
+    const Eigen::Vector3d a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
+    EXPECT_LT((closest_on_triangle({0.2, 0.3, 5}, a, b, c) - Eigen::Vector3d(0.2, 0.3, 0)).norm(),
+              1e-15);
+    EXPECT_EQ(closest_on_triangle({-1, -1, 0}, a, b, c), a);
+    EXPECT_EQ(closest_on_triangle({2, -1, 1}, a, b, c), b);
+    EXPECT_EQ(closest_on_triangle({0.5, -2, 0}, a, b, c), Eigen::Vector3d(0.5, 0, 0));
+    EXPECT_TRUE(closest_on_triangle({1, 1, 0}, a, b, c).isApprox(Eigen::Vector3d(0.5, 0.5, 0)));
+}
+
+// The reconstruction's surface: distance to, and inward normal of, the nearest face, among the
+// faces around the k nearest vertices (an upper bound on the true distance).
+class Reference {
+  public:
+    explicit Reference(const TriangleMesh& outward) : mesh_(outward) {
+        cloud_.reset(new pcl::PointCloud<pcl::PointXYZ>);
+        for (const Eigen::Vector3d& v : mesh_.vertices) {
+            cloud_->push_back(pcl::PointXYZ(static_cast<float>(v.x()), static_cast<float>(v.y()),
+                                            static_cast<float>(v.z())));
+        }
+        tree_.setInputCloud(cloud_);
+        faces_of_.resize(mesh_.vertices.size());
+        for (std::size_t f = 0; f < mesh_.faces.size(); ++f) {
+            for (const std::uint32_t v : mesh_.faces[f]) faces_of_[v].push_back(f);
+        }
+    }
+
+    struct Nearest {
+        double distance = 0.0;
+        Eigen::Vector3d inward = Eigen::Vector3d::Zero();
+    };
+
+    Nearest nearest(const Eigen::Vector3d& p) const {
+        std::vector<int> ids;
+        std::vector<float> d2;
+        const pcl::PointXYZ q(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                              static_cast<float>(p.z()));
+        tree_.nearestKSearch(q, 8, ids, d2);
+        Nearest best;
+        best.distance = std::numeric_limits<double>::infinity();
+        for (const int id : ids) {
+            for (const std::size_t f : faces_of_[static_cast<std::size_t>(id)]) {
+                const Eigen::Vector3d& a = mesh_.vertices[mesh_.faces[f][0]];
+                const Eigen::Vector3d& b = mesh_.vertices[mesh_.faces[f][1]];
+                const Eigen::Vector3d& c = mesh_.vertices[mesh_.faces[f][2]];
+                const double d = (closest_on_triangle(p, a, b, c) - p).norm();
+                const Eigen::Vector3d n = (b - a).cross(c - a);
+                if (d < best.distance && n.norm() > 0.0) {
+                    best.distance = d;
+                    best.inward = -n.normalized();
+                }
+            }
+        }
+        return best;
+    }
+
+  private:
+    TriangleMesh mesh_;
+    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud_;
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree_;
+    std::vector<std::vector<std::size_t>> faces_of_;
+};
+
+struct Agreement {
+    double median_mm = 0.0, p99_mm = 0.0, max_mm = 0.0;
+    double within_2mm = 0.0;
+    double normals_agree = 0.0;
+};
+
+Agreement compare(const Cloud& cloud, const Reference& reference) {
+    std::vector<double> distances;
+    std::size_t within = 0, agree = 0;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+        const Reference::Nearest near = reference.nearest(cloud.positions[i]);
+        distances.push_back(near.distance * 1000.0);
+        within += near.distance < 0.002;
+        agree += cloud.normals[i].dot(near.inward) > 0.0;
+    }
+    std::sort(distances.begin(), distances.end());
+    Agreement a;
+    const auto at = [&](double q) {
+        return distances[static_cast<std::size_t>(q * static_cast<double>(distances.size() - 1))];
+    };
+    a.median_mm = at(0.5);
+    a.p99_mm = at(0.99);
+    a.max_mm = distances.back();
+    a.within_2mm = static_cast<double>(within) / static_cast<double>(cloud.size());
+    a.normals_agree = static_cast<double>(agree) / static_cast<double>(cloud.size());
+    return a;
+}
+
+std::string read_text(const std::string& path) {
+    std::ifstream in(path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+// Measured (the config as of this writing): after orient_normals 9246 points, distance median
+// 0.079 mm, 99th percentile 0.90 mm, max 2.6 mm, 99.98% within 2 mm, 98.70% of the normals
+// agreeing with the nearest face's inward normal (98.63% with the stored winding); after the
+// sample stage 1200 points, median 0.078 mm, max 1.5 mm, 98.6% agreeing. The bounds leave a
+// margin.
+TEST(BunnyReconstruction, FusedOrientedScansAgreeWithTheZipperedMesh) {
+    const TriangleMesh zipper = load_mesh(kReconstruction);
+    // The reconstruction is open (holes in the base), so its outward side comes from
+    // orient_faces_outward; its stored winding is consistent and already outward.
+    const OrientedMesh outward = orient_faces_outward(zipper);
+    std::cout << "reconstruction: " << zipper.faces.size() << " faces, " << outward.stats.components
+              << " components (" << outward.stats.open_components << " open), "
+              << outward.stats.boundary_edges << " boundary edges, "
+              << outward.stats.non_manifold_edges << " non-manifold edges, "
+              << outward.stats.flipped_faces << " faces flipped, signed volume "
+              << zipper.signed_volume() << " m^3\n";
+    EXPECT_GT(outward.stats.open_components, 0u);
+    EXPECT_GT(outward.stats.boundary_edges, 0u);
+    EXPECT_GT(zipper.signed_volume(), 0.0);
+    EXPECT_LT(outward.stats.flipped_faces, zipper.faces.size() / 100);
+    const Reference reference(outward.mesh);
+    const Reference stored(zipper);  // the winding as stored, for comparison
+
+    // samples/bunny_scans.yaml as it is, stopping before the grasp search.
+    const PipelineConfig config =
+        parse_pipeline_config(read_text(kSamples + "/bunny_scans.yaml"), kSamples);
+    Cloud cloud = load_source(config.source).cloud;
+    Cloud oriented;
+    for (const auto& stage : config.stages) {
+        StageReport report;
+        cloud = stage->run(cloud, report);
+        if (stage->name() == "orient_normals") oriented = cloud;
+    }
+    ASSERT_GT(oriented.size(), 1000u);
+    ASSERT_TRUE(oriented.has_normals());
+    ASSERT_TRUE(oriented.normals_inward);
+    ASSERT_TRUE(cloud.normals_inward);
+
+    for (const auto& [name, points] :
+         {std::pair<const char*, const Cloud*>{"oriented", &oriented}, {"sampled", &cloud}}) {
+        SCOPED_TRACE(name);
+        const Agreement a = compare(*points, reference);
+        std::cout << name << ": " << points->size() << " points, distance to the reconstruction "
+                  << "median " << a.median_mm << " mm, 99% " << a.p99_mm << " mm, max " << a.max_mm
+                  << " mm, within 2 mm " << 100.0 * a.within_2mm << "%; normals agreeing "
+                  << 100.0 * a.normals_agree << "% (with the stored winding "
+                  << 100.0 * compare(*points, stored).normals_agree << "%)\n";
+        EXPECT_LT(a.median_mm, 0.25);
+        EXPECT_LT(a.p99_mm, 2.0);
+        EXPECT_LT(a.max_mm, 5.0);
+        EXPECT_GE(a.within_2mm, 0.995);
+        EXPECT_GE(a.normals_agree, 0.97);
+    }
+}
+
+}  // namespace
+}  // namespace fcgrasp
