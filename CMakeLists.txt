@@ -14,6 +14,23 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(FCGRASP_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(FCGRASP_BUILD_BENCHMARKS "Build the Google Benchmark kernels" ON)
+option(FCGRASP_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FCGRASP_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
+
+if(FCGRASP_SANITIZE)
+    add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                        -fno-sanitize-recover=undefined)
+    add_link_options(-fsanitize=address,undefined)
+endif()
+if(FCGRASP_FUZZ)
+    if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+        message(FATAL_ERROR "FCGRASP_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+    endif()
+    # Coverage instrumentation for the libraries; fuzz/ links the targets with -fsanitize=fuzzer.
+    add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                        -fno-sanitize-recover=undefined)
+    add_link_options(-fsanitize=address,undefined)
+endif()
 
 include(cmake/warnings.cmake)
 include(GNUInstallDirs)
@@ -33,6 +50,9 @@ if(FCGRASP_BUILD_TESTS)
 endif()
 if(FCGRASP_BUILD_BENCHMARKS)
     add_subdirectory(bench)
+endif()
+if(FCGRASP_FUZZ)
+    add_subdirectory(fuzz)
 endif()
 
 # Exported package: find_package(fcgrasp) gives fcgrasp::grasp.

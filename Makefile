@@ -2,7 +2,10 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 
-.PHONY: deps build demo test bench format clean
+.PHONY: deps build demo test test-sanitize fuzz bench format clean
+ASAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 60
 
 deps:
 	@bash scripts/install_deps.sh
@@ -18,6 +21,34 @@ demo: build
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
+
+# AddressSanitizer + UndefinedBehaviorSanitizer (gcc) over the tests of our own input handling and
+# of the search on small cases (few points, D <= 2): the CLI bad-input corpus, the degenerate
+# inputs, the PCD/depth/scan/mesh readers and the grasp kernels. The stage tests and the large
+# end-to-end runs are left to `make test`: on 2 cores an ASan build of everything takes most of
+# an hour, these targets about a third of that.
+SANITIZE_TESTS ?= test_bad_inputs test_degenerate_inputs test_cli test_pcd_io test_depth \
+	test_scan test_mesh test_source_ply test_traversal test_spanning test_enumeration \
+	test_certificate test_force_closure test_search test_search_limits test_property
+test-sanitize: deps
+	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DFCGRASP_SANITIZE=ON \
+		-DFCGRASP_BUILD_BENCHMARKS=OFF
+	cmake --build $(ASAN_BUILD) -j$(JOBS) --target fcgrasp $(SANITIZE_TESTS)
+	cd $(ASAN_BUILD) && \
+		ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
+		LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitize.supp:print_suppressions=0 \
+		UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+		ctest --output-on-failure -j$(JOBS) \
+		-L "^($$(echo $(SANITIZE_TESTS) | tr ' ' '|'))$$" --no-tests=error
+
+# libFuzzer targets (clang) for our validation in front of PCL, OpenCV and yaml-cpp; each runs
+# FUZZ_SECONDS, seeded from tests/bad_inputs and samples. Crashes go to $(FUZZ_BUILD)/crashes/.
+fuzz:
+	@bash scripts/install_deps.sh --fuzz
+	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+		-DFCGRASP_FUZZ=ON -DFCGRASP_BUILD_TESTS=OFF -DFCGRASP_BUILD_BENCHMARKS=OFF
+	cmake --build $(FUZZ_BUILD) -j$(JOBS) --target fuzz_pcd fuzz_depth fuzz_config
+	bash fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
 
 bench: build
 	$(BUILD)/bin/fcgrasp bench paper-tables --runs 5

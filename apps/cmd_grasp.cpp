@@ -52,6 +52,9 @@ Command add_grasp_command(CLI::App& app) {
     cmd->add_option("--max-grasps", s.max_grasps,
                     "stop after the first N grasps of the canonical order, 0 = all")
         ->capture_default_str();
+    cmd->add_option("--max-grasps-in-memory", s.max_grasps_in_memory,
+                    "memory guard: stop (\"grasp_limit\") at this many grasps held")
+        ->capture_default_str();
     cmd->add_option("--max-tests", o->plan.max_tests, "random method: 4-sets to test")
         ->capture_default_str();
     cmd->add_option("--output-grasps", o->plan.output_grasps,
@@ -71,7 +74,15 @@ Command add_grasp_command(CLI::App& app) {
         plan.search.cancel = &g_interrupted;
         plan.validate();
         const SurfacePoints points = read_surface_points_pcd(o->input);
-        const PlanResult result = plan_grasps(points, plan);
+        // The search names what is wrong with the points ("points: ..."); the user knows the file.
+        const PlanResult result = [&] {
+            try {
+                return plan_grasps(points, plan);
+            } catch (const InputError& e) {
+                if (e.subject() != "points" && e.subject() != "normals") throw;
+                throw InputError(o->input, e.subject() + ": " + e.message());
+            }
+        }();
         if (g_interrupted) {
             std::cerr << "fcgrasp: error: interrupted: stopped by Ctrl-C, nothing written"
                       << std::endl;
@@ -87,6 +98,15 @@ Command add_grasp_command(CLI::App& app) {
                       << (st.stopped_early.empty() ? "" : ", stopped early: " + st.stopped_early)
                       << std::endl;
         }
+        if (result.stats.stopped_early == "grasp_limit")
+            std::cerr << "fcgrasp grasp: note: the search stopped at its memory guard of "
+                      << plan.search.max_grasps_in_memory << " grasps held (about "
+                      << static_cast<double>(plan.search.max_grasps_in_memory) *
+                             kPlanBytesPerGrasp / 1e9
+                      << " GB); the grasps kept are a prefix of the canonical order. Raise "
+                         "--max-grasps-in-memory if the machine has the memory, or bound the "
+                         "run with --max-grasps, --time-budget-s or a smaller --depth"
+                      << std::endl;
         return 0;
     };
 }

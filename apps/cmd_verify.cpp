@@ -1,4 +1,5 @@
 // fcgrasp verify GRASPS.json: re-checks every grasp of a file with the exact test.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -42,17 +43,22 @@ Command add_verify_command(CLI::App& app) {
         ->capture_default_str();
     return [path, edges]() {
         const nlohmann::json doc = read_json(*path);
-        if (!doc.is_object() || doc.value("format", "") != "fcgrasp.grasps/1")
+        if (!doc.is_object() || !doc.contains("format") || doc["format"] != "fcgrasp.grasps/1")
             throw InputError(*path, "not a fcgrasp.grasps/1 file (\"format\" is missing or wrong)");
         ForceClosureParams fc;
         fc.cone_edges = *edges;
-        const auto& params = doc.value("parameters", nlohmann::json::object());
+        const nlohmann::json params = doc.contains("parameters") && doc["parameters"].is_object()
+                                          ? doc["parameters"]
+                                          : nlohmann::json::object();
         if (params.contains("half_angle_deg") && params["half_angle_deg"].is_number())
             fc.half_angle_deg = params["half_angle_deg"].get<double>();
         else if (params.contains("mu") && params["mu"].is_number())
             fc.half_angle_deg = std::atan(params["mu"].get<double>()) * 180.0 / M_PI;
         else
             throw InputError(*path, "parameters.half_angle_deg is missing");
+        if (!(fc.half_angle_deg > 0.0 && fc.half_angle_deg < 90.0))
+            throw InputError(*path, "parameters.half_angle_deg = " +
+                                        std::to_string(fc.half_angle_deg) + " must be in (0, 90)");
         if (!doc.contains("grasps") || !doc["grasps"].is_array())
             throw InputError(*path, "\"grasps\" must be a list");
         const auto& grasps = doc["grasps"];
@@ -60,10 +66,19 @@ Command add_verify_command(CLI::App& app) {
         WrenchFrame frame;
         if (doc.contains("torque_reference")) {
             const auto& t = doc["torque_reference"];
+            const auto number = [](const nlohmann::json& v) { return v.is_number(); };
+            if (!t.is_object() || !t.contains("center") || !t["center"].is_array() ||
+                t["center"].size() != 3 ||
+                !std::all_of(t["center"].begin(), t["center"].end(), number) ||
+                !t.contains("length") || !t["length"].is_number())
+                throw InputError(*path,
+                                 "torque_reference must be {center: [x, y, z], length: > 0}");
             frame.center =
                 Eigen::Vector3d(t["center"][0].get<double>(), t["center"][1].get<double>(),
                                 t["center"][2].get<double>());
             frame.length = t["length"].get<double>();
+            if (!frame.center.allFinite() || !std::isfinite(frame.length) || !(frame.length > 0))
+                throw InputError(*path, "torque_reference must be finite with length > 0");
         }
         std::size_t passed = 0;
         std::vector<std::size_t> failed;

@@ -26,19 +26,22 @@ void emit(const std::vector<Eigen::Vector3d>& v, std::uint32_t a, std::uint32_t 
     }
 }
 
-void brute_force(const std::vector<Eigen::Vector3d>& v, std::vector<SpanningQuad>& out) {
+void brute_force(const std::vector<Eigen::Vector3d>& v, const std::function<bool()>* stop,
+                 std::vector<SpanningQuad>& out) {
     const auto n = static_cast<std::uint32_t>(v.size());
     for (std::uint32_t a = 0; a < n; ++a)
-        for (std::uint32_t b = a + 1; b < n; ++b)
+        for (std::uint32_t b = a + 1; b < n; ++b) {
+            if (stop && (*stop)()) return;
             for (std::uint32_t c = b + 1; c < n; ++c)
                 for (std::uint32_t d = c + 1; d < n; ++d) emit(v, a, b, c, d, out);
+        }
 }
 
 /// For i < j < k the sign of λ3 = -v_k·(v_i × v_j) is fixed, and a later v_l completes a
 /// spanning 4-set only if its three dot products with the precomputed crosses share that sign.
 /// The final decision is positively_spanning_4's, as for every method.
-void direct(const std::vector<Eigen::Vector3d>& v, EnumerationWorkspace& ws,
-            std::vector<SpanningQuad>& out) {
+void direct(const std::vector<Eigen::Vector3d>& v, const std::function<bool()>* stop,
+            EnumerationWorkspace& ws, std::vector<SpanningQuad>& out) {
     const auto n = static_cast<std::uint32_t>(v.size());
     auto& cross = ws.cross;
     cross.resize(static_cast<std::size_t>(n) * n);
@@ -46,6 +49,7 @@ void direct(const std::vector<Eigen::Vector3d>& v, EnumerationWorkspace& ws,
         for (std::uint32_t j = i + 1; j < n; ++j) cross[i * n + j] = v[i].cross(v[j]);
     for (std::uint32_t i = 0; i < n; ++i) {
         for (std::uint32_t j = i + 1; j < n; ++j) {
+            if (stop && (*stop)()) return;
             const Eigen::Vector3d& xij = cross[i * n + j];
             for (std::uint32_t k = j + 1; k < n; ++k) {
                 const double l3 = -v[k].dot(xij);
@@ -207,8 +211,8 @@ class RangeTree {
     std::vector<std::uint32_t>& tree_;
 };
 
-void range_search(const std::vector<Eigen::Vector3d>& v, EnumerationWorkspace& ws,
-                  std::vector<SpanningQuad>& out) {
+void range_search(const std::vector<Eigen::Vector3d>& v, const std::function<bool()>* stop,
+                  EnumerationWorkspace& ws, std::vector<SpanningQuad>& out) {
     const auto n = static_cast<std::uint32_t>(v.size());
     // Section III-C's total order: by β, then by α (then by index, to break exact ties).
     auto& alpha_raw = ws.alpha_raw;
@@ -241,6 +245,7 @@ void range_search(const std::vector<Eigen::Vector3d>& v, EnumerationWorkspace& w
     for (std::uint32_t i = 0; i < n; ++i) {
         const Eigen::Vector3d ni = -v[order[i]];
         for (std::uint32_t j = i + 1; j < n; ++j) {
+            if (stop && (*stop)()) return;
             const Eigen::Vector3d nj = -v[order[j]];
             for (std::uint32_t k = j + 1; k + 1 < n; ++k) {
                 const Eigen::Vector3d nk = -v[order[k]];
@@ -297,15 +302,18 @@ EnumerationMethod parse_enumeration_method(const std::string& name) {
 void find_equilibrium_grasps(const std::vector<Eigen::Vector3d>& v, EnumerationMethod method,
                              EnumerationWorkspace& workspace, std::vector<SpanningQuad>& out) {
     if (v.size() < 4) return;
+    // Polling costs a call per first index: only worth it where the enumeration is long.
+    const std::function<bool()>* stop =
+        v.size() >= kStopCheckSize && workspace.stop ? &workspace.stop : nullptr;
     switch (method) {
         case EnumerationMethod::kRangeSearch:
-            range_search(v, workspace, out);
+            range_search(v, stop, workspace, out);
             break;
         case EnumerationMethod::kDirect:
-            direct(v, workspace, out);
+            direct(v, stop, workspace, out);
             break;
         case EnumerationMethod::kBruteForce:
-            brute_force(v, out);
+            brute_force(v, stop, out);
             break;
     }
 }

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -30,7 +31,14 @@ struct EnumerationWorkspace {
     std::vector<double> alpha, beta, alpha_raw, beta_raw;
     std::vector<std::uint32_t> order, tree, candidates;
     std::vector<Eigen::Vector3d> sorted, cross;
+    /// Polled once per pair of first indices on sets of kStopCheckSize or more vectors (an
+    /// enumeration of n vectors costs O(n^4), seconds for a few hundred); when it returns true
+    /// the enumeration returns at once with part of the output. Empty: never polled.
+    std::function<bool()> stop;
 };
+
+/// Sets smaller than this are enumerated without polling EnumerationWorkspace::stop.
+inline constexpr std::size_t kStopCheckSize = 48;
 
 /// Appends every 4-subset of `v` (unit vectors v(s) of Section III-C) that positively spans R^3,
 /// each exactly once. All methods return the same set (the order may differ); each decides a

@@ -42,9 +42,64 @@ double points_diagonal(const SurfacePoints& points) {
 
 namespace {
 
+bool cancelled(const PlanParams& params) {
+    return params.search.cancel != nullptr && params.search.cancel->load();
+}
+
 bool better(const PlannedGrasp& a, const PlannedGrasp& b) {
     if (a.epsilon != b.epsilon) return a.epsilon > b.epsilon;
     return a.indices < b.indices;
+}
+
+/// Diversity (issue 4): the greedy selection, in the order of `sorted` (best first), of up to
+/// `want` grasps (0 = all) none of which is similar_grasps() to a better selected one; returns
+/// their positions in `sorted` and counts the skipped ones in *skipped. Selected grasps are
+/// indexed by the grid cells (side d) of their four contacts: a similar grasp has a contact
+/// within d of this grasp's first contact, so the 27 cells around that contact hold it.
+std::vector<std::size_t> diverse_prefix(const std::vector<PlannedGrasp>& sorted,
+                                        const SurfacePoints& points, double d, std::size_t want,
+                                        std::uint64_t* skipped) {
+    const auto cell = [d](const Eigen::Vector3d& p) {
+        return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(p.x() / d)),
+                                           static_cast<std::int64_t>(std::floor(p.y() / d)),
+                                           static_cast<std::int64_t>(std::floor(p.z() / d))};
+    };
+    std::map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>> grid;
+    std::vector<std::size_t> pick;
+    std::vector<std::array<Eigen::Vector3d, 4>> taken;
+    std::uint64_t skips = 0;
+    for (std::size_t s = 0; s < sorted.size(); ++s) {
+        if (want > 0 && pick.size() >= want) break;
+        const auto x = gather(points.positions, sorted[s].indices);
+        const auto c = cell(x[0]);
+        bool close = false;
+        for (std::int64_t i = -1; i <= 1 && !close; ++i)
+            for (std::int64_t j = -1; j <= 1 && !close; ++j)
+                for (std::int64_t k = -1; k <= 1 && !close; ++k) {
+                    const auto it = grid.find({c[0] + i, c[1] + j, c[2] + k});
+                    if (it == grid.end()) continue;
+                    for (const std::uint32_t t : it->second)
+                        if (similar_grasps(x, taken[t], d)) {
+                            close = true;
+                            break;
+                        }
+                }
+        if (close) {
+            ++skips;
+            continue;
+        }
+        const auto id = static_cast<std::uint32_t>(taken.size());
+        taken.push_back(x);
+        std::array<std::array<std::int64_t, 3>, 4> cells{};
+        for (int f = 0; f < 4; ++f) {
+            cells[f] = cell(x[f]);
+            if (std::find(cells.begin(), cells.begin() + f, cells[f]) == cells.begin() + f)
+                grid[cells[f]].push_back(id);
+        }
+        pick.push_back(s);
+    }
+    if (skipped) *skipped = skips;
+    return pick;
 }
 
 }  // namespace
@@ -126,6 +181,12 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
         stats.stopped_early = found.stats.stopped_early;
         stats.first_grasp_s = found.stats.first_grasp_s;
         stats.search_s = found.stats.search_s;
+        if (cancelled(params)) {  // Ctrl-C: the caller discards the result, so stop now
+            stats.num_grasps = found.grasps.size();
+            stats.stopped_early = "interrupted";
+            stats.total_s = seconds_since(start);
+            return result;
+        }
         std::vector<char> ok(found.grasps.size());
         tbb::task_arena arena(params.search.threads > 0 ? params.search.threads
                                                         : tbb::task_arena::automatic);
@@ -176,9 +237,9 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     {
         const double sep2 = hand.min_contact_separation * hand.min_contact_separation;
         const double span2 = hand.max_span * hand.max_span;
-        std::vector<PlannedGrasp> kept_candidates;
-        kept_candidates.reserve(candidates.size());
-        for (PlannedGrasp& g : candidates) {
+        std::size_t write = 0;  // compacted in place: no second copy of millions of grasps
+        for (std::size_t read = 0; read < candidates.size(); ++read) {
+            PlannedGrasp& g = candidates[read];
             const auto x = gather(points.positions, g.indices);
             double closest = std::numeric_limits<double>::infinity(), farthest = 0.0;
             for (int a = 0; a < 4; ++a)
@@ -204,9 +265,10 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                     continue;
                 }
             }
-            kept_candidates.push_back(std::move(g));
+            if (write != read) candidates[write] = std::move(g);
+            ++write;
         }
-        candidates = std::move(kept_candidates);
+        candidates.resize(write);
     }
     stats.num_output_candidates = candidates.size();
     const bool needs_exact_test = params.method == SearchMethod::kPaper;
@@ -245,22 +307,42 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
 
     std::vector<PlannedGrasp> kept;
     std::vector<double> best;  // ε of kept grasps, for the stopping threshold
-    const std::size_t batch = std::max<std::size_t>(256, want / 4);
+    const std::size_t batch = std::max<std::size_t>(64, want / 2);
     std::vector<char> passed;
     // The exact ε is computed for at most this many grasps; beyond it the bound's order stands.
-    const std::size_t cap = want == candidates.size()
-                                ? candidates.size()
-                                : std::min(candidates.size(), std::max(2 * want, want + 100));
+    // Diversity skips near-duplicates of better grasps, so it needs more candidates ranked.
+    const bool diverse = stats.diversity_distance > 0.0;
+    const std::size_t cap =
+        want == candidates.size()
+            ? candidates.size()
+            : std::min(candidates.size(),
+                       diverse ? std::max(4 * want, want + 300) : std::max(2 * want, want + 100));
     stats.ranking_exact = true;
     for (std::size_t begin = 0; begin < order.size();) {
+        if (cancelled(params)) {
+            stats.stopped_early = "interrupted";
+            break;
+        }
         if (begin >= cap) {
             stats.ranking_exact = false;
             break;
         }
+        // Stop once no unranked grasp can enter the output: its ε <= bound < the ε of the
+        // want-th output grasp (with diversity: of the want-th diverse pick in ε order, which a
+        // worse grasp cannot change).
         if (kept.size() >= want && want > 0) {
-            std::nth_element(best.begin(), best.begin() + (want - 1), best.end(),
-                             std::greater<double>());
-            if (bound[order[begin]] < best[want - 1]) break;
+            double threshold = -1.0;
+            if (diverse) {
+                std::sort(kept.begin(), kept.end(), better);
+                const auto pick =
+                    diverse_prefix(kept, points, stats.diversity_distance, want, nullptr);
+                if (pick.size() >= want) threshold = kept[pick.back()].epsilon;
+            } else {
+                std::nth_element(best.begin(), best.begin() + (want - 1), best.end(),
+                                 std::greater<double>());
+                threshold = best[want - 1];
+            }
+            if (bound[order[begin]] < threshold) break;
         }
         const std::size_t end = std::min(cap, begin + batch);
         passed.assign(end - begin, 1);
@@ -291,49 +373,12 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     }
     std::sort(kept.begin(), kept.end(), better);
     if (stats.diversity_distance > 0.0) {
-        // 4. Diversity: greedy in ε order; a grasp too close to a better kept one is skipped.
-        // Kept grasps are indexed by the grid cells (side d) of their four contacts: a similar
-        // grasp has a contact within d of this grasp's first contact, so 27 cells hold it.
-        const double d = stats.diversity_distance;
-        const auto cell = [d](const Eigen::Vector3d& p) {
-            return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(p.x() / d)),
-                                               static_cast<std::int64_t>(std::floor(p.y() / d)),
-                                               static_cast<std::int64_t>(std::floor(p.z() / d))};
-        };
-        std::map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>> grid;
-        std::vector<PlannedGrasp> diverse;
-        std::vector<std::array<Eigen::Vector3d, 4>> taken;
-        for (PlannedGrasp& g : kept) {
-            if (want > 0 && diverse.size() >= want) break;
-            const auto x = gather(points.positions, g.indices);
-            const auto c = cell(x[0]);
-            bool close = false;
-            for (std::int64_t i = -1; i <= 1 && !close; ++i)
-                for (std::int64_t j = -1; j <= 1 && !close; ++j)
-                    for (std::int64_t k = -1; k <= 1 && !close; ++k) {
-                        const auto it = grid.find({c[0] + i, c[1] + j, c[2] + k});
-                        if (it == grid.end()) continue;
-                        for (const std::uint32_t t : it->second)
-                            if (similar_grasps(x, taken[t], d)) {
-                                close = true;
-                                break;
-                            }
-                    }
-            if (close) {
-                ++stats.removed_diversity;
-                continue;
-            }
-            const auto id = static_cast<std::uint32_t>(taken.size());
-            taken.push_back(x);
-            std::array<std::array<std::int64_t, 3>, 4> cells{};
-            for (int f = 0; f < 4; ++f) {
-                cells[f] = cell(x[f]);
-                if (std::find(cells.begin(), cells.begin() + f, cells[f]) == cells.begin() + f)
-                    grid[cells[f]].push_back(id);
-            }
-            diverse.push_back(std::move(g));
-        }
-        kept = std::move(diverse);
+        std::vector<std::size_t> pick =
+            diverse_prefix(kept, points, stats.diversity_distance, want, &stats.removed_diversity);
+        std::vector<PlannedGrasp> selected;
+        selected.reserve(pick.size());
+        for (const std::size_t i : pick) selected.push_back(std::move(kept[i]));
+        kept = std::move(selected);
     }
     if (kept.size() > want) kept.resize(want);
     result.grasps = std::move(kept);

@@ -86,8 +86,11 @@ struct PlanResult {
 /// cheap upper bound epsilon_upper_bound (>= ε) and the visit stops once the bound falls below the
 /// ε of the N-th best grasp found so far, so the returned set is the true top N by ε among the
 /// grasps that pass the exact test. The exact ε costs milliseconds (a 6D hull) while the bound
-/// costs microseconds, so the visit is capped at max(2N, N + 100) grasps: beyond the cap the
-/// output is the top N by exact ε of the best-bound candidates, and stats.ranking_exact says so.
+/// costs microseconds, so the visit is capped at max(2N, N + 100) grasps (max(4N, N + 300) with
+/// diversity, which skips near-duplicates): beyond the cap the output is the top N by exact ε of
+/// the best-bound candidates, and stats.ranking_exact says so. With diversity the output is the
+/// greedy selection in ε order of grasps not similar to a better selected one, and the visit
+/// stops once the bound falls below the ε of the N-th selected grasp.
 ///
 /// `reachable`, when not empty, holds for each point whether a finger can approach it (see
 /// filters/reachability.hpp); it is reported per finger and, with hand.require_reachable,

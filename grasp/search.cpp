@@ -8,6 +8,7 @@
 #include <cmath>
 #include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "grasp/error.hpp"
 #include "grasp/spanning.hpp"
@@ -94,20 +95,38 @@ class KeySet {
 /// keep than a hash set per part).
 using GraspList = std::vector<FoundGrasp>;
 
-enum StopReason : int { kRunning = 0, kMaxGrasps, kTimeBudget, kInterrupted };
+constexpr std::uint64_t kMinPending = std::uint64_t{1} << 20;  // 40 MB of raw grasps
+
+enum StopReason : int { kRunning = 0, kMaxGrasps, kGraspLimit, kTimeBudget, kInterrupted };
 
 struct Context {
     const SurfacePoints& points;
     const SearchParams& params;
     double cos_theta;
     Clock::time_point start;
+    /// Raw grasps allowed to wait for the merge: max_grasps_in_memory, but at least
+    /// kMinPending so that a small limit is reached by the kept grasps, not by one cell's repeats.
+    std::uint64_t max_pending;
     std::atomic<int> stop{kRunning};
     std::atomic<bool> found_any{false};
     std::atomic<std::int64_t> first_grasp_ns{-1};
     std::atomic<std::uint64_t> raw_found{0}, cells_searched{0}, cells_pruned{0};
+    // Grasps held: raw ones (repeats included) merged and freed, and distinct ones kept.
+    std::atomic<std::uint64_t> raw_released{0}, merged{0};
 
+    /// Raw grasps in lists not merged yet.
+    std::uint64_t pending() const {
+        return raw_found.load(std::memory_order_relaxed) -
+               raw_released.load(std::memory_order_relaxed);
+    }
     bool should_stop() {
         if (stop.load(std::memory_order_relaxed) != kRunning) return true;
+        // The kept grasps stop the run themselves, at exactly max_grasps_in_memory (see the merge);
+        // this bounds the repeats waiting for the merge.
+        if (pending() > max_pending) {
+            request_stop(kGraspLimit);
+            return true;
+        }
         if (params.cancel && params.cancel->load(std::memory_order_relaxed)) {
             request_stop(kInterrupted);
             return true;
@@ -131,8 +150,11 @@ struct Context {
     }
 };
 
-/// Per-thread buffers of the hot loop.
+/// Per-thread buffers of the hot loop; the enumeration polls the run's stop conditions.
 struct Workspace {
+    explicit Workspace(Context& ctx) {
+        enumeration.stop = [&ctx] { return ctx.should_stop(); };
+    }
     std::vector<std::uint32_t> cells;
     std::vector<Eigen::Vector3d> normals, directions;
     std::vector<std::uint32_t> members;
@@ -189,8 +211,9 @@ bool spanning_cell(Context& ctx, Workspace& ws, const CellPoints& cell) {
 }
 
 /// Lines 6-10: K random points p in the cell, M = the points whose double cones contain p, and
-/// every positively spanning 4-set of M (Section III-C) as a certified grasp.
-void sample_cell(Context& ctx, Workspace& ws, const CellPoints& cell, const Cube& cube,
+/// every positively spanning 4-set of M (Section III-C) as a certified grasp. False if the run
+/// was stopped before the cell's samples were done.
+bool sample_cell(Context& ctx, Workspace& ws, const CellPoints& cell, const Cube& cube,
                  std::uint64_t path, GraspList& out) {
     CellRng rng(path);
     const auto& P = ctx.points.positions;
@@ -213,6 +236,8 @@ void sample_cell(Context& ctx, Workspace& ws, const CellPoints& cell, const Cube
         if (ws.members.size() < 4) continue;
         ws.quads.clear();
         find_equilibrium_grasps(ws.directions, ctx.params.enumeration, ws.enumeration, ws.quads);
+        // The enumeration polls should_stop on large sets and may have returned part of them.
+        if (ctx.stop.load(std::memory_order_relaxed) != kRunning) return false;
         if (ws.quads.empty()) continue;
         ctx.raw_found.fetch_add(ws.quads.size(), std::memory_order_relaxed);
         ctx.note_found();
@@ -231,6 +256,7 @@ void sample_cell(Context& ctx, Workspace& ws, const CellPoints& cell, const Cube
             out.push_back(g);
         }
     }
+    return true;
 }
 
 /// fc_grasp_search(T, C, d), sequentially. False if the run was stopped before it finished.
@@ -242,7 +268,7 @@ bool search_cube(Context& ctx, Workspace& ws, const std::vector<std::uint32_t>& 
         if (!spanning_cell(ctx, ws, cell)) continue;
         const Cube sub = cube.cell(cell.index, ctx.params.subdivision);
         const std::uint64_t sub_path = child_path(path, cell.index);
-        sample_cell(ctx, ws, cell, sub, sub_path, out);
+        if (!sample_cell(ctx, ws, cell, sub, sub_path, out)) return false;
         if (!search_cube(ctx, ws, cell.points, sub, depth + 1, sub_path, out)) return false;
     }
     return true;
@@ -273,6 +299,7 @@ void SearchParams::validate() const {
     if (!(time_budget_s >= 0.0) || !std::isfinite(time_budget_s))
         throw InputError("time_budget_s",
                          "= " + describe(time_budget_s) + " must be >= 0 (0 = no limit)");
+    if (max_grasps_in_memory < 1) throw InputError("max_grasps_in_memory", "= 0 must be >= 1");
 }
 
 Cube initial_cube(const SurfacePoints& points, double cube_scale) {
@@ -292,9 +319,10 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
         throw InputError(
             "points", "the search needs at least 4 points, got " + std::to_string(points.size()));
     if (points.size() > 65535)
-        throw InputError("points", "the search accepts at most 65535 points, got " +
-                                       std::to_string(points.size()) +
-                                       "; downsample the cloud first");
+        throw InputError("points",
+                         "the search accepts at most 65535 points (16-bit indices), got " +
+                             std::to_string(points.size()) +
+                             "; downsample the cloud first (voxel_downsample or sample)");
     if (points.normals.size() != points.size())
         throw InputError("normals", "there are " + std::to_string(points.normals.size()) +
                                         " normals for " + std::to_string(points.size()) +
@@ -310,7 +338,8 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
     stats.top_level_cells = std::uint64_t{m} * m * m;
 
     constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-    Context ctx{points, params, std::cos(params.half_angle_deg * kDegToRad), Clock::now()};
+    Context ctx{points, params, std::cos(params.half_angle_deg * kDegToRad), Clock::now(),
+                std::max(params.max_grasps_in_memory, kMinPending)};
     const std::uint64_t root_path = splitmix64(params.seed);
 
     tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);
@@ -320,7 +349,7 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
     // workers, so early stops waste little, and a big cell's sub-cells are shared out.
     std::vector<std::uint32_t> all(points.size());
     for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
-    Workspace top_ws;
+    Workspace top_ws(ctx);
     const std::vector<CellPoints> top = partition(ctx, top_ws, all, stats.initial_cube);
 
     struct TopResult {
@@ -334,7 +363,9 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
     std::vector<FoundGrasp> merged;
     KeySet merged_keys;
     bool frontier_blocked = false;
-    const std::uint64_t goal = params.max_grasps > 0 ? params.max_grasps : UINT64_MAX;
+    const std::uint64_t wanted = params.max_grasps > 0 ? params.max_grasps : UINT64_MAX;
+    const std::uint64_t goal = std::min(wanted, params.max_grasps_in_memory);
+    const int goal_reason = goal < wanted ? kGraspLimit : kMaxGrasps;
 
     const auto merge_ready = [&]() {
         std::lock_guard<std::mutex> lock(merge_mutex);
@@ -349,18 +380,42 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
                     if (merged.size() >= goal) break;
                     if (merged_keys.insert(key_of(g.indices))) merged.push_back(g);
                 }
+                ctx.raw_released.fetch_add(part.size(), std::memory_order_relaxed);
                 GraspList().swap(part);
             }
             ++frontier;
+            ctx.merged.store(merged.size(), std::memory_order_relaxed);
             if (merged.size() >= goal) {
-                ctx.request_stop(kMaxGrasps);
+                ctx.request_stop(goal_reason);
                 frontier_blocked = true;
             }
         }
     };
 
+    // Progress: at most every 0.5 s, by whichever worker claims the next report time.
+    constexpr std::int64_t kReportEveryNs = 500'000'000;
+    std::atomic<std::uint64_t> cells_done{0};
+    std::atomic<std::int64_t> next_report_ns{kReportEveryNs};
+    std::mutex progress_mutex;
+    const auto report = [&](bool last) {
+        const auto now_ns = [&] {
+            return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - ctx.start)
+                .count();
+        };
+        if (!last) {
+            std::int64_t due = next_report_ns.load(std::memory_order_relaxed);
+            if (now_ns() < due ||
+                !next_report_ns.compare_exchange_strong(due, now_ns() + kReportEveryNs))
+                return;
+        }
+        // Read under the lock so that serialised calls see non-decreasing numbers.
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        params.progress(SearchProgress{cells_done.load(), top.size(), ctx.merged.load(),
+                                       last ? stats.search_s : now_ns() * 1e-9});
+    };
+
     const auto process_top = [&](std::size_t t) {
-        Workspace ws;
+        Workspace ws(ctx);
         const CellPoints& cell = top[t];
         TopResult& r = results[t];
         r.complete = true;
@@ -370,15 +425,16 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
             const Cube cube = stats.initial_cube.cell(cell.index, params.subdivision);
             const std::uint64_t path = child_path(root_path, cell.index);
             r.parts.emplace_back();
-            sample_cell(ctx, ws, cell, cube, path, r.parts.back());
-            if (params.depth >= 2) {
+            if (!sample_cell(ctx, ws, cell, cube, path, r.parts.back())) {
+                r.complete = false;
+            } else if (params.depth >= 2) {
                 const std::vector<CellPoints> children = partition(ctx, ws, cell.points, cube);
                 std::vector<GraspList> lists(children.size());
                 std::vector<char> finished(children.size(), 0);
                 // Isolated, so a thread waiting here never picks up another top-level cell.
                 tbb::this_task_arena::isolate([&] {
                     tbb::parallel_for(std::size_t{0}, children.size(), [&](std::size_t c) {
-                        Workspace cws;
+                        Workspace cws(ctx);
                         const CellPoints& child = children[c];
                         if (ctx.should_stop()) return;
                         if (!spanning_cell(ctx, cws, child)) {
@@ -387,8 +443,8 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
                         }
                         const Cube sub = cube.cell(child.index, params.subdivision);
                         const std::uint64_t sub_path = child_path(path, child.index);
-                        sample_cell(ctx, cws, child, sub, sub_path, lists[c]);
                         finished[c] =
+                            sample_cell(ctx, cws, child, sub, sub_path, lists[c]) &&
                             search_cube(ctx, cws, child.points, sub, 3, sub_path, lists[c]);
                     });
                 });
@@ -406,13 +462,28 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
             r.done = true;
         }
         merge_ready();
+        if (r.complete) cells_done.fetch_add(1);
+        if (params.progress) report(false);
+    };
+
+    // Holds back new top-level cells while the finished cells waiting behind the frontier hold
+    // half the memory limit in repeats: the frontier's cell (always being worked on) then merges
+    // and frees them, so the limit is reached by the kept grasps, deterministically, and not by
+    // how far the other workers ran ahead.
+    const auto wait_for_merge = [&] {
+        while (ctx.pending() > ctx.max_pending / 2 && !ctx.should_stop())
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
     };
 
     arena.execute([&] {
         tbb::parallel_for(
             0, workers,
             [&](int) {
-                for (std::size_t t; (t = next.fetch_add(1)) < top.size();) process_top(t);
+                for (std::size_t t;;) {
+                    wait_for_merge();
+                    if ((t = next.fetch_add(1)) >= top.size()) break;
+                    process_top(t);
+                }
             },
             tbb::simple_partitioner());
     });
@@ -421,8 +492,11 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
     // Top-level cells without 4 axes are trivially complete; count the finished prefix of all m^3.
     stats.cells_completed =
         frontier == top.size() ? stats.top_level_cells : std::uint64_t{top[frontier].index};
-    static const char* const kReasons[] = {"", "max_grasps", "time_budget", "interrupted"};
-    if (ctx.stop == kMaxGrasps || (ctx.stop != kRunning && frontier < top.size()))
+    static const char* const kReasons[] = {"", "max_grasps", "grasp_limit", "time_budget",
+                                           "interrupted"};
+    if (merged.size() >= goal)
+        stats.stopped_early = kReasons[goal_reason];
+    else if (ctx.stop != kRunning && frontier < top.size())
         stats.stopped_early = kReasons[ctx.stop.load()];
     result.grasps = std::move(merged);
 
@@ -432,6 +506,7 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
     stats.cells_pruned = ctx.cells_pruned;
     stats.first_grasp_s = ctx.first_grasp_ns >= 0 ? ctx.first_grasp_ns * 1e-9 : -1.0;
     stats.search_s = std::chrono::duration<double>(Clock::now() - ctx.start).count();
+    if (params.progress) report(true);
     return result;
 }
 

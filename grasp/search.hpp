@@ -13,6 +13,22 @@
 
 namespace fcgrasp {
 
+/// The default SearchParams::max_grasps_in_memory: about 7.5 GB at kPlanBytesPerGrasp.
+inline constexpr std::uint64_t kDefaultMaxGraspsInMemory = 50'000'000;
+/// Peak bytes per distinct grasp, upper ends of what was measured (BENCHMARKS.md, "Limits and
+/// memory"): the search holds 40 per grasp kept (plus up to 2x while its vector grows), 16 to 32
+/// in the dedup set, and 40 per repeat waiting for the merge (94 to 146 measured); plan_grasps
+/// adds its 57-byte candidates while the search's result is alive.
+inline constexpr std::uint64_t kSearchBytesPerGrasp = 150, kPlanBytesPerGrasp = 150;
+
+/// A snapshot of a running search, for progress lines.
+struct SearchProgress {
+    std::uint64_t cells_done = 0;   ///< top-level cells finished (of cells_total)
+    std::uint64_t cells_total = 0;  ///< top-level cells crossed by >= 4 axes: the units of work
+    std::uint64_t grasps = 0;       ///< distinct grasps of the finished prefix, so far
+    double elapsed_s = 0.0;         ///< since the search started
+};
+
 /// Parameters of fc_grasp_search. Defaults are the paper's (Section IV).
 struct SearchParams {
     double half_angle_deg = 10.0;  ///< θ, friction cone half angle, (0, 90) degrees
@@ -26,8 +42,16 @@ struct SearchParams {
     std::uint64_t max_grasps =
         0;  ///< stop after the first N grasps of the canonical order, 0 = all
     EnumerationMethod enumeration = EnumerationMethod::kDirect;  ///< find_equilibrium_grasps
+    /// Memory guard, >= 1: at most this many distinct grasps are kept (the first ones of the
+    /// canonical order, like max_grasps), and the run also stops if the repeats waiting to be
+    /// merged exceed max(it, 2^20). Either way stats.stopped_early = "grasp_limit". The search
+    /// holds up to kSearchBytesPerGrasp bytes per grasp, the planner kPlanBytesPerGrasp in all.
+    std::uint64_t max_grasps_in_memory = kDefaultMaxGraspsInMemory;
     /// Set from another thread (e.g. a SIGINT handler) to stop; the run then reports "interrupted".
     const std::atomic<bool>* cancel = nullptr;
+    /// Called at most every 0.5 s by the worker that finishes a top-level cell, and once at the
+    /// end; calls never overlap and their numbers never decrease. Empty: no cost.
+    std::function<void(const SearchProgress&)> progress;
 
     /// Throws InputError naming the parameter (e.g. "half_angle_deg: = 90 must be in (0, 90)").
     void validate() const;
@@ -47,7 +71,8 @@ struct SearchStats {
     std::uint64_t cells_pruned = 0;     ///< cells with >= 4 axes whose normals do not
     std::uint64_t cells_completed = 0;  ///< top-level cells in the finished prefix (of m^3)
     std::uint64_t top_level_cells = 0;  ///< m^3
-    /// Empty, or why the run stopped before the end: "max_grasps", "time_budget", "interrupted".
+    /// Empty, or why the run stopped before the end: "max_grasps", "grasp_limit" (see
+    /// SearchParams::max_grasps_in_memory), "time_budget", "interrupted".
     std::string stopped_early;
     double first_grasp_s = -1.0;  ///< when any thread first found a grasp; -1 if none
     double search_s = 0.0;
@@ -69,9 +94,11 @@ Cube initial_cube(const SurfacePoints& points, double cube_scale);
 /// lexicographic order of their ascending indices. A grasp is reported once, at its first
 /// occurrence in that order, with that occurrence's certificate. Each cell draws its p from a
 /// stream seeded by `seed` and the cell's path, so results do not depend on scheduling. With
-/// max_grasps the result is exactly the first N grasps of the full run; with a time budget or
-/// cancellation it is the full result restricted to the finished prefix of top-level cells
-/// (stats.cells_completed).
+/// max_grasps the result is exactly the first N grasps of the full run, and so with
+/// max_grasps_in_memory when the distinct grasps reach it; with a time budget, cancellation or
+/// too many repeats waiting to be merged ("grasp_limit" with fewer than max_grasps_in_memory
+/// grasps) it is the full result restricted to the finished prefix of top-level cells
+/// (stats.cells_completed), which depends on timing.
 ///
 /// Throws InputError for invalid parameters, fewer than 4 points, more than 65535 points, or
 /// points whose bounding box has zero size.

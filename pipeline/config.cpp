@@ -6,6 +6,8 @@
 #include <sstream>
 
 #include "grasp/error.hpp"
+#include "pipeline/source.hpp"
+#include "pipeline/sources/depth.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -40,6 +42,49 @@ std::string header_of(const std::string& path) {
         if (line.rfind("DATA", 0) == 0 || line.rfind("end_header", 0) == 0) break;
     }
     return header;
+}
+
+/// Runs `f`; an InputError it throws gets the config line of `node` in front of its subject
+/// ("line 4: voxel_downsample"). Nodes made by --set have no line.
+template <class F>
+auto at_line(const YAML::Node& node, F&& f) -> decltype(f()) {
+    try {
+        return f();
+    } catch (const InputError& e) {
+        const YAML::Mark mark = node.Mark();
+        if (mark.line < 0 || e.subject().rfind("line ", 0) == 0) throw;
+        throw InputError("line " + std::to_string(mark.line + 1) + ": " + e.subject(), e.message());
+    }
+}
+
+// Aliases let a few lines of YAML name a graph whose expansion (YAML::Clone, iteration) is
+// exponential; a config has a few hundred nodes, so the walk stops at a generous bound.
+constexpr std::size_t kMaxConfigNodes = 100000;
+
+// A config nests a few levels; an alias can refer to its own node (a cycle, found by
+// fuzz_config), so the walk is bounded in depth as well as in nodes.
+constexpr int kMaxConfigDepth = 64;
+
+void check_node_count(const YAML::Node& node, std::size_t& count, const std::string& subject,
+                      int depth = 0) {
+    if (++count > kMaxConfigNodes) {
+        throw InputError(subject,
+                         "has more than 100000 YAML nodes (counting aliases expanded); "
+                         "a pipeline config is a few hundred");
+    }
+    if (depth > kMaxConfigDepth) {
+        throw InputError(subject, "line " + std::to_string(node.Mark().line + 1) +
+                                      ": nested more than 64 levels deep (an alias that refers "
+                                      "to itself?)");
+    }
+    if (node.IsSequence()) {
+        for (const auto& item : node) check_node_count(item, count, subject, depth + 1);
+    } else if (node.IsMap()) {
+        for (const auto& kv : node) {
+            check_node_count(kv.first, count, subject, depth + 1);
+            check_node_count(kv.second, count, subject, depth + 1);
+        }
+    }
 }
 
 template <class T>
@@ -87,6 +132,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
             s.time_budget_s = get<double>(v, where, "a number");
         } else if (key == "max_grasps") {
             s.max_grasps = get<std::uint64_t>(v, where, "an integer");
+        } else if (key == "max_grasps_in_memory") {
+            s.max_grasps_in_memory = get<std::uint64_t>(v, where, "an integer");
         } else if (key == "enumeration") {
             s.enumeration = parse_enumeration_method(get<std::string>(v, where, "a string"));
         } else if (key == "method") {
@@ -95,12 +142,25 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.max_tests = get<std::uint64_t>(v, where, "an integer");
         } else if (key == "output_grasps") {
             p.output_grasps = get<std::uint64_t>(v, where, "an integer");
+        } else if (key == "min_contact_separation") {
+            p.hand.min_contact_separation = get<double>(v, where, "a distance in metres");
+        } else if (key == "max_span") {
+            p.hand.max_span = get<double>(v, where, "a distance in metres");
+        } else if (key == "require_reachable") {
+            p.hand.require_reachable = get<bool>(v, where, "true or false");
+        } else if (key == "finger_length") {
+            p.hand.finger_length = get<double>(v, where, "a distance in metres");
+        } else if (key == "diversity") {
+            p.hand.diversity = get<bool>(v, where, "true or false");
+        } else if (key == "diversity_distance") {
+            p.hand.diversity_distance = get<double>(v, where, "a distance in metres");
         } else {
-            throw InputError(where,
-                             "unknown key; known keys: half_angle_deg, mu, depth, "
-                             "subdivision, samples_per_cell, cube_scale, seed, threads, "
-                             "time_budget_s, max_grasps, enumeration, method, max_tests, "
-                             "output_grasps");
+            throw InputError(
+                where,
+                "unknown key; known keys: half_angle_deg, mu, depth, "
+                "subdivision, samples_per_cell, cube_scale, seed, threads, "
+                "time_budget_s, max_grasps, max_grasps_in_memory, enumeration, method, max_tests, "
+                "output_grasps");
         }
     }
     if (has_half && has_mu) throw InputError("grasp.mu", "give half_angle_deg or mu, not both");
@@ -119,10 +179,17 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["threads"] = p.search.threads;
     g["time_budget_s"] = p.search.time_budget_s;
     g["max_grasps"] = p.search.max_grasps;
+    g["max_grasps_in_memory"] = p.search.max_grasps_in_memory;
     g["enumeration"] = to_string(p.search.enumeration);
     g["method"] = to_string(p.method);
     g["max_tests"] = p.max_tests;
     g["output_grasps"] = p.output_grasps;
+    g["min_contact_separation"] = p.hand.min_contact_separation;
+    g["max_span"] = p.hand.max_span;
+    g["require_reachable"] = p.hand.require_reachable;
+    g["finger_length"] = p.hand.finger_length;
+    g["diversity"] = p.hand.diversity;
+    g["diversity_distance"] = p.hand.diversity_distance;
     return g;
 }
 
@@ -190,13 +257,59 @@ const char* field_name(std::uint32_t f) {
     return "?";
 }
 
+/// parse_grasp's errors name the key ("grasp.depth" or, from validate(), "depth"); this puts the
+/// key's line in front.
+template <class F>
+PlanParams at_grasp_key(const YAML::Node& grasp, F&& f) {
+    try {
+        return f();
+    } catch (const InputError& e) {
+        std::string key = e.subject().rfind("grasp.", 0) == 0 ? e.subject().substr(6) : e.subject();
+        if (!grasp || !grasp.IsMap() || !grasp[key]) throw;
+        const std::string subject = "grasp." + key;
+        at_line(grasp[key], [&]() -> int { throw InputError(subject, e.message()); });
+        throw;
+    }
+}
+
+/// A depth source's intrinsics, checked here so that a bad value is reported before any image
+/// is read (the file form is checked when it is read).
+void check_depth_source(const YAML::Node& source) {
+    if (!source["type"].IsScalar() || source["type"].Scalar() != "depth") return;
+    const YAML::Node k = source["intrinsics"];
+    if (!k) {
+        at_line(source, [&]() -> int {
+            throw InputError("source.intrinsics",
+                             "missing: give {fx, fy, cx, cy} or a CameraInfo YAML / JSON file");
+        });
+    }
+    if (!k.IsMap()) return;
+    Intrinsics intrinsics;
+    double* values[] = {&intrinsics.fx, &intrinsics.fy, &intrinsics.cx, &intrinsics.cy};
+    const char* names[] = {"fx", "fy", "cx", "cy"};
+    for (int i = 0; i < 4; ++i) {
+        const std::string where = std::string("source.intrinsics.") + names[i];
+        if (!k[names[i]]) at_line(k, [&]() -> int { throw InputError(where, "missing"); });
+        *values[i] =
+            at_line(k[names[i]], [&] { return get<double>(k[names[i]], where, "a number"); });
+    }
+    at_line(k, [&] {
+        try {
+            intrinsics.validate();
+        } catch (const InputError& e) {
+            throw InputError("source." + e.subject(), e.message());
+        }
+    });
+}
+
 PipelineConfig build(YAML::Node root, const std::string& subject, const std::string& base,
                      const std::vector<std::string>& overrides) {
     if (!root.IsMap()) throw InputError(subject, "the config must be a YAML map");
     for (const auto& kv : root) {
         const std::string key = kv.first.as<std::string>();
         if (key != "source" && key != "stages" && key != "grasp" && key != "output")
-            throw InputError(subject, "unknown top-level key '" + key +
+            throw InputError(subject, "line " + std::to_string(kv.first.Mark().line + 1) +
+                                          ": unknown top-level key '" + key +
                                           "'; known keys: source, stages, grasp, output");
     }
     for (const auto& o : overrides) apply_override(root, o);
@@ -212,18 +325,20 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
     const YAML::Node stages = root["stages"];
     if (stages && !stages.IsNull() && !stages.IsSequence())
         throw InputError("stages", "must be a list of `- name: {params}`");
+    check_depth_source(root["source"]);
     std::uint32_t fields = source_fields(c.source);
     if (stages) {
         for (std::size_t i = 0; i < stages.size(); ++i) {
             const YAML::Node item = stages[i];
             const std::string where = "stages[" + std::to_string(i) + "]";
             if (item.IsScalar()) {
-                c.stages.push_back(make_stage(item.as<std::string>(), YAML::Node()));
+                c.stages.push_back(at_line(
+                    item, [&] { return make_stage(item.as<std::string>(), YAML::Node()); }));
             } else if (item.IsMap() && item.size() == 1) {
                 const std::string name = item.begin()->first.as<std::string>();
                 YAML::Node params = YAML::Clone(item.begin()->second);
                 if (name == "orient_normals") resolve_key(params, "mesh", base);
-                c.stages.push_back(make_stage(name, params));
+                c.stages.push_back(at_line(item, [&] { return make_stage(name, params); }));
             } else {
                 throw InputError(where, "each stage is `- name: {params}`");
             }
@@ -241,7 +356,7 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
             resolved_stages.push_back(entry);
         }
     }
-    c.grasp = parse_grasp(root["grasp"]);
+    c.grasp = at_grasp_key(root["grasp"], [&] { return parse_grasp(root["grasp"]); });
     if (root["output"]) {
         const YAML::Node out = root["output"];
         if (!out.IsMap()) throw InputError("output", "must be a map like {dir: out}");
@@ -261,11 +376,34 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
     return c;
 }
 
+/// build, with every error naming the config file: "<config>: line 3: voxel_downsample: ...".
+PipelineConfig build_named(const YAML::Node& root, const std::string& subject,
+                           const std::string& base, const std::vector<std::string>& overrides) {
+    try {
+        std::size_t nodes = 0;
+        check_node_count(root, nodes, subject);
+        return build(root, subject, base, overrides);
+    } catch (const InputError& e) {
+        if (e.subject() == subject) throw;
+        throw InputError(subject, e.subject() + ": " + e.message());
+    } catch (const YAML::Exception& e) {
+        // A value of the wrong YAML kind where a scalar was read (e.g. a map as a key).
+        const std::string line =
+            e.mark.line >= 0 ? "line " + std::to_string(e.mark.line + 1) + ": " : "";
+        throw InputError(subject, line + (e.msg == "bad conversion"
+                                              ? "a value of the wrong kind (a list or map where a "
+                                                "name or number belongs)"
+                                              : e.msg));
+    }
+}
+
 }  // namespace
 
 std::uint32_t source_fields(const YAML::Node& source) {
     const std::string type = source["type"] ? source["type"].as<std::string>() : "";
     if (type == "mesh" || type == "torus") return kFieldNormals | kFieldInwardNormals;
+    if ((type == "pcd" || type == "ply") && source_is_mesh(source))  // a PLY with faces
+        return kFieldNormals | kFieldInwardNormals;
     if (type == "depth") {
         const bool one_frame = !source["frames"];
         return kFieldSensorOrigins | (one_frame ? kFieldOrganised : 0u);
@@ -313,7 +451,7 @@ PipelineConfig load_pipeline_config(const std::string& path,
         throw InputError(path, "line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
     }
     const std::string base = fs::absolute(path).parent_path().string();
-    PipelineConfig c = build(root, path, base, overrides);
+    PipelineConfig c = build_named(root, path, base, overrides);
     c.path = path;
     return c;
 }
@@ -327,7 +465,7 @@ PipelineConfig parse_pipeline_config(const std::string& yaml_text, const std::st
     } catch (const YAML::Exception& e) {
         throw InputError(subject, "line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
     }
-    return build(root, subject, base_dir, overrides);
+    return build_named(root, subject, base_dir, overrides);
 }
 
 }  // namespace fcgrasp

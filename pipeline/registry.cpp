@@ -167,10 +167,12 @@ const std::vector<Entry>& registry() {
                            {point3<CB>("min", &CB::min, "box corner, metres"),
                             point3<CB>("max", &CB::max, "opposite box corner, metres, > min")}));
         using DR = DepthRangeParams;
-        r.push_back(
-            entry<DepthRange>("keep the points whose range from their sensor lies in [min, max]",
-                              {number<DR>("min", &DR::min, "nearest kept range, metres, >= 0"),
-                               number<DR>("max", &DR::max, "farthest kept range, metres, > min")}));
+        r.push_back(entry<DepthRange>(
+            "keep the points whose depth along their camera's optical axis (z) lies "
+            "in [min, max]; the straight-line range from the sensor when only its "
+            "position is known (PCD VIEWPOINT)",
+            {number<DR>("min", &DR::min, "nearest kept depth, metres, >= 0"),
+             number<DR>("max", &DR::max, "farthest kept depth, metres, > min")}));
         using SOR = StatisticalOutlierRemovalParams;
         r.push_back(entry<StatisticalOutlierRemoval>(
             "drop points whose mean distance to their k neighbours is unusually large",

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -108,6 +109,14 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
     if (options.dump_stages) fs::create_directories(tmp / "stages");
 
     Cloud cloud = std::move(source.cloud);
+    // A valid source with no points (an all-zero depth image, a mesh of zero-area faces) is not
+    // an error: the stages are skipped and the result says why.
+    const bool empty_source = std::none_of(cloud.positions.begin(), cloud.positions.end(),
+                                           [](const Eigen::Vector3d& p) { return p.allFinite(); });
+    if (empty_source && source.empty_reason.empty())
+        source.empty_reason =
+            "the source gave no valid points: every reading is missing or not finite (a depth "
+            "image of zeros has none); check the file and its depth_scale";
     for (std::size_t i = 0; i < config.stages.size() && (config.stages.empty() || i <= last); ++i) {
         if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
         const PipelineStage& stage = *config.stages[i];
@@ -115,7 +124,8 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
         rec.name = stage.name();
         rec.points_in = cloud.size();
         const auto t = Clock::now();
-        Cloud next = stage.run(cloud, rec.report);
+        if (empty_source) rec.report.add("skipped_empty_input", 1);
+        Cloud next = empty_source ? cloud : stage.run(cloud, rec.report);
         rec.seconds = seconds_since(t);
         rec.points_out = next.size();
         cloud = std::move(next);
@@ -139,10 +149,10 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
 
     const bool cut = options.until && last + 1 < config.stages.size();
     if (options.grasp && !cut) {
-        if (!cloud.has_normals() || !cloud.normals_inward)
-            throw InputError("grasp",
-                             "the search needs inward normals; end the stages with "
-                             "estimate_normals and orient_normals");
+        if (!empty_source && (!cloud.has_normals() || !cloud.normals_inward))
+            throw InputError(config.path.empty() ? "grasp" : config.path,
+                             "the search needs inward normals and the source has none; end the "
+                             "stages with estimate_normals and orient_normals");
         // The search and points.pcd get the same points, so grasp indices refer to points.pcd.
         const std::vector<std::uint32_t> keep = searchable(cloud);
         if (keep.size() != cloud.size()) cloud = cloud.subset(keep);
@@ -182,9 +192,20 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
                     cloud.support_plane, reach);
             r.grasps = plan_grasps(points, plan, reachable);
             doc = grasps_document(points, plan, *r.grasps);
+            const PlanStats& st = r.grasps->stats;
+            std::string stopped;
+            if (st.stopped_early == "grasp_limit")
+                stopped = "; stopped early at grasp.max_grasps_in_memory = " +
+                          std::to_string(plan.search.max_grasps_in_memory) +
+                          " grasps (memory): raise it, or bound the run with grasp.max_grasps "
+                          "or grasp.time_budget_s";
+            else if (!st.stopped_early.empty())
+                stopped = "; stopped early: " + st.stopped_early + " (the first " +
+                          std::to_string(st.search.cells_completed) + " of " +
+                          std::to_string(st.search.top_level_cells) + " top-level cells)";
             say("grasp", points.size(),
-                "grasp: " + std::to_string(r.grasps->stats.num_grasps) + " grasps found, " +
-                    std::to_string(r.grasps->grasps.size()) + " in the output");
+                "grasp: " + std::to_string(st.num_grasps) + " grasps found, " +
+                    std::to_string(r.grasps->grasps.size()) + " in the output" + stopped);
         } else {
             const std::string why =
                 !source.empty_reason.empty()

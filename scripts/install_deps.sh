@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
 # Installs fcgrasp's build and test dependencies from Debian 12 packages.
-# Run as root (no sudo); a no-op when everything is already present.
+# Run as root (no sudo); a no-op when everything is already present. `--fuzz` adds what
+# `make fuzz` needs.
 set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libpcl-dev libopencv-dev libembree-dev libtbb-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libqhull-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libssl-dev
 )
+# `make fuzz` only (not CI): clang with libFuzzer.
+if [ "${1:-}" = "--fuzz" ]; then
+  packages+=(clang libfuzzer-14-dev)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -11,5 +11,6 @@ foreach(source ${FCGRASP_TEST_SOURCES})
         FCGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         FCGRASP_BINARY="$<TARGET_FILE:fcgrasp>")
     fcgrasp_set_warnings(${name})
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+    # Each test carries its executable's name as a label (`ctest -L test_search`).
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${name})
 endforeach()

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,9 +14,41 @@ namespace {
 
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-std::string describe_empty(const PlanResult& r, const PlanParams& params) {
+/// "plane", "line", "point" or "" for the shape of the points' spread (principal axes).
+std::string flat_shape(const SurfacePoints& points) {
+    if (points.size() == 0) return "";
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& p : points.positions) mean += p;
+    mean /= static_cast<double>(points.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& p : points.positions) cov += (p - mean) * (p - mean).transpose();
+    cov /= static_cast<double>(points.size());
+    const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvalues();
+    const double largest = std::sqrt(std::max(ev[2], 0.0));
+    if (!(largest > 0.0)) return "point";
+    const double tol = 1e-4 * largest;
+    if (std::sqrt(std::max(ev[1], 0.0)) < tol) return "line";
+    if (std::sqrt(std::max(ev[0], 0.0)) < tol) return "plane";
+    return "";
+}
+
+std::string describe_empty(const SurfacePoints& points, const PlanResult& r,
+                           const PlanParams& params) {
     const SearchStats& s = r.stats.search;
     const PlanStats& st = r.stats;
+    const std::string shape = flat_shape(points);
+    if (shape == "point")
+        return "all " + std::to_string(points.size()) +
+               " points are at one place: there is no surface to grasp";
+    if (shape == "line")
+        return "all " + std::to_string(points.size()) +
+               " points lie on one line: a line has no surface to put four fingers on; check the "
+               "source or its units";
+    if (shape == "plane")
+        return "all " + std::to_string(points.size()) +
+               " points lie on one plane: their normals cannot positively span 3D space, so no "
+               "force-closure grasp exists; a flat scan (a table, a wall, one face of a box) "
+               "needs the rest of the object: fuse more views or remove the plane";
     if (st.num_grasps > 0 && st.num_output_candidates == 0) {
         // Name the filter that removed the most; each grasp is counted by its first failed filter.
         std::string name = "min_contact_separation", advice = "lower it (it is the finger width)";
@@ -77,6 +110,7 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                          {"enumeration", to_string(sp.enumeration)},
                          {"time_budget_s", sp.time_budget_s},
                          {"max_grasps", sp.max_grasps},
+                         {"max_grasps_in_memory", sp.max_grasps_in_memory},
                          {"max_tests", params.max_tests},
                          {"output_grasps", params.output_grasps},
                          {"verify_cone_edges", params.verify_cone_edges},
@@ -122,6 +156,16 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         stats["tests"] = st.random_tests;
         stats["tests_per_s"] = st.random_tests_per_s;
     }
+    if (st.stopped_early == "grasp_limit")
+        stats["stopped_early_note"] =
+            "the search stopped at max_grasps_in_memory = " +
+            std::to_string(sp.max_grasps_in_memory) +
+            " distinct grasps to bound memory; the grasps are the first of the canonical order: "
+            "raise grasp.max_grasps_in_memory, or bound the run with max_grasps or time_budget_s";
+    else if (st.stopped_early == "time_budget")
+        stats["stopped_early_note"] =
+            "the time budget ran out: the result covers the finished top-level cells only and "
+            "depends on the machine's speed (it is exempt from repeatability)";
     doc["stats"] = stats;
     doc["torque_reference"] = {{"center", vec(result.frame.center)},
                                {"length", result.frame.length}};
@@ -148,7 +192,7 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         grasps.push_back(std::move(entry));
     }
     doc["grasps"] = std::move(grasps);
-    if (result.grasps.empty()) doc["reason"] = describe_empty(result, params);
+    if (result.grasps.empty()) doc["reason"] = describe_empty(points, result, params);
     return doc;
 }
 

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -16,6 +17,7 @@
 #include <system_error>
 
 #include "grasp/error.hpp"
+#include "pipeline/sources/image_check.hpp"
 #include "pipeline/sources/scan.hpp"
 
 namespace fcgrasp {
@@ -69,9 +71,20 @@ std::string describe_type(int type) {
 
 cv::Mat read_image(const std::string& path, const char* what) {
     check_regular_file(path, what);
+    std::error_code ec;
+    if (std::filesystem::file_size(path, ec) > (std::uintmax_t{1} << 30)) {
+        throw InputError(path, std::string("is larger than 1 GiB; expected ") + what);
+    }
+    std::ifstream in(path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in && !in.eof()) throw InputError(path, "cannot be read");
+    // OpenCV allocates by the header's size; ours is checked first.
+    check_encoded_image(path, bytes, what);
     cv::Mat image;
     try {
-        image = cv::imread(path, cv::IMREAD_UNCHANGED);
+        const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8UC1,
+                             const_cast<char*>(bytes.data()));
+        image = cv::imdecode(buffer, cv::IMREAD_UNCHANGED);
     } catch (const cv::Exception& e) {
         throw InputError(path, std::string("OpenCV could not read the image: ") + e.what());
     }
@@ -107,9 +120,14 @@ nlohmann::json yaml_to_json(const YAML::Node& node) {
     }
 }
 
+// A value for a message; YAML text may hold invalid UTF-8, on which plain dump() throws.
+std::string dumped(const nlohmann::json& value) {
+    return value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 double number_at(const std::string& path, const nlohmann::json& value, const std::string& key) {
     if (!value.is_number()) {
-        throw InputError(path, key + " = " + value.dump() + " must be a number");
+        throw InputError(path, key + " = " + dumped(value) + " must be a number");
     }
     return value.get<double>();
 }
@@ -118,7 +136,7 @@ std::array<double, 9> matrix_at(const std::string& path, const nlohmann::json& v
                                 const std::string& key) {
     if (!value.is_array() || value.size() != 9) {
         throw InputError(path, key + " must be a list of 9 numbers (3x3 camera matrix), got " +
-                                   value.dump().substr(0, 80));
+                                   dumped(value).substr(0, 80));
     }
     std::array<double, 9> out{};
     for (std::size_t i = 0; i < 9; ++i) {
@@ -143,7 +161,7 @@ Intrinsics from_row_major(const std::string& path, const std::array<double, 9>& 
 
 Intrinsics intrinsics_from(const std::string& path, const nlohmann::json& root) {
     if (!root.is_object()) {
-        throw InputError(path, "must hold a mapping of keys; found " + root.dump().substr(0, 80));
+        throw InputError(path, "must hold a mapping of keys; found " + dumped(root).substr(0, 80));
     }
     if (root.contains("fx")) {
         Intrinsics out;
@@ -285,6 +303,8 @@ Cloud depth_to_cloud(const std::string& path, const Intrinsics& intrinsics, doub
         }
     }
     cloud.sensor_origins.assign(cloud.positions.size(), T.translation());
+    cloud.sensor_axes.assign(cloud.positions.size(),
+                             (T.linear() * Eigen::Vector3d::UnitZ()).normalized());
     return cloud;
 }
 

@@ -22,17 +22,16 @@
 #include <system_error>
 
 #include "grasp/error.hpp"
+#include "pipeline/io/pcd_header.hpp"
 
 namespace fcgrasp {
 
 namespace {
 
 constexpr double kMinNormalLength = 1e-6;
-// Headers are a few hundred bytes; the cap stops a binary file without newlines from being read
-// whole as "header".
+// A PLY header is a few hundred bytes; the cap stops a binary file without newlines from being
+// read whole as "header".
 constexpr std::size_t kMaxHeaderBytes = 1 << 20;
-// An LZF back-reference expands 3 bytes to at most 264, so no valid stream grows beyond this.
-constexpr std::uint64_t kMaxLzfExpansion = 89;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // PCL prints its own diagnostics for every failure; ours are more specific.
@@ -138,236 +137,14 @@ FieldPicks pick_fields(const std::string& path, const std::vector<std::string>& 
 // ---------------------------------------------------------------------------------------------
 // PCD
 
-struct PcdHeader {
-    std::vector<std::string> fields;
-    std::vector<std::uint64_t> sizes;
-    std::vector<char> types;
-    std::vector<std::uint64_t> counts;
-    std::uint64_t points = 0;
-    std::uint64_t point_step = 0;
-    std::uint64_t values_per_point = 0;
-    std::string data;
-    std::uint64_t data_offset = 0;
-    std::size_t header_lines = 0;
-};
-
-// Our own pass over the header bounds the data before PCL allocates POINTS x point size.
-PcdHeader scan_pcd_header(const std::string& path, std::ifstream& in) {
-    PcdHeader header;
-    bool have_points = false, have_width = false, have_height = false;
-    bool have_size = false, have_type = false;
-    std::uint64_t width = 0, height = 0, consumed = 0;
-    std::size_t line_number = 0;
-    std::string line;
-    while (header.data.empty()) {
-        if (!std::getline(in, line)) {
-            throw InputError(path, "the PCD header ends without a DATA line (after " +
-                                       std::to_string(line_number) + " lines)");
-        }
-        ++line_number;
-        consumed += line.size() + (in.eof() ? 0 : 1);
-        if (consumed > kMaxHeaderBytes) {
-            throw InputError(path, "no DATA line within the first 1 MiB; this is not a PCD file");
-        }
-        const std::vector<std::string> tokens = split(line);
-        if (tokens.empty() || tokens[0][0] == '#') continue;
-        const std::string where = "header line " + std::to_string(line_number) + ": ";
-        const std::string& key = tokens[0];
-        const std::size_t n = tokens.size() - 1;
-        const auto check_count = [&](const char* what) {
-            if (header.fields.empty()) throw InputError(path, where + what + " before FIELDS");
-            if (n != header.fields.size()) {
-                throw InputError(path, where + what + " has " + std::to_string(n) +
-                                           " entries but FIELDS has " +
-                                           std::to_string(header.fields.size()));
-            }
-        };
-        if (key == "VERSION") {
-            continue;
-        } else if (key == "FIELDS" || key == "COLUMNS") {
-            header.fields.assign(tokens.begin() + 1, tokens.end());
-            if (header.fields.empty()) throw InputError(path, where + "FIELDS lists no fields");
-            header.sizes.assign(n, 4);
-            header.types.assign(n, 'F');
-            header.counts.assign(n, 1);
-        } else if (key == "SIZE") {
-            check_count("SIZE");
-            for (std::size_t i = 0; i < n; ++i) {
-                std::uint64_t size = 0;
-                if (!parse_u64(tokens[i + 1], size) ||
-                    (size != 1 && size != 2 && size != 4 && size != 8)) {
-                    throw InputError(path, where + "SIZE " + tokens[i + 1] + " of field " +
-                                               header.fields[i] + " must be 1, 2, 4 or 8");
-                }
-                header.sizes[i] = size;
-            }
-            have_size = true;
-        } else if (key == "TYPE") {
-            check_count("TYPE");
-            for (std::size_t i = 0; i < n; ++i) {
-                const std::string& type = tokens[i + 1];
-                if (type != "F" && type != "I" && type != "U") {
-                    throw InputError(path, where + "TYPE " + type + " of field " +
-                                               header.fields[i] + " must be F, I or U");
-                }
-                header.types[i] = type[0];
-            }
-            have_type = true;
-        } else if (key == "COUNT") {
-            check_count("COUNT");
-            for (std::size_t i = 0; i < n; ++i) {
-                std::uint64_t count = 0;
-                if (!parse_u64(tokens[i + 1], count) || count < 1 || count > (1u << 20)) {
-                    throw InputError(path, where + "COUNT " + tokens[i + 1] + " of field " +
-                                               header.fields[i] +
-                                               " must be a whole number in [1, 1048576]");
-                }
-                header.counts[i] = count;
-            }
-        } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
-            std::uint64_t value = 0;
-            if (n != 1 || !parse_u64(tokens[1], value) || value > 0xffffffffULL) {
-                throw InputError(
-                    path, where + key + " must be one whole number < 2^32, found '" + line + "'");
-            }
-            if (key == "WIDTH") {
-                width = value, have_width = true;
-            } else if (key == "HEIGHT") {
-                height = value, have_height = true;
-            } else {
-                header.points = value, have_points = true;
-            }
-        } else if (key == "VIEWPOINT") {
-            double value = 0.0;
-            if (n != 7 || !std::all_of(tokens.begin() + 1, tokens.end(), [&](const auto& t) {
-                    return parse_double(t, value) && std::isfinite(value);
-                })) {
-                throw InputError(path, where +
-                                           "VIEWPOINT needs 7 finite numbers (tx ty tz qw qx "
-                                           "qy qz), found '" +
-                                           line + "'");
-            }
-        } else if (key == "DATA") {
-            if (n != 1 || (tokens[1] != "ascii" && tokens[1] != "binary" &&
-                           tokens[1] != "binary_compressed")) {
-                throw InputError(path, where +
-                                           "DATA must be ascii, binary or binary_compressed, "
-                                           "found '" +
-                                           line + "'");
-            }
-            header.data = tokens[1];
-            header.data_offset = consumed;
-            header.header_lines = line_number;
-        } else {
-            throw InputError(path, where + "unknown header entry '" + key +
-                                       "'; expected VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, "
-                                       "HEIGHT, VIEWPOINT, POINTS or DATA");
-        }
-    }
-    if (header.fields.empty()) throw InputError(path, "the PCD header has no FIELDS line");
-    if (!have_size || !have_type) {
-        throw InputError(
-            path, std::string("the PCD header has no ") + (have_size ? "TYPE" : "SIZE") + " line");
-    }
-    if (!have_points) throw InputError(path, "the PCD header has no POINTS line");
-    const std::uint64_t rows = have_height ? height : 1;
-    if (have_width && width * rows != header.points) {
-        throw InputError(path, "the PCD header's WIDTH x HEIGHT (" + std::to_string(width) + " x " +
-                                   std::to_string(rows) + ") differs from POINTS " +
-                                   std::to_string(header.points));
-    }
-    if (header.points == 0) throw InputError(path, "has 0 points; a scan needs at least one");
-    for (std::size_t i = 0; i < header.fields.size(); ++i) {
-        header.point_step += header.sizes[i] * header.counts[i];
-        header.values_per_point += header.counts[i];
-    }
-    return header;
-}
-
-// Bounds the data section by the file size so that a lying header cannot make PCL allocate or
-// read past the end; checks every ascii value, since PCL reads a malformed number as 0.
-void check_pcd_data(const std::string& path, const PcdHeader& header, std::ifstream& in,
-                    std::uint64_t file_size) {
-    const std::uint64_t available = file_size - std::min(file_size, header.data_offset);
-    const std::string claim = "the header declares " + std::to_string(header.points) +
-                              " points of " + std::to_string(header.point_step) + " bytes";
-    if (header.data == "binary") {
-        if (header.points > available / header.point_step) {
-            throw InputError(path, "truncated: " + claim + " (" +
-                                       std::to_string(header.points * header.point_step) +
-                                       " bytes of binary data) but only " +
-                                       std::to_string(available) + " bytes follow the header");
-        }
-        return;
-    }
-    if (header.data == "binary_compressed") {
-        unsigned char sizes[8];
-        if (available < 8 || !in.read(reinterpret_cast<char*>(sizes), 8)) {
-            throw InputError(path,
-                             "truncated: binary_compressed data needs an 8-byte size "
-                             "prefix but only " +
-                                 std::to_string(available) + " bytes follow the header");
-        }
-        const auto le32 = [&](int at) {
-            return static_cast<std::uint64_t>(sizes[at]) |
-                   (static_cast<std::uint64_t>(sizes[at + 1]) << 8) |
-                   (static_cast<std::uint64_t>(sizes[at + 2]) << 16) |
-                   (static_cast<std::uint64_t>(sizes[at + 3]) << 24);
-        };
-        const std::uint64_t compressed = le32(0);
-        const std::uint64_t uncompressed = le32(4);
-        if (compressed > available - 8) {
-            throw InputError(path, "truncated: the compressed block claims " +
-                                       std::to_string(compressed) + " bytes but only " +
-                                       std::to_string(available - 8) + " follow");
-        }
-        if (uncompressed / header.point_step != header.points ||
-            uncompressed % header.point_step != 0) {
-            throw InputError(path, claim + " but the compressed block unpacks to " +
-                                       std::to_string(uncompressed) + " bytes");
-        }
-        if (uncompressed > kMaxLzfExpansion * compressed + 64) {
-            throw InputError(path, claim + ", which " + std::to_string(compressed) +
-                                       " bytes of compressed data cannot hold");
-        }
-        return;
-    }
-    std::uint64_t rows = 0;
-    std::size_t line_number = header.header_lines;
-    for (std::string line; std::getline(in, line);) {
-        ++line_number;
-        const std::vector<std::string> tokens = split(line);
-        if (tokens.empty()) continue;
-        const std::string where =
-            "line " + std::to_string(line_number) + ": point " + std::to_string(rows);
-        if (tokens.size() != header.values_per_point) {
-            throw InputError(path, where + " has " + std::to_string(tokens.size()) +
-                                       " values; each point has " +
-                                       std::to_string(header.values_per_point));
-        }
-        double value = 0.0;
-        for (const std::string& token : tokens) {
-            if (!parse_double(token, value)) {
-                throw InputError(path, where + ": '" + token + "' is not a number");
-            }
-        }
-        ++rows;
-    }
-    if (rows != header.points) {
-        throw InputError(path, std::string(rows < header.points ? "truncated: " : "") +
-                                   "the ascii data has " + std::to_string(rows) +
-                                   " points but the header declares " +
-                                   std::to_string(header.points));
-    }
-}
-
 RawScan read_pcd(const std::string& path, std::uint64_t file_size) {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         throw InputError(
             path, std::string("cannot be opened for reading (") + std::strerror(errno) + ")");
     }
-    const PcdHeader header = scan_pcd_header(path, in);
+    const PcdHeader header = parse_pcd_header(path, in);
+    if (header.points == 0) throw InputError(path, "has 0 points; a scan needs at least one");
     const FieldPicks picks =
         pick_fields(path, header.fields, {"x", "y", "z"}, {"normal_x", "normal_y", "normal_z"});
     std::vector<std::size_t> used(picks.position.begin(), picks.position.end());
@@ -818,13 +595,15 @@ Scan load_scan(const std::string& path, const ScanParams& params) {
 
 Cloud fuse_scans(const std::vector<Cloud>& scans) {
     Cloud out;
-    bool normals = true, origins = true, inward = true, any = false, any_normals = false;
+    bool normals = true, origins = true, axes = true, inward = true, any = false,
+         any_normals = false;
     std::size_t total = 0;
     for (const Cloud& scan : scans) {
         if (scan.size() == 0) continue;
         any = true;
         normals = normals && scan.has_normals();
         origins = origins && scan.has_sensor_origins();
+        axes = axes && scan.has_sensor_axes();
         if (scan.has_normals()) {
             any_normals = true;
             inward = inward && scan.normals_inward;
@@ -833,9 +612,11 @@ Cloud fuse_scans(const std::vector<Cloud>& scans) {
     }
     normals = normals && any;
     origins = origins && any;
+    axes = axes && origins;
     out.positions.reserve(total);
     if (normals) out.normals.reserve(total);
     if (origins) out.sensor_origins.reserve(total);
+    if (axes) out.sensor_axes.reserve(total);
     for (const Cloud& scan : scans) {
         for (std::size_t i = 0; i < scan.size(); ++i) {
             // Only organised clouds hold holes; the fused cloud is unorganised.
@@ -843,6 +624,7 @@ Cloud fuse_scans(const std::vector<Cloud>& scans) {
             out.positions.push_back(scan.positions[i]);
             if (normals) out.normals.push_back(scan.normals[i]);
             if (origins) out.sensor_origins.push_back(scan.sensor_origins[i]);
+            if (axes) out.sensor_axes.push_back(scan.sensor_axes[i]);
         }
     }
     out.normals_inward = normals && any_normals && inward;

@@ -34,6 +34,7 @@ TEST(SearchProperty, EveryReturnedGraspPassesTheExactTestOnRandomEllipsoids) {
     for (std::uint64_t seed = 1; seed <= 3; ++seed) {
         const SurfacePoints points = random_ellipsoid(seed, 100);
         PlanParams plan;
+        plan.hand.diversity = false;  // every verified grasp is expected in the output
         plan.search.depth = 2;
         plan.search.samples_per_cell = 4;
         plan.search.seed = seed;
@@ -64,6 +65,7 @@ TEST(SearchProperty, EveryReturnedGraspPassesTheExactTestOnRandomEllipsoids) {
 TEST(SearchProperty, RankingOfTheTopFewIsTheExactTopByEpsilon) {
     const SurfacePoints points = random_ellipsoid(7, 100);
     PlanParams all;
+    all.hand.diversity = false;
     all.search.depth = 1;
     all.search.samples_per_cell = 4;
     all.output_grasps = 0;
@@ -88,6 +90,7 @@ TEST(SearchProperty, RandomBaselineFindsOnlyForceClosureGrasps) {
     const SurfacePoints points = random_ellipsoid(3, 200);
     PlanParams plan;
     plan.method = SearchMethod::kRandom;
+    plan.hand.diversity = false;
     plan.max_tests = 2000;
     plan.output_grasps = 0;
     const PlanResult r = plan_grasps(points, plan);
@@ -103,6 +106,68 @@ TEST(SearchProperty, RandomBaselineFindsOnlyForceClosureGrasps) {
         EXPECT_TRUE(test_force_closure(x, n, r.frame, fc).force_closure);
         EXPECT_FALSE(g.certificate.has_value());
     }
+}
+
+}  // namespace
+}  // namespace fcgrasp
+
+namespace fcgrasp {
+namespace {
+
+std::array<Eigen::Vector3d, 4> contacts_of(const SurfacePoints& p, const ContactIndices& q) {
+    return {p.positions[q[0]], p.positions[q[1]], p.positions[q[2]], p.positions[q[3]]};
+}
+
+// Diversity: the output is the greedy selection, in exact ε order, of grasps not similar to a
+// better selected one; the stopping rule must not change it.
+TEST(SearchProperty, DiverseTopFewIsTheGreedySelectionOfTheFullRanking) {
+    const SurfacePoints points = random_ellipsoid(7, 100);
+    PlanParams all;
+    all.hand.diversity = false;
+    all.search.depth = 1;
+    all.search.samples_per_cell = 4;
+    all.output_grasps = 0;
+    const PlanResult full = plan_grasps(points, all);
+    ASSERT_GT(full.grasps.size(), 30u);
+    const double d = 0.15 * points_diagonal(points);
+    std::vector<ContactIndices> expected;
+    for (const PlannedGrasp& g : full.grasps) {
+        if (expected.size() == 10) break;
+        bool close = false;
+        for (const ContactIndices& e : expected)
+            close =
+                close || similar_grasps(contacts_of(points, g.indices), contacts_of(points, e), d);
+        if (!close) expected.push_back(g.indices);
+    }
+    PlanParams top = all;
+    top.hand.diversity = true;
+    top.hand.diversity_distance = d;
+    top.output_grasps = 10;
+    const PlanResult best = plan_grasps(points, top);
+    EXPECT_GT(best.stats.removed_diversity, 0u);
+    for (std::size_t i = 0; i < best.grasps.size(); ++i)
+        for (std::size_t j = 0; j < i; ++j)
+            EXPECT_FALSE(similar_grasps(contacts_of(points, best.grasps[i].indices),
+                                        contacts_of(points, best.grasps[j].indices), d));
+    if (best.stats.ranking_exact) {
+        ASSERT_EQ(best.grasps.size(), expected.size());
+        for (std::size_t i = 0; i < expected.size(); ++i)
+            EXPECT_EQ(best.grasps[i].indices, expected[i]) << i;
+    }
+}
+
+TEST(SearchProperty, SimilarGraspsNeedEveryContactCovered) {
+    const std::array<Eigen::Vector3d, 4> a = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0),
+                                              Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 0, 1)};
+    auto b = a;
+    std::swap(b[0], b[3]);  // the same contacts in another order
+    EXPECT_TRUE(similar_grasps(a, b, 1e-9));
+    b[2] += Eigen::Vector3d(0.05, 0, 0);
+    EXPECT_TRUE(similar_grasps(a, b, 0.06));
+    EXPECT_FALSE(similar_grasps(a, b, 0.04));
+    auto c = a;
+    c[1] = c[0];  // c covers a's 0, 2, 3 but not a's 1
+    EXPECT_FALSE(similar_grasps(a, c, 0.5));
 }
 
 }  // namespace

@@ -1,0 +1,1 @@
+source: {type: mesh, path: degenerate_zero_area.obj}

@@ -1,0 +1,3 @@
+source:
+  type: depth
+  depth: depth_zero.png

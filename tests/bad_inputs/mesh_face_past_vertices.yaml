@@ -1,0 +1,1 @@
+source: {type: mesh, path: mesh_face_past_vertices.ply}

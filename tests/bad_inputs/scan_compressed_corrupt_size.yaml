@@ -1,0 +1,1 @@
+source: {type: pcd, path: pcd_compressed_corrupt_size.pcd}

@@ -1,0 +1,1 @@
+source: {type: ply, path: scan_truncated.ply}

@@ -1,0 +1,4 @@
+source: {type: torus, count: 200}
+stages:
+  - ? [a, b]
+    : {}
