@@ -202,12 +202,12 @@ std::uint32_t RaycastScene::add_spheres(const std::vector<Eigen::Vector3d>& cent
                                         double radius) {
     if (centers.empty()) throw InputError(kSubject, "add_spheres: no spheres");
     if (!(radius > 0.0) || !std::isfinite(radius))
-        throw InputError(kSubject,
-                         "add_spheres: radius = " + std::to_string(radius) + " must be finite and > 0");
+        throw InputError(kSubject, "add_spheres: radius = " + std::to_string(radius) +
+                                       " must be finite and > 0");
     for (std::size_t i = 0; i < centers.size(); ++i)
         if (!fits_float(centers[i]))
-            throw InputError(kSubject,
-                             "add_spheres: sphere " + std::to_string(i) + " has a non-finite centre");
+            throw InputError(
+                kSubject, "add_spheres: sphere " + std::to_string(i) + " has a non-finite centre");
     RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_SPHERE_POINT);
     auto* vertex_buffer = static_cast<float*>(rtcSetNewGeometryBuffer(
         geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), centers.size()));
