@@ -35,29 +35,6 @@ std::vector<std::string> split(const std::string& line) {
     return tokens;
 }
 
-bool parse_u64(const std::string& text, std::uint64_t& value) {
-    if (text.empty() || text.size() > 20 ||
-        text.find_first_not_of("0123456789") != std::string::npos)
-        return false;
-    errno = 0;
-    char* end = nullptr;
-    const unsigned long long parsed = std::strtoull(text.c_str(), &end, 10);
-    if (errno == ERANGE || *end != '\0') return false;
-    value = parsed;
-    return true;
-}
-
-// Accepts what PCL's ASCII reader accepts as a value, including nan and inf (rejected or dropped
-// later with the point's index).
-bool parse_double(std::string_view token, double& value) {
-    if (!token.empty() && token.front() == '+') token.remove_prefix(1);
-    if (token.empty()) return false;
-    const char* end = token.data() + token.size();
-    const auto result = std::from_chars(token.data(), end, value);
-    return (result.ec == std::errc() || result.ec == std::errc::result_out_of_range) &&
-           result.ptr == end;
-}
-
 // Text of the file for a message: at most 60 characters, control and non-ASCII bytes as \xNN, so a
 // binary file cannot put raw bytes on the terminal.
 std::string printable(std::string_view text) {
@@ -82,6 +59,29 @@ bool pcl_has_type(char type, std::uint64_t size) {
 }
 
 }  // namespace
+
+bool parse_u64(const std::string& text, std::uint64_t& value) {
+    if (text.empty() || text.size() > 20 ||
+        text.find_first_not_of("0123456789") != std::string::npos)
+        return false;
+    errno = 0;
+    char* end = nullptr;
+    const unsigned long long parsed = std::strtoull(text.c_str(), &end, 10);
+    if (errno == ERANGE || *end != '\0') return false;
+    value = parsed;
+    return true;
+}
+
+// Accepts what PCL's ASCII reader accepts as a value, including nan and inf (rejected or dropped
+// later with the point's index).
+bool parse_double(std::string_view token, double& value) {
+    if (!token.empty() && token.front() == '+') token.remove_prefix(1);
+    if (token.empty()) return false;
+    const char* end = token.data() + token.size();
+    const auto result = std::from_chars(token.data(), end, value);
+    return (result.ec == std::errc() || result.ec == std::errc::result_out_of_range) &&
+           result.ptr == end;
+}
 
 std::size_t PcdHeader::find(const std::string& name) const {
     return static_cast<std::size_t>(std::find(fields.begin(), fields.end(), name) - fields.begin());

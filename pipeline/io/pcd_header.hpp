@@ -53,4 +53,11 @@ void check_pcd_data(const std::string& subject, const PcdHeader& header, std::is
 /// parse_pcd_header and check_pcd_data on a whole file held in memory (the fuzz entry point).
 PcdHeader check_pcd_bytes(const std::string& subject, std::string_view bytes);
 
+/// A decimal integer of digits only (no sign, no spaces), at most 20 digits, without overflow.
+bool parse_u64(const std::string& text, std::uint64_t& value);
+
+/// A whole token as a number, as PCL's ASCII reader accepts it (a leading '+', nan, inf; values
+/// out of range become ±inf or 0 and are checked by the caller).
+bool parse_double(std::string_view token, double& value);
+
 }  // namespace fcgrasp

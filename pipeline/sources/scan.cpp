@@ -67,26 +67,6 @@ std::string join(const std::vector<std::string>& names) {
     return out.empty() ? "(none)" : out;
 }
 
-bool parse_u64(const std::string& text, std::uint64_t& value) {
-    if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) return false;
-    errno = 0;
-    char* end = nullptr;
-    const unsigned long long parsed = std::strtoull(text.c_str(), &end, 10);
-    if (errno == ERANGE || *end != '\0') return false;
-    value = parsed;
-    return true;
-}
-
-// Accepts what PCL's ASCII reader accepts as a value, including nan and inf.
-bool parse_double(std::string_view token, double& value) {
-    if (!token.empty() && token.front() == '+') token.remove_prefix(1);
-    if (token.empty()) return false;
-    const char* end = token.data() + token.size();
-    const auto result = std::from_chars(token.data(), end, value);
-    return (result.ec == std::errc() || result.ec == std::errc::result_out_of_range) &&
-           result.ptr == end;
-}
-
 std::size_t index_of(const std::vector<std::string>& names, const std::string& name) {
     return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
 }

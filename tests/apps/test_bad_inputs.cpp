@@ -114,7 +114,9 @@ TEST_P(BadInputCorpus, ExitsTwoNamingTheFileWithNoOutput) {
     EXPECT_EQ(r.err.find("runtime error"), std::string::npos) << r.err;
     const std::string last = r.last_line();
     EXPECT_EQ(last.rfind("fcgrasp: error: ", 0), 0u) << last;
-    if (c.file != "-") EXPECT_NE(last.find(c.file), std::string::npos) << last;
+    if (c.file != "-") {
+        EXPECT_NE(last.find(c.file), std::string::npos) << last;
+    }
     EXPECT_NE(last.find(c.expected), std::string::npos) << last;
     for (const auto& entry : fs::recursive_directory_iterator(out))
         EXPECT_TRUE(entry.is_directory()) << "left behind: " << entry.path();

@@ -190,7 +190,9 @@ TEST(SearchProgressCallback, IsThrottledMonotoneAndEndsAtTheTotals) {
         EXPECT_EQ(last.elapsed_s, r.stats.search_s) << label;
         // One call per 0.5 s claimed after the first 0.5 s, plus the final one.
         EXPECT_LE(rec.calls.size(), static_cast<std::size_t>(r.stats.search_s / 0.5) + 1) << label;
-        if (r.stats.search_s > 1.5) EXPECT_GE(rec.calls.size(), 2u) << label;
+        if (r.stats.search_s > 1.5) {
+            EXPECT_GE(rec.calls.size(), 2u) << label;
+        }
     }
 }
 
