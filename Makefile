@@ -53,6 +53,7 @@ fuzz:
 bench: build
 	$(BUILD)/bin/fcgrasp bench paper-tables --runs 5
 	python3 scripts/bench_kernels.py $(BUILD)
+	bash scripts/bench_depth_peers.sh $(BUILD) 5
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
