@@ -13,11 +13,15 @@
 #include <sstream>
 #include <thread>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include "apps/commands.hpp"
 #include "filters/mesh.hpp"
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
 #include "pipeline/config.hpp"
+#include "pipeline/runner.hpp"
 #include "pipeline/source.hpp"
 #include "pipeline/sources/torus.hpp"
 
@@ -109,6 +113,7 @@ struct Options {
 };
 
 using Clock = std::chrono::steady_clock;
+namespace fs = std::filesystem;
 
 double seconds_since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -146,32 +151,43 @@ int bench_pipeline(const Options& o) {
     std::vector<std::vector<double>> rows(stages + 1);
     std::vector<double> total, total_stages;
     std::vector<std::size_t> points(stages + 1, 0);
+    // Each run is the runner's own (the same source options, in-place stages and context as
+    // `fcgrasp run --until STAGE --no-grasp`), writing into a scratch folder.
+    const fs::path scratch =
+        fs::temp_directory_path() / ("fcgrasp-bench-pipeline-" + std::to_string(::getpid()));
+    RunOptions options;
+    options.output_dir = (scratch / "out").string();
+    options.grasp = false;
+    if (stages > 0) options.until = std::to_string(stages - 1);
+    options.cancel = &g_interrupted;
+    struct Cleanup {
+        fs::path dir;
+        ~Cleanup() {
+            std::error_code ec;
+            fs::remove_all(dir, ec);
+        }
+    } cleanup{scratch};
     for (int run = 0; run < o.runs; ++run) {
-        const auto start = Clock::now();
-        SourceResult source = load_source(config.source);
-        rows[0].push_back(seconds_since(start));
-        points[0] = source.cloud.size();
-        Cloud cloud = std::move(source.cloud);
+        if (g_interrupted) {
+            std::cerr << "fcgrasp: error: interrupted: stopped by Ctrl-C" << std::endl;
+            return 130;
+        }
+        const RunResult r = run_pipeline(config, options);
+        rows[0].push_back(r.source_seconds);
+        points[0] = r.source_points;
         double stage_sum = 0.0;
         for (std::size_t i = 0; i < stages; ++i) {
-            if (g_interrupted) {
-                std::cerr << "fcgrasp: error: interrupted: stopped by Ctrl-C" << std::endl;
-                return 130;
-            }
-            StageReport report;
-            const auto t = Clock::now();
-            Cloud next = config.stages[i]->run(cloud, report);
-            const double s = seconds_since(t);
-            rows[i + 1].push_back(s);
-            stage_sum += s;
-            points[i + 1] = next.size();
-            cloud = std::move(next);
+            rows[i + 1].push_back(r.stages[i].seconds);
+            stage_sum += r.stages[i].seconds;
+            points[i + 1] = r.stages[i].points_out;
         }
-        total.push_back(seconds_since(start));
+        total.push_back(r.source_seconds + stage_sum);
         total_stages.push_back(stage_sum);
         std::cerr << "bench pipeline run " << run + 1 << ": " << ms(total.back()) << " ms"
                   << std::endl;
     }
+    struct rusage usage {};
+    ::getrusage(RUSAGE_SELF, &usage);
     std::cout << "Config: " << o.config << ", " << o.runs << " runs, in-process (no grasp search, "
               << "no files). Machine: " << load_at_start << ".\n\n"
               << "| step | points out | median (ms) | min (ms) |\n|---|---|---|---|\n";
@@ -183,7 +199,9 @@ int bench_pipeline(const Options& o) {
     std::cout << "| total, stages only | | " << ms(median(total_stages)) << " | "
               << ms(*std::min_element(total_stages.begin(), total_stages.end())) << " |\n"
               << "| total with the source | | " << ms(median(total)) << " | "
-              << ms(*std::min_element(total.begin(), total.end())) << " |\n";
+              << ms(*std::min_element(total.begin(), total.end())) << " |\n"
+              << "\nPeak memory (resident, the whole process): "
+              << static_cast<double>(usage.ru_maxrss) / 1024.0 << " MB\n";
     return 0;
 }
 

@@ -1,30 +1,196 @@
 #include "filters/cloud.hpp"
 
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <stdexcept>
+
+#include "grasp/error.hpp"
+
 namespace fcgrasp {
 namespace {
 
-std::vector<Eigen::Vector3d> gather(const std::vector<Eigen::Vector3d>& field,
-                                    const std::vector<std::uint32_t>& keep) {
-    std::vector<Eigen::Vector3d> out;
-    if (field.empty()) return out;
-    out.resize(keep.size());
-    for (std::size_t j = 0; j < keep.size(); ++j) out[j] = field[keep[j]];
+std::string shortest(double value) {
+    char buffer[32];
+    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
+    return std::string(buffer, result.ptr);
+}
+
+template <class T>
+void compact(std::vector<T>& v, const std::vector<std::uint32_t>& keep) {
+    if (v.empty()) return;
+    for (std::size_t j = 0; j < keep.size(); ++j) v[j] = v[keep[j]];
+    v.resize(keep.size());
+}
+
+template <class T>
+std::vector<T> gather(const std::vector<T>& v, const std::vector<std::uint32_t>& indices) {
+    std::vector<T> out;
+    if (v.empty()) return out;
+    out.resize(indices.size());
+    for (std::size_t j = 0; j < indices.size(); ++j) out[j] = v[indices[j]];
     return out;
 }
 
 }  // namespace
 
-Cloud Cloud::subset(const std::vector<std::uint32_t>& keep) const {
+void Intrinsics::validate() const {
+    const std::pair<const char*, double> focal[] = {{"fx", fx}, {"fy", fy}};
+    for (const auto& [name, value] : focal) {
+        if (!std::isfinite(value) || value <= 0.0) {
+            throw InputError(std::string("intrinsics.") + name,
+                             "= " + shortest(value) + " must be finite and > 0 (pixels)");
+        }
+    }
+    const std::pair<const char*, double> centre[] = {{"cx", cx}, {"cy", cy}};
+    for (const auto& [name, value] : centre) {
+        if (!std::isfinite(value)) {
+            throw InputError(std::string("intrinsics.") + name,
+                             "= " + shortest(value) + " must be finite (pixels)");
+        }
+    }
+}
+
+bool Cloud::has_sensor_axes() const {
+    return !sensors.empty() &&
+           std::all_of(sensors.begin(), sensors.end(), [](const Sensor& s) { return s.has_axis; });
+}
+
+const std::vector<float>* Cloud::field(const std::string& name) const {
+    for (const PointField& f : fields)
+        if (f.name == name) return &f.values;
+    return nullptr;
+}
+
+std::vector<float>* Cloud::field(const std::string& name) {
+    for (PointField& f : fields)
+        if (f.name == name) return &f.values;
+    return nullptr;
+}
+
+std::vector<float>& Cloud::add_field(const std::string& name, float initial) {
+    if (std::vector<float>* existing = field(name)) return *existing;
+    fields.push_back({name, std::vector<float>(size(), initial)});
+    return fields.back().values;
+}
+
+void Cloud::keep(const std::vector<std::uint32_t>& kept) {
+    for (std::size_t j = 0; j < kept.size(); ++j) {
+        if (kept[j] >= size() || (j > 0 && kept[j] <= kept[j - 1]))
+            throw std::invalid_argument("Cloud::keep: indices must be ascending and in range");
+    }
+    if (kept.size() == size()) return;
+    // Ascending indices: slot j is written after it was read (kept[j] >= j), so the compaction
+    // needs no second buffer.
+    compact(positions, kept);
+    compact(normals, kept);
+    compact(sensor_ids, kept);
+    for (PointField& f : fields) compact(f.values, kept);
+}
+
+Cloud Cloud::subset(const std::vector<std::uint32_t>& indices) const {
     Cloud out;
-    out.positions = gather(positions, keep);
-    out.normals = gather(normals, keep);
-    out.sensor_origins = gather(sensor_origins, keep);
-    out.sensor_axes = gather(sensor_axes, keep);
+    out.positions = gather(positions, indices);
+    out.normals = gather(normals, indices);
     out.normals_inward = normals_inward;
-    out.width = static_cast<std::uint32_t>(keep.size());
-    out.height = 1;
-    out.support_plane = support_plane;
-    out.dense_positions = dense_positions;
+    out.sensors = sensors;
+    out.sensor_ids = gather(sensor_ids, indices);
+    for (const PointField& f : fields) out.fields.push_back({f.name, gather(f.values, indices)});
+    return out;
+}
+
+void Cloud::append(const Cloud& other) {
+    if (other.empty()) return;
+    if (empty()) {
+        *this = other;
+        return;
+    }
+    // Sensors stay known only when both sides know theirs.
+    if (has_sensors() && other.has_sensors()) {
+        if (sensors.size() + other.sensors.size() > 65535)
+            throw std::length_error("Cloud::append: more than 65535 sensors");
+        if (sensor_ids.empty()) sensor_ids.assign(size(), 0);
+        const std::size_t base = sensors.size();
+        sensor_ids.reserve(size() + other.size());
+        for (std::size_t i = 0; i < other.size(); ++i) {
+            const std::size_t id = other.sensor_ids.empty() ? 0 : other.sensor_ids[i];
+            sensor_ids.push_back(static_cast<std::uint16_t>(base + id));
+        }
+        sensors.insert(sensors.end(), other.sensors.begin(), other.sensors.end());
+    } else {
+        sensors.clear();
+        sensor_ids.clear();
+    }
+    if (has_normals() && other.has_normals()) {
+        normals.insert(normals.end(), other.normals.begin(), other.normals.end());
+        normals_inward = normals_inward && other.normals_inward;
+    } else {
+        normals.clear();
+        normals_inward = false;
+    }
+    std::vector<PointField> merged;
+    for (PointField& f : fields) {
+        if (const std::vector<float>* o = other.field(f.name)) {
+            f.values.insert(f.values.end(), o->begin(), o->end());
+            merged.push_back(std::move(f));
+        }
+    }
+    fields = std::move(merged);
+    positions.insert(positions.end(), other.positions.begin(), other.positions.end());
+}
+
+StageOutput StageOutput::selection(std::vector<std::uint32_t> kept) {
+    StageOutput out;
+    out.keep = std::move(kept);
+    return out;
+}
+
+StageOutput StageOutput::new_cloud(Cloud cloud) {
+    StageOutput out;
+    out.cloud = std::move(cloud);
+    return out;
+}
+
+StageOutput StageOutput::new_normals(std::vector<Eigen::Vector3f> normals, bool inward) {
+    StageOutput out;
+    out.normals = std::move(normals);
+    out.normals_inward = inward;
+    return out;
+}
+
+void apply_stage_output(Cloud& cloud, StageOutput&& out) {
+    if (out.cloud) {
+        cloud = std::move(*out.cloud);
+    } else if (out.keep) {
+        cloud.keep(*out.keep);
+    }
+    if (out.normals) {
+        if (out.normals->size() != cloud.size())
+            throw std::invalid_argument("apply_stage_output: normals do not match the points");
+        cloud.normals = std::move(*out.normals);
+        cloud.normals_inward = out.normals_inward;
+    }
+    for (PointField& f : out.fields) {
+        if (f.values.size() != cloud.size())
+            throw std::invalid_argument("apply_stage_output: field " + f.name +
+                                        " does not match the points");
+        if (std::vector<float>* existing = cloud.field(f.name)) {
+            *existing = std::move(f.values);
+        } else {
+            cloud.fields.push_back(std::move(f));
+        }
+    }
+}
+
+std::vector<Eigen::Vector3d> to_double(const std::vector<Eigen::Vector3f>& v) {
+    std::vector<Eigen::Vector3d> out(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) out[i] = v[i].cast<double>();
+    return out;
+}
+
+std::vector<Eigen::Vector3f> to_float(const std::vector<Eigen::Vector3d>& v) {
+    std::vector<Eigen::Vector3f> out(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) out[i] = v[i].cast<float>();
     return out;
 }
 

@@ -1,5 +1,7 @@
 #pragma once
-/// The data that flows between pipeline stages.
+/// The data that flows between pipeline stages: a point cloud as a set of named per-point arrays
+/// (Open3D's t::geometry::PointCloud layout), a small table of the sensors that saw it, and the
+/// pipeline-wide context that stages read and add to.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -10,57 +12,143 @@
 
 namespace fcgrasp {
 
+/// Pinhole intrinsics of a depth camera, pixels. Pixel (u, v) is (column, row), the centre of the
+/// top-left pixel is (0, 0); no skew, no distortion (the depth image is taken as rectified).
+struct Intrinsics {
+    double fx = 0.0;  ///< focal length along u, pixels, finite and > 0
+    double fy = 0.0;  ///< focal length along v, pixels, finite and > 0
+    double cx = 0.0;  ///< principal point column, pixels, finite
+    double cy = 0.0;  ///< principal point row, pixels, finite
+    /// Throws InputError("intrinsics.fx", "= 0 must be finite and > 0") and the like.
+    void validate() const;
+};
+
+/// One sensor that saw points of a cloud: where it was and, for a camera, where it looked.
+struct Sensor {
+    /// Pose of the sensor frame in the world (world = T·p), metres. For a camera the frame is
+    /// x right, y down, z forward (the optical axis).
+    Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
+    /// True for a camera whose optical axis is known (depth images); false when only the
+    /// position is (a PCD VIEWPOINT, a scan's pose).
+    bool has_axis = false;
+    /// The camera's intrinsics and image size (pixels), when it was a depth image.
+    std::optional<Intrinsics> intrinsics;
+    std::uint32_t image_width = 0, image_height = 0;
+
+    Eigen::Vector3d origin() const { return T_world_sensor.translation(); }
+    /// Unit optical axis (+z of the sensor frame) in the world frame.
+    Eigen::Vector3d axis() const { return T_world_sensor.linear().col(2).normalized(); }
+};
+
+/// A named per-point scalar field (float32), e.g. "observed" (0 or 1) or
+/// "orientation_confidence" (0..1), carried through every stage.
+struct PointField {
+    std::string name;
+    std::vector<float> values;
+};
+
+/// A point cloud in the world frame (metres). Every per-point array is either empty or has
+/// exactly size() entries, and every position is finite: sources drop the holes of organised
+/// scans and depth images (and count them), so stages never re-scan for them.
+///
+/// Positions and normals are contiguous float32 triples (12 bytes a point, the N x 3 layout of
+/// Open3D and numpy and an Embree FLOAT3 buffer); the grasp search gets them as double.
+struct Cloud {
+    std::vector<Eigen::Vector3f> positions;
+    /// Unit normals, or empty. Inward (into the object) only once `normals_inward` is set.
+    std::vector<Eigen::Vector3f> normals;
+    bool normals_inward = false;
+    /// The sensors that saw the points (empty when unknown). With one sensor every point is its.
+    std::vector<Sensor> sensors;
+    /// Per point, its index into `sensors`; empty when there are fewer than two sensors.
+    std::vector<std::uint16_t> sensor_ids;
+    /// Further named per-point fields, in the order they were added.
+    std::vector<PointField> fields;
+
+    std::size_t size() const { return positions.size(); }
+    bool empty() const { return positions.empty(); }
+    bool has_normals() const { return !normals.empty(); }
+    bool has_sensors() const { return !sensors.empty(); }
+    /// True when every point's sensor has a known optical axis (depth images).
+    bool has_sensor_axes() const;
+    /// The sensor of point i (has_sensors() must hold).
+    const Sensor& sensor_of(std::size_t i) const {
+        return sensors[sensor_ids.empty() ? 0 : sensor_ids[i]];
+    }
+
+    /// The field named `name`, or nullptr.
+    const std::vector<float>* field(const std::string& name) const;
+    std::vector<float>* field(const std::string& name);
+    /// The field named `name`, added with `initial` at every point when absent.
+    std::vector<float>& add_field(const std::string& name, float initial = 0.0f);
+
+    /// Keeps the points `keep` (strictly ascending indices) of every per-point array, compacting
+    /// in place: no allocation. Throws std::invalid_argument if `keep` is not ascending or out of
+    /// range.
+    void keep(const std::vector<std::uint32_t>& keep);
+    /// A copy of the points `indices` (any order, repeats allowed) with every per-point array;
+    /// sensors carry over.
+    Cloud subset(const std::vector<std::uint32_t>& indices) const;
+    /// Appends `other` (fusion): its sensors are appended to this cloud's table and its points'
+    /// sensor ids shifted. Normals (and each named field) are kept only when both clouds have
+    /// them; normals_inward only when both have it. Throws std::length_error past 65535 sensors.
+    void append(const Cloud& other);
+};
+
 /// A plane n·x + d = 0 (n unit) with the points that were found on it, world frame, metres.
 struct Plane {
     Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
     double offset = 0.0;
-    std::vector<Eigen::Vector3d> inliers;
+    std::vector<Eigen::Vector3f> inliers;
 };
 
-/// A point cloud in the world frame (metres). Optional per-point fields are either empty or have
-/// exactly positions.size() entries.
-struct Cloud {
-    std::vector<Eigen::Vector3d> positions;
-    /// Unit normals, or empty. Inward (into the object) only once `normals_inward` is set.
-    std::vector<Eigen::Vector3d> normals;
-    bool normals_inward = false;
-    /// World position of the sensor that saw each point, or empty when unknown.
-    std::vector<Eigen::Vector3d> sensor_origins;
-    /// Unit optical axis (camera +z) of the camera that saw each point, world frame, or empty
-    /// when unknown (e.g. PCD scans, whose VIEWPOINT gives only an origin).
-    std::vector<Eigen::Vector3d> sensor_axes;
-    /// Organised clouds (height > 1, width·height == size) keep non-finite points as holes in
-    /// the grid until a stage drops the structure (then width = size, height = 1).
-    std::uint32_t width = 0, height = 1;
-    /// The support plane removed by remove_plane, kept for later use (e.g. reachability).
+/// One depth image of the source, metres along the optical axis per pixel (0 = no reading),
+/// row-major, for the sensor of the same index.
+struct DepthImage {
+    std::uint32_t sensor = 0;
+    std::uint32_t width = 0, height = 0;
+    std::vector<float> z_m;
+};
+
+/// Pipeline-wide state that is not per point: built up by the source and the stages, read by
+/// later stages and the grasp step. One per run, never copied with the cloud.
+struct PipelineContext {
+    /// The support plane removed by remove_plane (e.g. the table), for reachability.
     std::optional<Plane> support_plane;
-    /// Dense points of the object before downsampling, kept for ray casting (may be empty).
-    std::vector<Eigen::Vector3d> dense_positions;
-
-    std::size_t size() const { return positions.size(); }
-    bool organised() const { return height > 1; }
-    bool has_normals() const { return !normals.empty(); }
-    bool has_sensor_origins() const { return !sensor_origins.empty(); }
-    bool has_sensor_axes() const { return !sensor_axes.empty(); }
-    /// A copy of the fields of the points `keep` (in that order), unorganised; the support plane
-    /// and dense points carry over.
-    Cloud subset(const std::vector<std::uint32_t>& keep) const;
+    /// Points of the scene before downsampling (set by the first voxel_downsample), the
+    /// obstacles of the reachability test.
+    std::vector<Eigen::Vector3f> dense_positions;
+    /// The depth images of a depth source, one per sensor.
+    std::vector<DepthImage> depth_images;
 };
 
-/// What a stage needs from its input and what it provides in its output, checked when the
-/// pipeline is built (before any data is touched).
+/// Per-point fields of a cloud, as bits, for the stage contracts.
 enum CloudField : std::uint32_t {
     kFieldNormals = 1u << 0,        ///< normals present
     kFieldInwardNormals = 1u << 1,  ///< normals oriented inward
-    kFieldSensorOrigins = 1u << 2,  ///< sensor origins present
-    kFieldOrganised = 1u << 3,      ///< organised grid
-    kFieldSupportPlane = 1u << 4,   ///< a support plane was removed
+    kFieldSensors = 1u << 2,        ///< the sensor of each point is known (its position)
+    kFieldSensorAxes = 1u << 3,     ///< ... and its optical axis (depth images)
 };
 
+/// Items of the pipeline context, as bits, for the stage contracts.
+enum ContextItem : std::uint32_t {
+    kContextSupportPlane = 1u << 0,  ///< a support plane was removed
+    kContextDensePoints = 1u << 1,   ///< the dense points before downsampling
+    kContextDepthImages = 1u << 2,   ///< the source's depth images
+};
+
+/// What a stage needs and provides, checked when the pipeline is built (before any data is
+/// read). Built from the stage's parameters: e.g. orient_normals needs sensors only for method
+/// viewpoint.
 struct StageContract {
-    std::uint32_t needs = 0;    ///< fields the input must have
-    std::uint32_t makes = 0;    ///< fields the output gains
-    std::uint32_t removes = 0;  ///< fields the output loses (e.g. kFieldOrganised)
+    std::uint32_t needs = 0;    ///< CloudField bits the input must have
+    std::uint32_t makes = 0;    ///< CloudField bits the output gains
+    std::uint32_t removes = 0;  ///< CloudField bits the output loses
+    std::uint32_t reads = 0;    ///< ContextItem bits that must have been added before
+    std::uint32_t adds = 0;     ///< ContextItem bits this stage adds
+    /// True when the stage returns a selection of its input's points (the runner compacts every
+    /// per-point array in place); false when it returns new data.
+    bool selects = false;
 };
 
 /// Per-run numbers a stage reports besides points in/out, e.g. {"removed_outliers", 312}.
@@ -68,5 +156,31 @@ struct StageReport {
     std::vector<std::pair<std::string, double>> counters;
     void add(const std::string& name, double value) { counters.emplace_back(name, value); }
 };
+
+/// What one stage returns; apply_stage_output() turns it into the next cloud.
+struct StageOutput {
+    /// A selection of the input's points, strictly ascending (selecting stages).
+    std::optional<std::vector<std::uint32_t>> keep;
+    /// New points that replace the input (e.g. voxel centroids).
+    std::optional<Cloud> cloud;
+    /// New normals for the same points, with their orientation state.
+    std::optional<std::vector<Eigen::Vector3f>> normals;
+    bool normals_inward = false;
+    /// Per-point fields to add or replace, for the points after `keep` / of `cloud`.
+    std::vector<PointField> fields;
+
+    static StageOutput selection(std::vector<std::uint32_t> kept);
+    static StageOutput new_cloud(Cloud cloud);
+    static StageOutput new_normals(std::vector<Eigen::Vector3f> normals, bool inward);
+};
+
+/// Applies `out` to `cloud` in place: compacts by `keep`, or replaces it with `out.cloud`, then
+/// sets the normals and fields. Throws std::invalid_argument for sizes that do not match.
+void apply_stage_output(Cloud& cloud, StageOutput&& out);
+
+/// The positions as double (for the search and for geometry in double precision).
+std::vector<Eigen::Vector3d> to_double(const std::vector<Eigen::Vector3f>& v);
+/// The vectors as float32.
+std::vector<Eigen::Vector3f> to_float(const std::vector<Eigen::Vector3d>& v);
 
 }  // namespace fcgrasp

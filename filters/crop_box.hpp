@@ -2,7 +2,7 @@
 /// crop_box: keeps the points inside an axis-aligned box of the world frame.
 #include <array>
 
-#include "filters/cloud.hpp"
+#include "filters/stage.hpp"
 
 namespace fcgrasp {
 
@@ -13,18 +13,16 @@ struct CropBoxParams {
     void validate() const;
 };
 
-class CropBox {
+class CropBox : public Stage<CropBox> {
   public:
     using Params = CropBoxParams;
     static constexpr const char* kName = "crop_box";
-    /// Needs nothing; drops the organisation.
-    static StageContract contract();
+    /// Needs nothing; selects.
+    StageContract contract() const;
     explicit CropBox(const Params& p);
-    /// Keeps the points with min <= p <= max on every axis (bounds included), in input order,
-    /// with their normals and sensor origins. Non-finite points are dropped (counter
-    /// "non_finite_dropped"); the output is unorganised. Counter "outside_dropped". Throws
-    /// InputError if no point is inside.
-    Cloud run(const Cloud& in, StageReport& report) const;
+    /// Keeps the points with min <= p <= max on every axis (bounds included), in input order.
+    /// Counter "outside_dropped". Throws InputError if no point is inside.
+    StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
 
   private:
     Params params_;

@@ -1,6 +1,6 @@
 #pragma once
 /// estimate_normals: unoriented PCA normals over each point's neighbourhood.
-#include "filters/cloud.hpp"
+#include "filters/stage.hpp"
 
 namespace fcgrasp {
 
@@ -11,24 +11,23 @@ struct EstimateNormalsParams {
     void validate() const;
 };
 
-class EstimateNormals {
+class EstimateNormals : public Stage<EstimateNormals> {
   public:
     using Params = EstimateNormalsParams;
     static constexpr const char* kName = "estimate_normals";
-    /// Needs nothing; makes normals (not inward); drops inward normals and the organisation.
-    static StageContract contract();
+    /// Needs nothing; makes normals (not inward); selects (drops the points without a normal).
+    StageContract contract() const;
     explicit EstimateNormals(const Params& p);
     /// Per point, the unit eigenvector of the smallest eigenvalue of the neighbourhood
     /// covariance (the k nearest, or all within radius, query included; as
-    /// pcl::NormalEstimation; an exact kd-tree for k, FLANN for radius), computed in double on
+    /// pcl::NormalEstimation; an exact kd-tree, filters/knn_tree.hpp), computed in double on
     /// all cores with the closed-form 3x3 eigen solver. Sign arbitrary
     /// (normals_inward = false), existing normals replaced. Points with fewer than 3 neighbours
     /// (radius mode) are dropped (counter "too_few_neighbors_dropped"), and so are points whose
     /// neighbourhood is collinear or coincident so that the normal is undefined (counter
-    /// "degenerate_dropped"). Non-finite points are dropped (counter "non_finite_dropped"); the
-    /// output is unorganised, in input order. Throws InputError with fewer than k finite points
-    /// (k mode) or if every point is dropped.
-    Cloud run(const Cloud& in, StageReport& report) const;
+    /// "degenerate_dropped"). The output is in input order. Throws InputError with fewer than k
+    /// points (k mode) or if every point is dropped.
+    StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
 
   private:
     Params params_;

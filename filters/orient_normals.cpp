@@ -1,8 +1,5 @@
 #include "filters/orient_normals.hpp"
 
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -11,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "filters/knn_tree.hpp"
 #include "filters/mesh.hpp"
 #include "filters/raycast_scene.hpp"
 #include "grasp/error.hpp"
@@ -66,37 +64,30 @@ struct Neighbours {
     std::vector<double> mean_distance_m;              ///< mean distance to them
 };
 
-Neighbours nearest_neighbours(const std::vector<Eigen::Vector3d>& positions, int k) {
-    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
-    cloud->points.reserve(positions.size());
-    for (const Eigen::Vector3d& p : positions) {
-        cloud->points.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
-                                   static_cast<float>(p.z()));
-    }
-    cloud->width = static_cast<std::uint32_t>(cloud->points.size());
-    cloud->height = 1;
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-    tree.setInputCloud(cloud);
-
-    const int wanted = std::min<int>(k + 1, static_cast<int>(positions.size()));
+Neighbours nearest_neighbours(const std::vector<Eigen::Vector3f>& positions, int k) {
+    const KnnTree tree(positions);
+    const std::size_t wanted = std::min<std::size_t>(k + 1, positions.size());
     Neighbours result;
     result.indices.resize(positions.size());
     result.mean_distance_m.resize(positions.size());
-    std::vector<int> found;
-    std::vector<float> squared;
-    for (std::size_t i = 0; i < positions.size(); ++i) {
-        tree.nearestKSearch(cloud->points[i], wanted, found, squared);
-        double sum = 0.0;
-        for (std::size_t j = 0; j < found.size(); ++j) {
-            const auto index = static_cast<std::uint32_t>(found[j]);
-            if (index == i) continue;
-            if (static_cast<int>(result.indices[i].size()) == k) break;
-            result.indices[i].push_back(index);
-            sum += (positions[index] - positions[i]).norm();
-        }
-        result.mean_distance_m[i] =
-            result.indices[i].empty() ? 0.0 : sum / static_cast<double>(result.indices[i].size());
-    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, positions.size(), 256),
+                      [&](const auto& range) {
+                          std::vector<KnnTree::Neighbour> found;
+                          for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                              tree.nearest_sorted(positions[i], wanted, found);
+                              double sum = 0.0;
+                              for (const auto& [d2, index] : found) {
+                                  if (index == i) continue;
+                                  if (static_cast<int>(result.indices[i].size()) == k) break;
+                                  result.indices[i].push_back(index);
+                                  sum += static_cast<double>((positions[index] - positions[i]).norm());
+                              }
+                              result.mean_distance_m[i] =
+                                  result.indices[i].empty()
+                                      ? 0.0
+                                      : sum / static_cast<double>(result.indices[i].size());
+                          }
+                      });
     return result;
 }
 
@@ -118,23 +109,37 @@ int crossings_beyond_own_skin(const RaycastScene& scene, const Eigen::Vector3d& 
     return crossings;
 }
 
-void orient_viewpoint(Cloud& out, StageReport& report) {
-    if (!out.has_sensor_origins()) {
+/// True when normal n at p faces the sensor at `origin`: then the inward normal is -n.
+bool faces_sensor(const Eigen::Vector3f& n, const Eigen::Vector3f& p, const Eigen::Vector3f& origin) {
+    return n.dot(p - origin) < 0.0f;
+}
+
+std::vector<Eigen::Vector3f> sensor_origins(const Cloud& in) {
+    std::vector<Eigen::Vector3f> origins;
+    for (const Sensor& s : in.sensors) origins.push_back(s.origin().cast<float>());
+    return origins;
+}
+
+void orient_viewpoint(const Cloud& in, std::vector<Eigen::Vector3f>& normals, StageReport& report) {
+    if (!in.has_sensors()) {
         throw InputError(kStage,
                          "method viewpoint needs the sensor position of each point; this source "
                          "has none: use method raycast");
     }
+    const std::vector<Eigen::Vector3f> origins = sensor_origins(in);
     std::size_t flipped = 0;
-    for (std::size_t i = 0; i < out.size(); ++i) {
-        if (out.normals[i].dot(out.positions[i] - out.sensor_origins[i]) < 0.0) {
-            out.normals[i] = -out.normals[i];
+    for (std::size_t i = 0; i < in.size(); ++i) {
+        const Eigen::Vector3f& o = origins[in.sensor_ids.empty() ? 0 : in.sensor_ids[i]];
+        if (faces_sensor(normals[i], in.positions[i], o)) {
+            normals[i] = -normals[i];
             ++flipped;
         }
     }
     report.add("flipped", static_cast<double>(flipped));
 }
 
-void orient_raycast(const OrientNormalsParams& params, Cloud& out, StageReport& report) {
+void orient_raycast(const OrientNormalsParams& params, const Cloud& out,
+                    std::vector<Eigen::Vector3f>& normals, StageReport& report) {
     const std::size_t n = out.size();
     if (n < 2) {
         throw InputError(
@@ -157,7 +162,7 @@ void orient_raycast(const OrientNormalsParams& params, Cloud& out, StageReport& 
     }
 
     RaycastScene scene;
-    scene.add_discs(out.positions, out.normals, radii);
+    scene.add_discs(out.positions, normals, radii);
     scene.commit();
 
     // sign[i] = +1 keeps the given normal, -1 flips it, 0 is undecided.
@@ -166,14 +171,15 @@ void orient_raycast(const OrientNormalsParams& params, Cloud& out, StageReport& 
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& range) {
         for (std::size_t i = range.begin(); i != range.end(); ++i) {
             SplitMix64 rng(params.seed ^ (0xD1B54A32D192ED03ull * (i + 1)));
-            const Eigen::Vector3d axis = out.normals[i].normalized();
+            const Eigen::Vector3d axis = normals[i].cast<double>().normalized();
+            const Eigen::Vector3d origin = out.positions[i].cast<double>();
             int inside_votes[2] = {0, 0};  // along +n, along -n
             for (int side = 0; side < 2; ++side) {
                 const Eigen::Vector3d side_axis = side == 0 ? axis : Eigen::Vector3d(-axis);
                 for (int r = 0; r < params.rays; ++r) {
                     const Eigen::Vector3d direction = sample_cone(side_axis, half_angle_rad, rng);
                     const int crossings =
-                        crossings_beyond_own_skin(scene, out.positions[i], direction,
+                        crossings_beyond_own_skin(scene, origin, direction,
                                                   kOwnSkinRadii * radii[i], kMergeRadii * radii[i]);
                     if (crossings % 2 == 1) ++inside_votes[side];
                 }
@@ -186,10 +192,12 @@ void orient_raycast(const OrientNormalsParams& params, Cloud& out, StageReport& 
 
     const std::size_t undecided = static_cast<std::size_t>(std::count(sign.begin(), sign.end(), 0));
     std::size_t from_viewpoint = 0, from_neighbours = 0, unresolved = 0;
-    if (undecided > 0 && out.has_sensor_origins()) {
+    if (undecided > 0 && out.has_sensors()) {
+        const std::vector<Eigen::Vector3f> origins = sensor_origins(out);
         for (std::size_t i = 0; i < n; ++i) {
             if (sign[i] != 0) continue;
-            sign[i] = out.normals[i].dot(out.positions[i] - out.sensor_origins[i]) < 0.0 ? -1 : 1;
+            const Eigen::Vector3f& o = origins[out.sensor_ids.empty() ? 0 : out.sensor_ids[i]];
+            sign[i] = faces_sensor(normals[i], out.positions[i], o) ? -1 : 1;
             ++from_viewpoint;
         }
     } else if (undecided > 0) {
@@ -203,7 +211,7 @@ void orient_raycast(const OrientNormalsParams& params, Cloud& out, StageReport& 
                 if (sign[i] != 0) continue;
                 double agreement = 0.0;
                 for (const std::uint32_t j : neighbours.indices[i]) {
-                    if (sign[j] != 0) agreement += sign[j] * out.normals[j].dot(out.normals[i]);
+                    if (sign[j] != 0) agreement += sign[j] * normals[j].dot(normals[i]);
                 }
                 if (agreement != 0.0) {
                     next[i] = agreement > 0.0 ? 1 : -1;
@@ -219,7 +227,7 @@ void orient_raycast(const OrientNormalsParams& params, Cloud& out, StageReport& 
     std::size_t flipped = 0;
     for (std::size_t i = 0; i < n; ++i) {
         if (sign[i] < 0) {
-            out.normals[i] = -out.normals[i];
+            normals[i] = -normals[i];
             ++flipped;
         }
     }
@@ -230,13 +238,9 @@ void orient_raycast(const OrientNormalsParams& params, Cloud& out, StageReport& 
     report.add("unresolved", static_cast<double>(unresolved));
 }
 
-void orient_mesh(const OrientNormalsParams& params, Cloud& out, StageReport& report) {
-    const TriangleMesh mesh = load_mesh(params.mesh, params.mesh_units == "mm" ? 0.001 : 1.0);
+void orient_mesh(const TriangleMesh& mesh, const Cloud& out, std::vector<Eigen::Vector3f>& normals,
+                 StageReport& report) {
     const double volume = mesh.signed_volume();
-    if (!(std::abs(volume) > 0.0)) {
-        throw InputError(
-            kStage, "mesh " + params.mesh + " has zero signed volume; it must be a closed surface");
-    }
     // Face normals (v1 − v0) × (v2 − v0) point outward when the signed volume is positive.
     const double inward_sign = volume > 0.0 ? -1.0 : 1.0;
 
@@ -263,8 +267,8 @@ void orient_mesh(const OrientNormalsParams& params, Cloud& out, StageReport& rep
     std::vector<char> flip(n, 0), by_centroid(n, 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& range) {
         for (std::size_t i = range.begin(); i != range.end(); ++i) {
-            const Eigen::Vector3d& p = out.positions[i];
-            const Eigen::Vector3d axis = out.normals[i].normalized();
+            const Eigen::Vector3d p = out.positions[i].cast<double>();
+            const Eigen::Vector3d axis = normals[i].cast<double>().normalized();
             const RayHit forward = scene.cast(p - back_off_m * axis, axis);
             const RayHit backward = scene.cast(p + back_off_m * axis, -axis);
             Eigen::Vector3d face_normal;
@@ -294,7 +298,7 @@ void orient_mesh(const OrientNormalsParams& params, Cloud& out, StageReport& rep
     std::size_t flipped = 0;
     for (std::size_t i = 0; i < n; ++i) {
         if (flip[i]) {
-            out.normals[i] = -out.normals[i];
+            normals[i] = -normals[i];
             ++flipped;
         }
     }
@@ -328,39 +332,45 @@ void OrientNormalsParams::validate() const {
     }
 }
 
-StageContract OrientNormals::contract() {
+StageContract OrientNormals::contract() const {
     StageContract contract;
-    contract.needs = kFieldNormals;
+    contract.needs = kFieldNormals | (params_.method == "viewpoint" ? kFieldSensors : 0u);
     contract.makes = kFieldInwardNormals;
     return contract;
 }
 
-OrientNormals::OrientNormals(const Params& params) : params_(params) { params_.validate(); }
+OrientNormals::OrientNormals(const Params& params) : params_(params) {
+    params_.validate();
+    if (params_.method == "mesh") {
+        // Loaded when the pipeline is built, so a bad mesh is reported before any data is read.
+        auto mesh = std::make_shared<TriangleMesh>(
+            load_mesh(params_.mesh, params_.mesh_units == "mm" ? 0.001 : 1.0));
+        if (!(std::abs(mesh->signed_volume()) > 0.0)) {
+            throw InputError(kStage, "mesh " + params_.mesh +
+                                         " has zero signed volume; it must be a closed surface");
+        }
+        mesh_ = std::move(mesh);
+    }
+}
 
-Cloud OrientNormals::run(const Cloud& in, StageReport& report) const {
+StageOutput OrientNormals::compute(const Cloud& in, PipelineContext&, StageReport& report) const {
     if (!in.has_normals()) {
         throw InputError(kStage, "the cloud has no normals: estimate them first");
     }
-    if (in.normals.size() != in.size() ||
-        (in.has_sensor_origins() && in.sensor_origins.size() != in.size())) {
-        throw InputError(kStage, "per-point fields must have one entry per point (" +
-                                     std::to_string(in.size()) + ")");
-    }
     for (std::size_t i = 0; i < in.size(); ++i) {
-        if (!in.normals[i].allFinite() || !(in.normals[i].squaredNorm() > 0.0)) {
+        if (!in.normals[i].allFinite() || !(in.normals[i].squaredNorm() > 0.0f)) {
             throw InputError(kStage, "normal " + std::to_string(i) + " is zero or not finite");
         }
     }
-    Cloud out = in;
+    std::vector<Eigen::Vector3f> normals = in.normals;
     if (params_.method == "viewpoint") {
-        orient_viewpoint(out, report);
+        orient_viewpoint(in, normals, report);
     } else if (params_.method == "raycast") {
-        orient_raycast(params_, out, report);
+        orient_raycast(params_, in, normals, report);
     } else {
-        orient_mesh(params_, out, report);
+        orient_mesh(*mesh_, in, normals, report);
     }
-    out.normals_inward = true;
-    return out;
+    return StageOutput::new_normals(std::move(normals), true);
 }
 
 }  // namespace fcgrasp

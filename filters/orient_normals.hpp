@@ -18,11 +18,14 @@
 /// - `mesh`: orients each normal like the nearest face of a closed reference mesh (in the cloud's
 ///   frame), found by casting along ±n.
 #include <cstdint>
+#include <memory>
 #include <string>
 
-#include "filters/cloud.hpp"
+#include "filters/stage.hpp"
 
 namespace fcgrasp {
+
+struct TriangleMesh;
 
 struct OrientNormalsParams {
     std::string method = "raycast";  ///< raycast | viewpoint | mesh
@@ -40,24 +43,28 @@ struct OrientNormalsParams {
     void validate() const;
 };
 
-/// Contract: needs normals; makes inward normals (normals_inward = true); positions and every
-/// other field unchanged. Report: "flipped" (all methods); raycast adds "undecided",
+/// Contract: needs normals (and sensors for method viewpoint); makes inward normals
+/// (normals_inward = true); positions and every other field unchanged. Report: "flipped" (all methods); raycast adds "undecided",
 /// "resolved_from_neighbours", "resolved_from_viewpoint" and "unresolved" (undecided points with no
 /// decided point connected to them through nearest neighbours: left as given); mesh adds
 /// "nearest_centroid" (points whose ±n rays missed the mesh, matched to the nearest face centroid).
-class OrientNormals {
+class OrientNormals : public Stage<OrientNormals> {
   public:
     using Params = OrientNormalsParams;
     static constexpr const char* kName = "orient_normals";
-    static StageContract contract();
-    /// Validates the parameters (throws InputError).
+    /// From the parameters: method viewpoint also needs sensors.
+    StageContract contract() const;
+    /// Validates the parameters and, for method mesh, loads the mesh (throws InputError naming
+    /// the mesh's path for a bad or open mesh).
     explicit OrientNormals(const Params& params);
-    /// Throws InputError("orient_normals", ...) for a cloud without normals, for method viewpoint
-    /// on a cloud without sensor origins, and (with the mesh's path as subject) for a bad mesh.
-    Cloud run(const Cloud& in, StageReport& report) const;
+    /// New normals for the same points. Throws InputError("orient_normals", ...) for a cloud
+    /// without normals or with a zero normal, and for method viewpoint on a cloud without
+    /// sensors.
+    StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
 
   private:
     Params params_;
+    std::shared_ptr<const TriangleMesh> mesh_;  ///< method mesh
 };
 
 }  // namespace fcgrasp

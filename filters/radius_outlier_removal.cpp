@@ -1,11 +1,11 @@
 #include "filters/radius_outlier_removal.hpp"
 
-#include <pcl/kdtree/kdtree_flann.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <cmath>
 
+#include "filters/knn_tree.hpp"
 #include "filters/stages_common.hpp"
 #include "grasp/error.hpp"
 
@@ -22,29 +22,30 @@ void RadiusOutlierRemovalParams::validate() const {
     }
 }
 
-StageContract RadiusOutlierRemoval::contract() { return {0, 0, kFieldOrganised}; }
+StageContract RadiusOutlierRemoval::contract() const {
+    StageContract c;
+    c.selects = true;
+    return c;
+}
 
 RadiusOutlierRemoval::RadiusOutlierRemoval(const Params& p) : params_(p) { params_.validate(); }
 
-Cloud RadiusOutlierRemoval::run(const Cloud& in, StageReport& report) const {
-    check_stage_input(kName, in);
-    const Cloud finite = finite_copy(in, report);
-    const std::size_t n = finite.size();
-    const auto xyz = to_pcl_xyz(finite.positions);
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree(false);
-    tree.setInputCloud(xyz);
+StageOutput RadiusOutlierRemoval::compute(const Cloud& in, PipelineContext&,
+                                          StageReport& report) const {
+    const std::size_t n = in.size();
+    const KnnTree tree(in.positions);
 
     // The (min_neighbors + 1)-th nearest point (the query itself is the first) decides: cheaper
     // than a radius search in dense clouds, and the same rule as PCL's dense branch.
-    const int wanted = params_.min_neighbors + 1;
+    const std::size_t wanted = static_cast<std::size_t>(params_.min_neighbors) + 1;
     const double max_sqr = params_.radius * params_.radius;
     std::vector<char> inlier(n, 0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const auto& range) {
-        pcl::Indices nn(wanted);
-        std::vector<float> sqr(wanted);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
+        std::vector<KnnTree::Neighbour> heap;
         for (std::size_t i = range.begin(); i != range.end(); ++i) {
-            const int found = tree.nearestKSearch((*xyz)[i], wanted, nn, sqr);
-            inlier[i] = found == wanted && !(max_sqr < sqr[found - 1]);
+            tree.nearest(in.positions[i], wanted, heap);
+            // The heap's front is the farthest of the `wanted` nearest.
+            inlier[i] = heap.size() == wanted && !(max_sqr < heap.front().first);
         }
     });
 
@@ -58,7 +59,7 @@ Cloud RadiusOutlierRemoval::run(const Cloud& in, StageReport& report) const {
                         "no point has min_neighbors = " + std::to_string(params_.min_neighbors) +
                             " neighbours within radius = " + number_text(params_.radius) +
                             " m; raise radius or lower min_neighbors");
-    return finite.subset(keep);
+    return StageOutput::selection(std::move(keep));
 }
 
 }  // namespace fcgrasp

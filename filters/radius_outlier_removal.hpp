@@ -1,7 +1,7 @@
 #pragma once
 /// radius_outlier_removal: drops points with too few neighbours within a radius (the rule of
 /// pcl::RadiusOutlierRemoval).
-#include "filters/cloud.hpp"
+#include "filters/stage.hpp"
 
 namespace fcgrasp {
 
@@ -13,18 +13,17 @@ struct RadiusOutlierRemovalParams {
     void validate() const;
 };
 
-class RadiusOutlierRemoval {
+class RadiusOutlierRemoval : public Stage<RadiusOutlierRemoval> {
   public:
     using Params = RadiusOutlierRemovalParams;
     static constexpr const char* kName = "radius_outlier_removal";
-    /// Needs nothing; drops the organisation.
-    static StageContract contract();
+    /// Needs nothing; selects.
+    StageContract contract() const;
     explicit RadiusOutlierRemoval(const Params& p);
     /// Keeps the points that have at least min_neighbors other points within radius (distance
-    /// <= radius), in input order, with their normals and sensor origins. Non-finite points are
-    /// dropped (counter "non_finite_dropped"); the output is unorganised. Counter
-    /// "outliers_dropped". Throws InputError if every point is an outlier.
-    Cloud run(const Cloud& in, StageReport& report) const;
+    /// <= radius), in input order. Counter "outliers_dropped". Throws InputError if every point
+    /// is an outlier.
+    StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
 
   private:
     Params params_;

@@ -36,6 +36,8 @@ const char* error_name(RTCError code) {
 }
 
 // Embree works in single precision; a double that overflows a float would become inf there.
+bool fits_float(const Eigen::Vector3f& v) { return v.allFinite(); }
+
 bool fits_float(const Eigen::Vector3d& v) {
     constexpr double kMax = static_cast<double>(std::numeric_limits<float>::max());
     return v.allFinite() && v.cwiseAbs().maxCoeff() < kMax;
@@ -149,8 +151,8 @@ std::uint32_t RaycastScene::add_triangles(const std::vector<Eigen::Vector3d>& ve
     return id;
 }
 
-std::uint32_t RaycastScene::add_discs(const std::vector<Eigen::Vector3d>& centers,
-                                      const std::vector<Eigen::Vector3d>& normals,
+std::uint32_t RaycastScene::add_discs(const std::vector<Eigen::Vector3f>& centers,
+                                      const std::vector<Eigen::Vector3f>& normals,
                                       const std::vector<double>& radii) {
     if (centers.empty()) throw InputError(kSubject, "add_discs: no discs");
     if (normals.size() != centers.size() || radii.size() != centers.size()) {
@@ -171,7 +173,7 @@ std::uint32_t RaycastScene::add_discs(const std::vector<Eigen::Vector3d>& center
             throw InputError(kSubject, "add_discs: radius of disc " + std::to_string(i) + " = " +
                                            std::to_string(radii[i]) + " must be finite and > 0");
         }
-        record.normals.push_back(normals[i] / norm);
+        record.normals.push_back((normals[i] / static_cast<float>(norm)).cast<double>());
     }
 
     RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT);
@@ -198,7 +200,7 @@ std::uint32_t RaycastScene::add_discs(const std::vector<Eigen::Vector3d>& center
     return id;
 }
 
-std::uint32_t RaycastScene::add_spheres(const std::vector<Eigen::Vector3d>& centers,
+std::uint32_t RaycastScene::add_spheres(const std::vector<Eigen::Vector3f>& centers,
                                         double radius) {
     if (centers.empty()) throw InputError(kSubject, "add_spheres: no spheres");
     if (!(radius > 0.0) || !std::isfinite(radius))

@@ -63,14 +63,14 @@ class RaycastScene {
     /// centers[i] (metres), perpendicular to normals[i] (normalised here), with radius radii[i]
     /// (metres). Returns the geometry id. Throws InputError("raycast_scene", ...) for no discs,
     /// sizes that differ, non-finite values, zero normals or radii <= 0.
-    std::uint32_t add_discs(const std::vector<Eigen::Vector3d>& centers,
-                            const std::vector<Eigen::Vector3d>& normals,
+    std::uint32_t add_discs(const std::vector<Eigen::Vector3f>& centers,
+                            const std::vector<Eigen::Vector3f>& normals,
                             const std::vector<double>& radii);
 
     /// Adds spheres of one radius (Embree's RTC_GEOMETRY_TYPE_SPHERE_POINT) centred at `centers`
     /// (metres): points without normals as solid obstacles. Hits report the sphere's normal.
     /// Throws InputError("raycast_scene", ...) for no spheres, non-finite centres or radius <= 0.
-    std::uint32_t add_spheres(const std::vector<Eigen::Vector3d>& centers, double radius);
+    std::uint32_t add_spheres(const std::vector<Eigen::Vector3f>& centers, double radius);
 
     /// Builds the acceleration structure. Throws InputError("raycast_scene", ...) with Embree's
     /// message if Embree reported an error.

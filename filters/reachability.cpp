@@ -1,12 +1,11 @@
 #include "filters/reachability.hpp"
 
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/point_types.h>
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
+#include "filters/knn_tree.hpp"
 #include "filters/raycast_scene.hpp"
 #include "grasp/error.hpp"
 
@@ -14,21 +13,15 @@ namespace fcgrasp {
 namespace {
 
 /// The median nearest-neighbour distance of up to 2000 evenly strided points of `points`.
-double median_spacing(const std::vector<Eigen::Vector3d>& points) {
+double median_spacing(const std::vector<Eigen::Vector3f>& points) {
     if (points.size() < 2) return 0.0;
-    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
-    cloud->reserve(points.size());
-    for (const auto& p : points)
-        cloud->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
-                                       static_cast<float>(p.z())));
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-    tree.setInputCloud(cloud);
+    const KnnTree tree(points);
     const std::size_t stride = std::max<std::size_t>(1, points.size() / 2000);
     std::vector<double> d;
-    std::vector<int> idx(2);
-    std::vector<float> d2(2);
+    std::vector<KnnTree::Neighbour> nn;
     for (std::size_t i = 0; i < points.size(); i += stride) {
-        if (tree.nearestKSearch((*cloud)[i], 2, idx, d2) == 2) d.push_back(std::sqrt(d2[1]));
+        tree.nearest_sorted(points[i], 2, nn);
+        if (nn.size() == 2) d.push_back(std::sqrt(static_cast<double>(nn[1].first)));
     }
     if (d.empty()) return 0.0;
     std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
@@ -48,7 +41,7 @@ void ReachabilityParams::validate() const {
 
 std::vector<std::uint8_t> contact_reachability(const std::vector<Eigen::Vector3d>& contacts,
                                                const std::vector<Eigen::Vector3d>& inward_normals,
-                                               const std::vector<Eigen::Vector3d>& obstacle_points,
+                                               const std::vector<Eigen::Vector3f>& obstacle_points,
                                                const std::optional<Plane>& support_plane,
                                                const ReachabilityParams& params,
                                                ReachabilityReport* report) {

@@ -35,7 +35,7 @@ struct ReachabilityReport {
 /// Throws InputError for mismatched sizes or non-finite values.
 std::vector<std::uint8_t> contact_reachability(const std::vector<Eigen::Vector3d>& contacts,
                                                const std::vector<Eigen::Vector3d>& inward_normals,
-                                               const std::vector<Eigen::Vector3d>& obstacle_points,
+                                               const std::vector<Eigen::Vector3f>& obstacle_points,
                                                const std::optional<Plane>& support_plane,
                                                const ReachabilityParams& params,
                                                ReachabilityReport* report = nullptr);

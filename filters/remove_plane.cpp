@@ -29,6 +29,19 @@ struct PlaneFit {
     }
 };
 
+// The inlier test on float32 points (the distance error is about 1e-7 of the coordinates).
+struct PlaneTest {
+    Eigen::Vector3f normal;
+    float offset, distance;
+    PlaneTest(const PlaneFit& f, double d)
+        : normal(f.normal.cast<float>()),
+          offset(static_cast<float>(f.offset)),
+          distance(static_cast<float>(d)) {}
+    bool operator()(const Eigen::Vector3f& p) const {
+        return std::abs(normal.dot(p) + offset) <= distance;
+    }
+};
+
 // Sums over a plane's inliers relative to a reference point (for a well-conditioned covariance).
 struct Moments {
     std::size_t count = 0;
@@ -36,17 +49,17 @@ struct Moments {
     Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
 };
 
-Moments inlier_moments(const std::vector<Eigen::Vector3d>& positions,
-                       const std::vector<std::uint32_t>& finite, const PlaneFit& plane,
+Moments inlier_moments(const std::vector<Eigen::Vector3f>& positions, const PlaneFit& plane,
                        double distance, const Eigen::Vector3d& reference) {
+    const PlaneTest holds(plane, distance);
     // Deterministic reduction, so a seed gives bitwise the same plane on every run.
     return tbb::parallel_deterministic_reduce(
-        tbb::blocked_range<std::size_t>(0, finite.size(), kGrain), Moments{},
+        tbb::blocked_range<std::size_t>(0, positions.size(), kGrain), Moments{},
         [&](const tbb::blocked_range<std::size_t>& range, Moments m) {
             for (std::size_t j = range.begin(); j != range.end(); ++j) {
-                const Eigen::Vector3d& p = positions[finite[j]];
-                if (!plane.holds(p, distance)) continue;
-                const Eigen::Vector3d d = p - reference;
+                const Eigen::Vector3f& p = positions[j];
+                if (!holds(p)) continue;
+                const Eigen::Vector3d d = p.cast<double>() - reference;
                 ++m.count;
                 m.sum += d;
                 m.outer += d * d.transpose();
@@ -74,14 +87,14 @@ PlaneFit fit_plane(const Moments& m, const Eigen::Vector3d& reference) {
     return fit;
 }
 
-std::size_t count_inliers(const std::vector<Eigen::Vector3d>& positions,
-                          const std::vector<std::uint32_t>& finite, const PlaneFit& plane,
+std::size_t count_inliers(const std::vector<Eigen::Vector3f>& positions, const PlaneFit& plane,
                           double distance) {
+    const PlaneTest holds(plane, distance);
     return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, finite.size(), kGrain), std::size_t{0},
+        tbb::blocked_range<std::size_t>(0, positions.size(), kGrain), std::size_t{0},
         [&](const tbb::blocked_range<std::size_t>& range, std::size_t count) {
             for (std::size_t j = range.begin(); j != range.end(); ++j) {
-                if (plane.holds(positions[finite[j]], distance)) ++count;
+                if (holds(positions[j])) ++count;
             }
             return count;
         },
@@ -105,16 +118,19 @@ void RemovePlaneParams::validate() const {
     }
 }
 
-StageContract RemovePlane::contract() { return {0, kFieldSupportPlane, kFieldOrganised}; }
+StageContract RemovePlane::contract() const {
+    StageContract c;
+    c.adds = kContextSupportPlane;
+    c.selects = true;
+    return c;
+}
 
 RemovePlane::RemovePlane(const Params& p) : params_(p) { params_.validate(); }
 
-Cloud RemovePlane::run(const Cloud& in, StageReport& report) const {
-    check_stage_input(kName, in);
-    const std::vector<std::uint32_t> finite = finite_indices(in);
-    report.add("non_finite_dropped", static_cast<double>(in.size() - finite.size()));
-    const std::vector<Eigen::Vector3d>& positions = in.positions;
-    const std::size_t n = finite.size();
+StageOutput RemovePlane::compute(const Cloud& in, PipelineContext& context,
+                                 StageReport& report) const {
+    const std::vector<Eigen::Vector3f>& positions = in.positions;
+    const std::size_t n = positions.size();
     const double distance = params_.distance;
 
     // The scoring points: every point when there are few, else a seeded draw (sorted for
@@ -122,14 +138,14 @@ Cloud RemovePlane::run(const Cloud& in, StageReport& report) const {
     std::vector<Eigen::Vector3d> scoring;
     if (n <= kScoringPoints) {
         scoring.reserve(n);
-        for (const std::uint32_t i : finite) scoring.push_back(positions[i]);
+        for (const Eigen::Vector3f& p : positions) scoring.push_back(p.cast<double>());
     } else {
         std::mt19937_64 draw(params_.seed ^ 0x5eed5c0e1234abcdull);
         std::vector<std::uint32_t> picks(kScoringPoints);
         for (std::uint32_t& j : picks) j = static_cast<std::uint32_t>(uniform_below(draw, n));
         std::sort(picks.begin(), picks.end());
         scoring.reserve(kScoringPoints);
-        for (const std::uint32_t j : picks) scoring.push_back(positions[finite[j]]);
+        for (const std::uint32_t j : picks) scoring.push_back(positions[j].cast<double>());
     }
     const std::size_t m = scoring.size();
 
@@ -172,11 +188,11 @@ Cloud RemovePlane::run(const Cloud& in, StageReport& report) const {
     std::size_t best_count = 0;
     if (best_score >= 3) {
         // Refit on every inlier of the winner; keep the refit unless it holds fewer points.
-        const Moments moments = inlier_moments(positions, finite, best, distance, best_point);
+        const Moments moments = inlier_moments(positions, best, distance, best_point);
         best_count = moments.count;
         if (best_count >= 3) {
             const PlaneFit refined = fit_plane(moments, best_point);
-            const std::size_t refined_count = count_inliers(positions, finite, refined, distance);
+            const std::size_t refined_count = count_inliers(positions, refined, distance);
             if (refined_count >= best_count) {
                 best = refined;
                 best_count = refined_count;
@@ -187,14 +203,24 @@ Cloud RemovePlane::run(const Cloud& in, StageReport& report) const {
     report.add("plane_inliers", static_cast<double>(best_count));
     if (best_count < static_cast<std::size_t>(params_.min_inliers)) {
         report.add("plane_found", 0);
-        return in.subset(finite);
+        std::vector<std::uint32_t> all(n);
+        for (std::uint32_t i = 0; i < n; ++i) all[i] = i;
+        return StageOutput::selection(std::move(all));
     }
     report.add("plane_found", 1);
 
     double side = 0.0;
-    if (in.has_sensor_origins()) {
+    if (in.has_sensors()) {
+        // The mean over the points of their sensor's position.
+        std::vector<std::size_t> seen(in.sensors.size(), 0);
+        if (in.sensor_ids.empty()) {
+            seen[0] = n;
+        } else {
+            for (const std::uint16_t id : in.sensor_ids) ++seen[id];
+        }
         Eigen::Vector3d mean_origin = Eigen::Vector3d::Zero();
-        for (const std::uint32_t i : finite) mean_origin += in.sensor_origins[i];
+        for (std::size_t s = 0; s < seen.size(); ++s)
+            mean_origin += static_cast<double>(seen[s]) * in.sensors[s].origin();
         mean_origin /= static_cast<double>(n);
         side = best.normal.dot(mean_origin) + best.offset;
     }
@@ -210,8 +236,9 @@ Cloud RemovePlane::run(const Cloud& in, StageReport& report) const {
     plane.inliers.reserve(best_count);
     std::vector<std::uint32_t> keep;
     keep.reserve(n - std::min(n, best_count));
-    for (const std::uint32_t i : finite) {
-        if (best.holds(positions[i], distance)) {
+    const PlaneTest holds(best, distance);
+    for (std::uint32_t i = 0; i < n; ++i) {
+        if (holds(positions[i])) {
             plane.inliers.push_back(positions[i]);
         } else {
             keep.push_back(i);
@@ -220,9 +247,8 @@ Cloud RemovePlane::run(const Cloud& in, StageReport& report) const {
     require_points_left(kName, keep.size(), in.size(),
                         "every point is within distance = " + number_text(distance) +
                             " m of the plane; lower distance");
-    Cloud out = in.subset(keep);
-    out.support_plane = std::move(plane);
-    return out;
+    context.support_plane = std::move(plane);
+    return StageOutput::selection(std::move(keep));
 }
 
 }  // namespace fcgrasp

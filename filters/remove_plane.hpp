@@ -1,9 +1,9 @@
 #pragma once
 /// remove_plane: finds the dominant plane by seeded RANSAC, removes its inliers and keeps the
-/// plane as Cloud::support_plane.
+/// plane in the pipeline context (PipelineContext::support_plane).
 #include <cstdint>
 
-#include "filters/cloud.hpp"
+#include "filters/stage.hpp"
 
 namespace fcgrasp {
 
@@ -17,25 +17,24 @@ struct RemovePlaneParams {
     void validate() const;
 };
 
-class RemovePlane {
+class RemovePlane : public Stage<RemovePlane> {
   public:
     using Params = RemovePlaneParams;
     static constexpr const char* kName = "remove_plane";
-    /// Needs nothing; makes the support plane (only when one is found, see run); drops the
-    /// organisation.
-    static StageContract contract();
+    /// Needs nothing; adds the support plane to the context (only when one is found, see
+    /// compute); selects.
+    StageContract contract() const;
     explicit RemovePlane(const Params& p);
     /// RANSAC over plane hypotheses through 3 sampled points (deterministic for a seed; stops
     /// early once a better plane is unlikely at 99 % confidence), each scored on the same seeded
     /// draw of at most 16384 points (all of them when fewer), then a least-squares refit on the
     /// winner's inliers among all points. If the plane has >= min_inliers points within `distance`,
-    /// they are removed and stored in support_plane with the normal pointing toward the mean sensor
-    /// origin (or +z without origins); otherwise every point is kept, support_plane is left as in
-    /// the input and "plane_found" is 0 (a legal case). Non-finite points are dropped (counter
-    /// "non_finite_dropped"); the output is unorganised, in input order. Counters
+    /// they are removed and stored in context.support_plane with the normal pointing toward the mean
+    /// sensor position (or +z without sensors); otherwise every point is kept, the context is left
+    /// as it was and "plane_found" is 0 (a legal case). The output is in input order. Counters
     /// "plane_found", "plane_inliers", "ransac_iterations". Throws InputError if the plane holds
     /// every point.
-    Cloud run(const Cloud& in, StageReport& report) const;
+    StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
 
   private:
     Params params_;

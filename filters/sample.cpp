@@ -24,8 +24,9 @@ std::vector<std::uint32_t> random_sample(std::size_t n, std::size_t count, std::
     return pool;
 }
 
-std::vector<std::uint32_t> farthest_sample(const std::vector<Eigen::Vector3d>& points,
+std::vector<std::uint32_t> farthest_sample(const std::vector<Eigen::Vector3f>& points_f,
                                            std::size_t count) {
+    const std::vector<Eigen::Vector3d> points = to_double(points_f);
     const std::size_t n = points.size();
     Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
     for (const Eigen::Vector3d& p : points) centroid += p;
@@ -79,23 +80,25 @@ void SampleParams::validate() const {
     }
 }
 
-StageContract Sample::contract() { return {0, 0, kFieldOrganised}; }
+StageContract Sample::contract() const {
+    StageContract c;
+    c.selects = params_.method == SampleMethod::kRandom;
+    return c;
+}
 
 Sample::Sample(const Params& p) : params_(p) { params_.validate(); }
 
-Cloud Sample::run(const Cloud& in, StageReport& report) const {
-    check_stage_input(kName, in);
-    const Cloud finite = finite_copy(in, report);
+StageOutput Sample::compute(const Cloud& in, PipelineContext&, StageReport&) const {
     const std::size_t count = static_cast<std::size_t>(params_.count);
-    if (finite.size() < count) {
+    if (in.size() < count) {
         throw InputError(kName, "count = " + std::to_string(count) + " but only " +
-                                    std::to_string(finite.size()) +
-                                    " finite points are available; lower count");
+                                    std::to_string(in.size()) +
+                                    " points are available; lower count");
     }
-    const std::vector<std::uint32_t> keep = params_.method == SampleMethod::kRandom
-                                                ? random_sample(finite.size(), count, params_.seed)
-                                                : farthest_sample(finite.positions, count);
-    return finite.subset(keep);
+    if (params_.method == SampleMethod::kRandom)
+        return StageOutput::selection(random_sample(in.size(), count, params_.seed));
+    // Farthest-point order is the selection order: new data.
+    return StageOutput::new_cloud(in.subset(farthest_sample(in.positions, count)));
 }
 
 }  // namespace fcgrasp

@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <string>
 
-#include "filters/cloud.hpp"
+#include "filters/stage.hpp"
 
 namespace fcgrasp {
 
@@ -27,21 +27,20 @@ struct SampleParams {
     void validate() const;
 };
 
-class Sample {
+class Sample : public Stage<Sample> {
   public:
     using Params = SampleParams;
     static constexpr const char* kName = "sample";
-    /// Needs nothing; drops the organisation.
-    static StageContract contract();
+    /// Needs nothing; method random selects, farthest makes new data (its own order).
+    StageContract contract() const;
     explicit Sample(const Params& p);
-    /// Exactly `count` of the finite points with their normals and sensor origins. random: a
+    /// Exactly `count` of the points with all their fields. random: a
     /// partial Fisher–Yates shuffle with a portable bounded integer (same result on every
     /// platform for a seed), output in input order. farthest: starts at the point nearest the
     /// centroid, then repeatedly adds the point farthest from those chosen (ties: lowest index),
-    /// output in selection order (every prefix is itself well spread). Non-finite points are
-    /// dropped (counter "non_finite_dropped"); the output is unorganised. Throws InputError if
-    /// fewer than `count` finite points are available.
-    Cloud run(const Cloud& in, StageReport& report) const;
+    /// output in selection order (every prefix is itself well spread). Throws InputError if
+    /// fewer than `count` points are available.
+    StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
 
   private:
     Params params_;

@@ -69,15 +69,16 @@ void SelectClusterParams::validate() const {
     }
 }
 
-StageContract SelectCluster::contract() { return {0, 0, kFieldOrganised}; }
+StageContract SelectCluster::contract() const {
+    StageContract c;
+    c.selects = true;
+    return c;
+}
 
 SelectCluster::SelectCluster(const Params& p) : params_(p) { params_.validate(); }
 
-Cloud SelectCluster::run(const Cloud& in, StageReport& report) const {
-    check_stage_input(kName, in);
-    const std::vector<std::uint32_t> finite = finite_indices(in);
-    report.add("non_finite_dropped", static_cast<double>(in.size() - finite.size()));
-    const std::size_t n = finite.size();
+StageOutput SelectCluster::compute(const Cloud& in, PipelineContext&, StageReport& report) const {
+    const std::size_t n = in.size();
     const double tolerance_sq = params_.tolerance * params_.tolerance;
 
     // Cells of edge tolerance/sqrt(3) (shrunk by a relative 1e-6 against rounding in floor):
@@ -89,10 +90,10 @@ Cloud SelectCluster::run(const Cloud& in, StageReport& report) const {
     std::vector<std::uint32_t> cell_of_point(n);
     for (std::size_t j = 0; j < n; ++j) {
         CellKey key;
-        if (!cell_of(in.positions[finite[j]], cell_size, key)) {
+        if (!cell_of(in.positions[j], cell_size, key)) {
             throw InputError(kName, "tolerance = " + number_text(params_.tolerance) +
                                         " is too small for point " +
-                                        vector_text(in.positions[finite[j]]) +
+                                        vector_text(in.positions[j]) +
                                         "; the grid index exceeds 2^62");
         }
         cell_of_point[j] = cells.insert(key);
@@ -106,7 +107,7 @@ Cloud SelectCluster::run(const Cloud& in, StageReport& report) const {
     {
         std::vector<std::uint32_t> fill(cell_begin.begin(), cell_begin.end() - 1);
         for (std::size_t j = 0; j < n; ++j) {
-            cell_points[fill[cell_of_point[j]]++] = in.positions[finite[j]];
+            cell_points[fill[cell_of_point[j]]++] = in.positions[j].cast<double>();
         }
     }
     // Half of the 5x5x5 neighbourhood, so each pair of cells is tried once.
@@ -156,7 +157,7 @@ Cloud SelectCluster::run(const Cloud& in, StageReport& report) const {
         ++sizes[cluster];
         if (params_.pick == ClusterPick::kNearest) {
             nearest_sq[cluster] =
-                std::min(nearest_sq[cluster], (in.positions[finite[j]] - target).squaredNorm());
+                std::min(nearest_sq[cluster], (in.positions[j].cast<double>() - target).squaredNorm());
         }
     }
 
@@ -187,10 +188,10 @@ Cloud SelectCluster::run(const Cloud& in, StageReport& report) const {
     std::vector<std::uint32_t> keep;
     keep.reserve(sizes[chosen]);
     for (std::size_t j = 0; j < n; ++j) {
-        if (cluster_of_point[j] == chosen) keep.push_back(finite[j]);
+        if (cluster_of_point[j] == chosen) keep.push_back(static_cast<std::uint32_t>(j));
     }
     report.add("kept_cluster_size", static_cast<double>(keep.size()));
-    return in.subset(keep);
+    return StageOutput::selection(std::move(keep));
 }
 
 }  // namespace fcgrasp

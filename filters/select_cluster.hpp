@@ -3,7 +3,7 @@
 #include <array>
 #include <string>
 
-#include "filters/cloud.hpp"
+#include "filters/stage.hpp"
 
 namespace fcgrasp {
 
@@ -29,24 +29,22 @@ struct SelectClusterParams {
     void validate() const;
 };
 
-class SelectCluster {
+class SelectCluster : public Stage<SelectCluster> {
   public:
     using Params = SelectClusterParams;
     static constexpr const char* kName = "select_cluster";
-    /// Needs nothing; drops the organisation.
-    static StageContract contract();
+    /// Needs nothing; selects.
+    StageContract contract() const;
     explicit SelectCluster(const Params& p);
-    /// Splits the finite points into clusters (connected components with links <= tolerance,
+    /// Splits the points into clusters (connected components with links <= tolerance,
     /// as pcl::extractEuclideanClusters, but in double precision; found on a hash grid of cells
     /// tolerance/sqrt(3) with union-find over the cells, linear in the points for a bounded
     /// density), ignores clusters smaller than min_size and keeps one:
     /// the largest (ties: the one with the lowest input index), or the one holding the point
-    /// nearest to `point`. Kept points stay in input order with their normals and sensor
-    /// origins; dense_positions and support_plane carry over unchanged. Non-finite points are
-    /// dropped (counter "non_finite_dropped"); the output is unorganised. Counters "clusters",
+    /// nearest to `point`. Kept points stay in input order. Counters "clusters",
     /// "small_clusters_ignored", "kept_cluster_size". Throws InputError if no cluster has
     /// min_size points, or if a coordinate / tolerance exceeds 2^62.
-    Cloud run(const Cloud& in, StageReport& report) const;
+    StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
 
   private:
     Params params_;

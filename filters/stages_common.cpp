@@ -11,46 +11,16 @@ namespace fcgrasp {
 void check_stage_input(const char* stage, const Cloud& in) {
     const std::size_t n = in.size();
     if (n == 0) throw InputError(stage, "input cloud has no points; expected at least one");
-    const auto check_field = [&](const std::vector<Eigen::Vector3d>& field, const char* name) {
-        if (!field.empty() && field.size() != n) {
-            throw InputError(stage, std::string("input has ") + std::to_string(field.size()) + " " +
-                                        name + " for " + std::to_string(n) +
+    const auto check_field = [&](std::size_t size, const std::string& name) {
+        if (size != 0 && size != n) {
+            throw InputError(stage, "input has " + std::to_string(size) + " " + name + " for " +
+                                        std::to_string(n) +
                                         " points; expected none or one per point");
         }
     };
-    check_field(in.normals, "normals");
-    check_field(in.sensor_origins, "sensor origins");
-    check_field(in.sensor_axes, "sensor axes");
-    if (in.organised() && static_cast<std::uint64_t>(in.width) * in.height != n) {
-        throw InputError(stage, "organised input is " + std::to_string(in.width) + " x " +
-                                    std::to_string(in.height) + " but has " + std::to_string(n) +
-                                    " points; width * height must equal the point count");
-    }
-    if (!in.organised()) {
-        for (std::size_t i = 0; i < n; ++i) {
-            if (!in.positions[i].allFinite()) {
-                throw InputError(stage, "point " + std::to_string(i) + " " +
-                                            vector_text(in.positions[i]) +
-                                            " is not finite in an unorganised cloud; only "
-                                            "organised clouds may hold non-finite holes");
-            }
-        }
-    }
-}
-
-std::vector<std::uint32_t> finite_indices(const Cloud& in) {
-    std::vector<std::uint32_t> keep;
-    keep.reserve(in.size());
-    for (std::size_t i = 0; i < in.size(); ++i) {
-        if (in.positions[i].allFinite()) keep.push_back(static_cast<std::uint32_t>(i));
-    }
-    return keep;
-}
-
-Cloud finite_copy(const Cloud& in, StageReport& report) {
-    const std::vector<std::uint32_t> keep = finite_indices(in);
-    report.add("non_finite_dropped", static_cast<double>(in.size() - keep.size()));
-    return in.subset(keep);
+    check_field(in.normals.size(), "normals");
+    check_field(in.sensor_ids.size(), "sensor ids");
+    for (const PointField& f : in.fields) check_field(f.values.size(), "values of " + f.name);
 }
 
 void require_points_left(const char* stage, std::size_t kept, std::size_t in,
@@ -60,11 +30,11 @@ void require_points_left(const char* stage, std::size_t kept, std::size_t in,
     }
 }
 
-pcl::PointCloud<pcl::PointXYZ>::Ptr to_pcl_xyz(const std::vector<Eigen::Vector3d>& positions) {
+pcl::PointCloud<pcl::PointXYZ>::Ptr to_pcl_xyz(const std::vector<Eigen::Vector3f>& positions) {
     auto out = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
     out->resize(positions.size());
     for (std::size_t i = 0; i < positions.size(); ++i) {
-        const Eigen::Vector3f p = positions[i].cast<float>();
+        const Eigen::Vector3f& p = positions[i];
         (*out)[i] = pcl::PointXYZ(p.x(), p.y(), p.z());
     }
     out->width = static_cast<std::uint32_t>(positions.size());
@@ -73,10 +43,10 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr to_pcl_xyz(const std::vector<Eigen::Vector3d
     return out;
 }
 
-bool cell_of(const Eigen::Vector3d& p, double cell_size, CellKey& key) {
+bool cell_of(const Eigen::Vector3f& p, double cell_size, CellKey& key) {
     constexpr double kMaxKey = 4.611686018427387904e18;  // 2^62
     for (int a = 0; a < 3; ++a) {
-        const double cell = std::floor(p[a] / cell_size);
+        const double cell = std::floor(static_cast<double>(p[a]) / cell_size);
         if (!(std::abs(cell) < kMaxKey)) return false;
         key[a] = static_cast<std::int64_t>(cell);
     }
@@ -101,7 +71,10 @@ std::size_t CellIndex::slot_of(const CellKey& key) const {
     h *= 0x94d049bb133111ebull;
     h ^= h >> 29;
     std::size_t slot = static_cast<std::size_t>(h) & mask_;
-    while (slots_[slot] != kNone && keys_[slots_[slot]] != key) slot = (slot + 1) & mask_;
+    const auto differs = [&](const CellKey& k) {
+        return k[0] != key[0] || k[1] != key[1] || k[2] != key[2];
+    };
+    while (slots_[slot] != kNone && differs(keys_[slots_[slot]])) slot = (slot + 1) & mask_;
     return slot;
 }
 
@@ -142,6 +115,8 @@ std::string number_text(double value) {
     if (result.ec != std::errc()) return std::to_string(value);
     return std::string(buffer, result.ptr);
 }
+
+std::string vector_text(const Eigen::Vector3f& v) { return vector_text(v.cast<double>().eval()); }
 
 std::string vector_text(const Eigen::Vector3d& v) {
     return "[" + number_text(v.x()) + ", " + number_text(v.y()) + ", " + number_text(v.z()) + "]";

@@ -1,6 +1,6 @@
 #pragma once
-/// Helpers shared by the filter stages: input checks, finite-only copies, PCL conversions and a
-/// portable seeded RNG.
+/// Helpers shared by the filter stages: input checks, a hash grid of cells, a PCL conversion for
+/// the oracle tests and a portable seeded RNG.
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -11,34 +11,23 @@
 #include <vector>
 
 #include "filters/cloud.hpp"
+#include "filters/stage.hpp"
 
 namespace fcgrasp {
-
-/// Throws InputError(stage, ...) unless `in` is consistent: at least one point, every optional
-/// per-point field empty or of size() entries, width·height == size() when organised, and
-/// non-finite positions only in organised clouds.
-void check_stage_input(const char* stage, const Cloud& in);
-
-/// Indices of the points with finite positions, ascending.
-std::vector<std::uint32_t> finite_indices(const Cloud& in);
-
-/// The unorganised copy of `in` without its non-finite points (all fields carried over); adds
-/// the counter "non_finite_dropped" to `report`.
-Cloud finite_copy(const Cloud& in, StageReport& report);
 
 /// Throws InputError(stage, "removed every point (N in): <hint>") when `kept` is 0.
 void require_points_left(const char* stage, std::size_t kept, std::size_t in,
                          const std::string& hint);
 
-/// The positions as float32 PCL points (metres), same order. Positions must be finite.
-pcl::PointCloud<pcl::PointXYZ>::Ptr to_pcl_xyz(const std::vector<Eigen::Vector3d>& positions);
+/// The positions as PCL points (metres), same order: the stages' tests use PCL as their oracle.
+pcl::PointCloud<pcl::PointXYZ>::Ptr to_pcl_xyz(const std::vector<Eigen::Vector3f>& positions);
 
 /// The integer cell floor(p / cell_size) of the grid through the origin, per axis.
 using CellKey = std::array<std::int64_t, 3>;
 
 /// Sets `key` to the cell of `p` and returns true, or returns false when a coordinate /
 /// cell_size is not below 2^62 in magnitude (or not finite). cell_size > 0.
-bool cell_of(const Eigen::Vector3d& p, double cell_size, CellKey& key);
+bool cell_of(const Eigen::Vector3f& p, double cell_size, CellKey& key);
 
 /// A hash map from cells to dense ids 0, 1, ... in first-insertion order (open addressing;
 /// the grids of voxel_downsample and select_cluster).
@@ -68,6 +57,7 @@ std::uint64_t uniform_below(std::mt19937_64& rng, std::uint64_t bound);
 
 /// "[x, y, z]" with shortest round-trip formatting, for error messages.
 std::string vector_text(const Eigen::Vector3d& v);
+std::string vector_text(const Eigen::Vector3f& v);
 
 /// A number with shortest round-trip formatting ("0.004", not "0.004000"), for error messages.
 std::string number_text(double value);

@@ -1,11 +1,11 @@
 #include "filters/statistical_outlier_removal.hpp"
 
-#include <pcl/kdtree/kdtree_flann.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <cmath>
 
+#include "filters/knn_tree.hpp"
 #include "filters/stages_common.hpp"
 #include "grasp/error.hpp"
 
@@ -22,36 +22,36 @@ void StatisticalOutlierRemovalParams::validate() const {
     }
 }
 
-StageContract StatisticalOutlierRemoval::contract() { return {0, 0, kFieldOrganised}; }
+StageContract StatisticalOutlierRemoval::contract() const {
+    StageContract c;
+    c.selects = true;
+    return c;
+}
 
 StatisticalOutlierRemoval::StatisticalOutlierRemoval(const Params& p) : params_(p) {
     params_.validate();
 }
 
-Cloud StatisticalOutlierRemoval::run(const Cloud& in, StageReport& report) const {
-    check_stage_input(kName, in);
-    const Cloud finite = finite_copy(in, report);
-    const std::size_t n = finite.size();
+StageOutput StatisticalOutlierRemoval::compute(const Cloud& in, PipelineContext&,
+                                               StageReport& report) const {
+    const std::size_t n = in.size();
     const std::size_t searcher_k = static_cast<std::size_t>(params_.k) + 1;
     // PCL reads past its neighbour list in this case; we refuse it instead.
     if (n < searcher_k) {
         throw InputError(kName, "k = " + std::to_string(params_.k) + " needs at least " +
-                                    std::to_string(searcher_k) + " finite points, the input has " +
+                                    std::to_string(searcher_k) + " points, the input has " +
                                     std::to_string(n) + "; lower k");
     }
-    const auto xyz = to_pcl_xyz(finite.positions);
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree(false);
-    tree.setInputCloud(xyz);
+    const KnnTree tree(in.positions);
 
     std::vector<double> mean_distance(n);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const auto& range) {
-        pcl::Indices nn(searcher_k);
-        std::vector<float> sqr(searcher_k);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
+        std::vector<KnnTree::Neighbour> nn;
         for (std::size_t i = range.begin(); i != range.end(); ++i) {
-            tree.nearestKSearch((*xyz)[i], static_cast<int>(searcher_k), nn, sqr);
+            tree.nearest_sorted(in.positions[i], searcher_k, nn);
             double sum = 0.0;
-            // Entry 0 is the query point itself.
-            for (std::size_t j = 1; j < searcher_k; ++j) sum += std::sqrt(sqr[j]);
+            // Entry 0 is the query point itself (distance 0).
+            for (std::size_t j = 1; j < searcher_k; ++j) sum += std::sqrt(nn[j].first);
             mean_distance[i] = sum / params_.k;
         }
     });
@@ -75,7 +75,7 @@ Cloud StatisticalOutlierRemoval::run(const Cloud& in, StageReport& report) const
     report.add("outliers_dropped", static_cast<double>(n - keep.size()));
     report.add("distance_threshold", threshold);
     require_points_left(kName, keep.size(), in.size(), "raise std_mul");
-    return finite.subset(keep);
+    return StageOutput::selection(std::move(keep));
 }
 
 }  // namespace fcgrasp

@@ -1,7 +1,7 @@
 #pragma once
 /// statistical_outlier_removal: drops points whose mean distance to their k nearest neighbours
 /// is large compared with the whole cloud (the rule of pcl::StatisticalOutlierRemoval).
-#include "filters/cloud.hpp"
+#include "filters/stage.hpp"
 
 namespace fcgrasp {
 
@@ -13,19 +13,18 @@ struct StatisticalOutlierRemovalParams {
     void validate() const;
 };
 
-class StatisticalOutlierRemoval {
+class StatisticalOutlierRemoval : public Stage<StatisticalOutlierRemoval> {
   public:
     using Params = StatisticalOutlierRemovalParams;
     static constexpr const char* kName = "statistical_outlier_removal";
-    /// Needs nothing; drops the organisation.
-    static StageContract contract();
+    /// Needs nothing; selects.
+    StageContract contract() const;
     explicit StatisticalOutlierRemoval(const Params& p);
-    /// For every finite point, d = mean distance (metres) to its k nearest other points; keeps
-    /// the points with d <= mean(d) + std_mul · stddev(d) (sample stddev), in input order, with
-    /// their normals and sensor origins. Non-finite points are dropped (counter
-    /// "non_finite_dropped"); the output is unorganised. Counters "outliers_dropped",
-    /// "distance_threshold" (metres). Throws InputError with fewer than k + 1 finite points.
-    Cloud run(const Cloud& in, StageReport& report) const;
+    /// For every point, d = mean distance (metres) to its k nearest other points; keeps the
+    /// points with d <= mean(d) + std_mul · stddev(d) (sample stddev), in input order. Counters
+    /// "outliers_dropped", "distance_threshold" (metres). Throws InputError with fewer than
+    /// k + 1 points.
+    StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
 
   private:
     Params params_;

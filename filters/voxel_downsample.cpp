@@ -18,30 +18,31 @@ void VoxelDownsampleParams::validate() const {
     }
 }
 
-StageContract VoxelDownsample::contract() { return {0, 0, kFieldOrganised}; }
+StageContract VoxelDownsample::contract() const {
+    StageContract c;
+    c.adds = kContextDensePoints;
+    return c;
+}
 
 VoxelDownsample::VoxelDownsample(const Params& p) : params_(p) { params_.validate(); }
 
-Cloud VoxelDownsample::run(const Cloud& in, StageReport& report) const {
-    check_stage_input(kName, in);
-    const std::vector<std::uint32_t> finite = finite_indices(in);
-    report.add("non_finite_dropped", static_cast<double>(in.size() - finite.size()));
-    const bool normals = in.has_normals(), origins = in.has_sensor_origins(),
-               axes = in.has_sensor_axes();
+StageOutput VoxelDownsample::compute(const Cloud& in, PipelineContext& context,
+                                     StageReport& report) const {
+    const std::size_t n = in.size();
+    const bool normals = in.has_normals(), ids = !in.sensor_ids.empty();
 
     // Unlike pcl::VoxelGrid (which warns and returns the input when the grid overflows int32),
     // 64-bit keys make any grid fit; only keys beyond 2^62 are refused.
-    CellIndex voxels(finite.size() / 4);
-    std::vector<std::uint32_t> voxel_of(finite.size());
-    for (std::size_t j = 0; j < finite.size(); ++j) {
+    CellIndex voxels(n / 4);
+    std::vector<std::uint32_t> voxel_of(n);
+    for (std::size_t i = 0; i < n; ++i) {
         CellKey key;
-        if (!cell_of(in.positions[finite[j]], params_.leaf_size, key)) {
+        if (!cell_of(in.positions[i], params_.leaf_size, key)) {
             throw InputError(kName, "leaf_size = " + number_text(params_.leaf_size) +
-                                        " is too small for point " +
-                                        vector_text(in.positions[finite[j]]) +
+                                        " is too small for point " + vector_text(in.positions[i]) +
                                         "; the voxel index exceeds 2^62");
         }
-        voxel_of[j] = voxels.insert(key);
+        voxel_of[i] = voxels.insert(key);
     }
     // Output slots in (z, y, x) voxel order, as pcl::VoxelGrid.
     const std::vector<CellKey>& keys = voxels.keys();
@@ -56,68 +57,54 @@ Cloud VoxelDownsample::run(const Cloud& in, StageReport& report) const {
     std::vector<std::uint32_t> slot(num_voxels);
     for (std::uint32_t r = 0; r < num_voxels; ++r) slot[order[r]] = r;
 
-    // Sums straight into the output fields (exact sizes, so memory is touched once), in input
-    // order per voxel; the first point of a voxel is its normal reference.
+    // Sums in double, in input order per voxel; the first point of a voxel is its normal
+    // reference and gives its sensor.
+    std::vector<Eigen::Vector3d> position_sum(num_voxels, Eigen::Vector3d::Zero());
+    std::vector<Eigen::Vector3d> normal_sum;
+    if (normals) normal_sum.assign(num_voxels, Eigen::Vector3d::Zero());
+    std::vector<std::vector<double>> field_sum(in.fields.size(),
+                                               std::vector<double>(num_voxels, 0.0));
+    std::vector<std::uint32_t> first(num_voxels, 0), count(num_voxels, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::uint32_t v = slot[voxel_of[i]];
+        if (count[v]++ == 0) first[v] = static_cast<std::uint32_t>(i);
+        position_sum[v] += in.positions[i].cast<double>();
+        if (normals) {
+            const Eigen::Vector3d m = in.normals[i].cast<double>();
+            const bool flip = !in.normals_inward && in.normals[i].dot(in.normals[first[v]]) < 0.0f;
+            normal_sum[v] += flip ? Eigen::Vector3d(-m) : m;
+        }
+        for (std::size_t f = 0; f < in.fields.size(); ++f) field_sum[f][v] += in.fields[f].values[i];
+    }
+    // Averages, skipping the voxels whose normals cancel.
     Cloud out;
     out.normals_inward = in.normals_inward;
-    out.support_plane = in.support_plane;
-    out.positions.assign(num_voxels, Eigen::Vector3d::Zero());
-    if (normals) out.normals.assign(num_voxels, Eigen::Vector3d::Zero());
-    if (origins) out.sensor_origins.assign(num_voxels, Eigen::Vector3d::Zero());
-    if (axes) out.sensor_axes.assign(num_voxels, Eigen::Vector3d::Zero());
-    std::vector<std::uint32_t> first(num_voxels, 0), count(num_voxels, 0);
-    for (std::size_t j = 0; j < finite.size(); ++j) {
-        const std::uint32_t i = finite[j];
-        const std::uint32_t v = slot[voxel_of[j]];
-        if (count[v]++ == 0) first[v] = i;
-        out.positions[v] += in.positions[i];
-        if (normals) {
-            const Eigen::Vector3d& m = in.normals[i];
-            const bool flip = !in.normals_inward && m.dot(in.normals[first[v]]) < 0.0;
-            out.normals[v] += flip ? Eigen::Vector3d(-m) : m;
-        }
-        if (origins) out.sensor_origins[v] += in.sensor_origins[i];
-        if (axes) out.sensor_axes[v] += in.sensor_axes[i];
-    }
-    // Averages, compacting away the voxels whose normals cancel.
-    std::size_t kept = 0, opposing = 0;
+    out.sensors = in.sensors;
+    out.positions.reserve(num_voxels);
+    if (normals) out.normals.reserve(num_voxels);
+    if (ids) out.sensor_ids.reserve(num_voxels);
+    for (const PointField& f : in.fields) out.fields.push_back({f.name, {}});
+    std::size_t opposing = 0;
     for (std::size_t v = 0; v < num_voxels; ++v) {
-        const double n = static_cast<double>(count[v]);
+        const double c = static_cast<double>(count[v]);
         if (normals) {
-            const double length = out.normals[v].norm();
-            if (!(length > 1e-9 * n)) {
+            const double length = normal_sum[v].norm();
+            if (!(length > 1e-9 * c)) {
                 ++opposing;
                 continue;
             }
-            out.normals[kept] = out.normals[v] / length;
+            out.normals.push_back((normal_sum[v] / length).cast<float>());
         }
-        out.positions[kept] = out.positions[v] / n;
-        if (origins) out.sensor_origins[kept] = out.sensor_origins[v] / n;
-        if (axes) {
-            const double length = out.sensor_axes[v].norm();
-            out.sensor_axes[kept] = length > 1e-9 * n ? Eigen::Vector3d(out.sensor_axes[v] / length)
-                                                      : in.sensor_axes[first[v]];
-        }
-        ++kept;
+        out.positions.push_back((position_sum[v] / c).cast<float>());
+        if (ids) out.sensor_ids.push_back(in.sensor_ids[first[v]]);
+        for (std::size_t f = 0; f < in.fields.size(); ++f)
+            out.fields[f].values.push_back(static_cast<float>(field_sum[f][v] / c));
     }
-    out.positions.resize(kept);
-    if (normals) out.normals.resize(kept);
-    if (origins) out.sensor_origins.resize(kept);
-    if (axes) out.sensor_axes.resize(kept);
-    if (!in.dense_positions.empty()) {
-        out.dense_positions = in.dense_positions;
-    } else {
-        out.dense_positions.resize(finite.size());
-        for (std::size_t j = 0; j < finite.size(); ++j) {
-            out.dense_positions[j] = in.positions[finite[j]];
-        }
-    }
+    if (context.dense_positions.empty()) context.dense_positions = in.positions;
     if (normals) report.add("opposing_normal_voxels_dropped", static_cast<double>(opposing));
     require_points_left(kName, out.size(), in.size(),
                         "every voxel had opposing inward normals; lower leaf_size");
-    out.width = static_cast<std::uint32_t>(out.size());
-    out.height = 1;
-    return out;
+    return StageOutput::new_cloud(std::move(out));
 }
 
 }  // namespace fcgrasp

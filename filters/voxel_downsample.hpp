@@ -1,6 +1,6 @@
 #pragma once
 /// voxel_downsample: one point per occupied voxel, at the centroid of its points.
-#include "filters/cloud.hpp"
+#include "filters/stage.hpp"
 
 namespace fcgrasp {
 
@@ -11,24 +11,23 @@ struct VoxelDownsampleParams {
     void validate() const;
 };
 
-class VoxelDownsample {
+class VoxelDownsample : public Stage<VoxelDownsample> {
   public:
     using Params = VoxelDownsampleParams;
     static constexpr const char* kName = "voxel_downsample";
-    /// Needs nothing; drops the organisation.
-    static StageContract contract();
+    /// Needs nothing; makes new points; adds the dense points to the context.
+    StageContract contract() const;
     explicit VoxelDownsample(const Params& p);
     /// Voxels are the cells [i, i+1)·leaf_size of the world grid through the origin; each
     /// occupied voxel gives its centroid, ordered by (z, y, x) voxel index like pcl::VoxelGrid.
     /// Normals are averaged and renormalised: unoriented normals are first flipped to agree with
     /// the voxel's first normal (so ±n do not cancel); inward normals are summed as they are, and
-    /// a voxel whose sum vanishes is dropped (counter "opposing_normal_voxels_dropped"). Sensor
-    /// origins are averaged; sensor axes are averaged and renormalised (the voxel's first axis
-    /// if they cancel). Hash grid, linear in the points plus a sort of the voxels. If the input has
-    /// no dense_positions, the output's are the input's finite positions (kept for ray casting),
-    /// else they carry over. Non-finite points are dropped (counter "non_finite_dropped"); the
-    /// output is unorganised. Throws InputError if a coordinate / leaf_size exceeds 2^62.
-    Cloud run(const Cloud& in, StageReport& report) const;
+    /// a voxel whose sum vanishes is dropped (counter "opposing_normal_voxels_dropped"). A voxel's
+    /// sensor is that of its first point; named fields are averaged. Hash grid, linear in the
+    /// points plus a sort of the voxels. If the context has no dense points yet, the input's
+    /// positions become them (the obstacles of the reachability test). Throws InputError if a
+    /// coordinate / leaf_size exceeds 2^62.
+    StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
 
   private:
     Params params_;

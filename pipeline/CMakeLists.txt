@@ -20,6 +20,7 @@ add_library(pipeline
     config.cpp
     source.cpp
     runner.cpp
+    output_folder.cpp
     provenance.cpp
     default_config.cpp
 )

@@ -7,6 +7,7 @@
 
 #include "grasp/error.hpp"
 #include "pipeline/source.hpp"
+#include "pipeline/sources/scan.hpp"
 #include "pipeline/sources/depth.hpp"
 
 namespace fcgrasp {
@@ -31,17 +32,6 @@ void resolve_source_paths(YAML::Node source, const std::string& base) {
         if (source[list] && source[list].IsSequence())
             for (YAML::Node item : source[list])
                 for (const char* key : {"path", "depth", "mask"}) resolve_key(item, key, base);
-}
-
-/// The first lines of a PCD or PLY header, to learn its fields before reading the data.
-std::string header_of(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::string header, line;
-    for (int i = 0; i < 64 && std::getline(in, line); ++i) {
-        header += line + "\n";
-        if (line.rfind("DATA", 0) == 0 || line.rfind("end_header", 0) == 0) break;
-    }
-    return header;
 }
 
 /// Runs `f`; an InputError it throws gets the config line of `node` in front of its subject
@@ -247,12 +237,22 @@ const char* field_name(std::uint32_t f) {
             return "normals";
         case kFieldInwardNormals:
             return "inward normals";
-        case kFieldSensorOrigins:
-            return "sensor positions";
-        case kFieldOrganised:
-            return "an organised grid";
-        case kFieldSupportPlane:
-            return "a removed support plane";
+        case kFieldSensors:
+            return "sensor positions (a depth image, a pose or a PCD VIEWPOINT)";
+        case kFieldSensorAxes:
+            return "camera optical axes (a depth image)";
+    }
+    return "?";
+}
+
+const char* context_name(std::uint32_t item) {
+    switch (item) {
+        case kContextSupportPlane:
+            return "a removed support plane (remove_plane)";
+        case kContextDensePoints:
+            return "the dense points (voxel_downsample)";
+        case kContextDepthImages:
+            return "depth images (a depth source)";
     }
     return "?";
 }
@@ -302,6 +302,32 @@ void check_depth_source(const YAML::Node& source) {
     });
 }
 
+/// The source type's context items.
+std::uint32_t source_context(const YAML::Node& source) {
+    const YAML::Node type = source["type"];
+    return type && type.IsScalar() && type.Scalar() == "depth" ? kContextDepthImages : 0u;
+}
+
+}  // namespace
+
+void check_contract(const StageContract& contract, const std::string& stage,
+                    std::uint32_t& fields, std::uint32_t& context) {
+    for (std::uint32_t f = 1; f <= kFieldSensorAxes; f <<= 1) {
+        if ((contract.needs & f) && !(fields & f))
+            throw InputError(stage, std::string("needs ") + field_name(f) +
+                                        ", which neither the source nor an earlier stage makes");
+    }
+    for (std::uint32_t item = 1; item <= kContextDepthImages; item <<= 1) {
+        if ((contract.reads & item) && !(context & item))
+            throw InputError(stage, std::string("reads ") + context_name(item) +
+                                        ", which neither the source nor an earlier stage adds");
+    }
+    fields = (fields & ~contract.removes) | contract.makes;
+    context |= contract.adds;
+}
+
+namespace {
+
 PipelineConfig build(YAML::Node root, const std::string& subject, const std::string& base,
                      const std::vector<std::string>& overrides) {
     if (!root.IsMap()) throw InputError(subject, "the config must be a YAML map");
@@ -327,6 +353,7 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
         throw InputError("stages", "must be a list of `- name: {params}`");
     check_depth_source(root["source"]);
     std::uint32_t fields = source_fields(c.source);
+    std::uint32_t context = source_context(c.source);
     if (stages) {
         for (std::size_t i = 0; i < stages.size(); ++i) {
             const YAML::Node item = stages[i];
@@ -343,14 +370,7 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
                 throw InputError(where, "each stage is `- name: {params}`");
             }
             const PipelineStage& stage = *c.stages.back();
-            const StageContract contract = stage.contract();
-            for (std::uint32_t f = 1; f <= kFieldSupportPlane; f <<= 1) {
-                if ((contract.needs & f) && !(fields & f))
-                    throw InputError(where + " " + stage.name(),
-                                     std::string("needs ") + field_name(f) +
-                                         ", which neither the source nor an earlier stage makes");
-            }
-            fields = (fields & ~contract.removes) | contract.makes;
+            check_contract(stage.contract(), where + " " + stage.name(), fields, context);
             YAML::Node entry;
             entry[stage.name()] = stage.resolved();
             resolved_stages.push_back(entry);
@@ -404,10 +424,7 @@ std::uint32_t source_fields(const YAML::Node& source) {
     if (type == "mesh" || type == "torus") return kFieldNormals | kFieldInwardNormals;
     if ((type == "pcd" || type == "ply") && source_is_mesh(source))  // a PLY with faces
         return kFieldNormals | kFieldInwardNormals;
-    if (type == "depth") {
-        const bool one_frame = !source["frames"];
-        return kFieldSensorOrigins | (one_frame ? kFieldOrganised : 0u);
-    }
+    if (type == "depth") return kFieldSensors | kFieldSensorAxes;
     if (type == "pcd" || type == "ply") {
         std::uint32_t f = 0;
         std::vector<std::string> paths;
@@ -419,21 +436,16 @@ std::uint32_t source_fields(const YAML::Node& source) {
                 all_posed = all_posed && s["pose"];
             }
         if (source["conf"]) all_posed = true;
-        bool normals = !paths.empty(), viewpoint = !paths.empty(), organised = paths.size() == 1;
+        bool normals = !paths.empty(), viewpoint = !paths.empty();
         for (const auto& p : paths) {
-            const std::string h = header_of(p);
-            normals = normals && (h.find("normal_x") != std::string::npos ||
-                                  h.find(" nx") != std::string::npos);
-            viewpoint = viewpoint && h.find("VIEWPOINT") != std::string::npos &&
-                        h.find("VIEWPOINT 0 0 0 1 0 0 0") == std::string::npos;
-            organised = organised && h.find("HEIGHT") != std::string::npos &&
-                        h.find("HEIGHT 1\n") == std::string::npos;
+            const ScanHeader h = read_scan_header(p);
+            normals = normals && h.normals;
+            viewpoint = viewpoint && h.viewpoint;
         }
         if (normals) f |= kFieldNormals;
         if (normals && source["normals"] && source["normals"].as<std::string>() == "inward")
             f |= kFieldInwardNormals;
-        if (all_posed || viewpoint || (source["pose"] && source["path"])) f |= kFieldSensorOrigins;
-        if (organised) f |= kFieldOrganised;
+        if (all_posed || viewpoint || (source["pose"] && source["path"])) f |= kFieldSensors;
         return f;
     }
     throw InputError("source.type", "'" + type +

@@ -37,7 +37,14 @@ PipelineConfig parse_pipeline_config(const std::string& yaml_text, const std::st
                                      const std::vector<std::string>& overrides = {},
                                      const std::string& subject = "config");
 
-/// Fields the configured source provides (kFieldNormals, kFieldSensorOrigins, ...).
+/// Fields the configured source provides (kFieldNormals, kFieldSensors, ...), from the files'
+/// headers. Throws InputError(path, ...) for a bad header.
 std::uint32_t source_fields(const YAML::Node& source);
+
+/// Checks one stage's contract against the cloud fields and context items so far and updates
+/// them with what the stage makes and adds. Throws InputError(stage, "needs ...") naming what is
+/// missing.
+void check_contract(const StageContract& contract, const std::string& stage,
+                    std::uint32_t& fields, std::uint32_t& context);
 
 }  // namespace fcgrasp

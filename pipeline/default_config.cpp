@@ -38,14 +38,15 @@ bool ply_has_faces(const std::string& path) {
     return false;
 }
 
-double diagonal(const std::vector<Eigen::Vector3d>& points) {
+template <class V>
+double diagonal(const std::vector<V>& points) {
     if (points.empty()) return 0.0;
-    Eigen::Vector3d lo = points[0], hi = lo;
+    V lo = points[0], hi = lo;
     for (const auto& p : points) {
         lo = lo.cwiseMin(p);
         hi = hi.cwiseMax(p);
     }
-    return (hi - lo).norm();
+    return static_cast<double>((hi - lo).norm());
 }
 
 /// The `units` to write: the option, or "mm" when the file's bounding box (read as metres) is

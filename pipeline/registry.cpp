@@ -96,14 +96,14 @@ class Erased : public PipelineStage {
     Erased(typename S::Params params, std::vector<Field<typename S::Params>> fields)
         : name_(S::kName), params_(params), fields_(std::move(fields)), stage_(params_) {}
     const std::string& name() const override { return name_; }
-    StageContract contract() const override { return S::contract(); }
+    StageContract contract() const override { return stage_.contract(); }
     YAML::Node resolved() const override {
         YAML::Node n(YAML::NodeType::Map);
         for (const auto& f : fields_) n[f.name] = f.write(params_);
         return n;
     }
-    Cloud run(const Cloud& in, StageReport& report) const override {
-        return stage_.run(in, report);
+    void run(Cloud& cloud, PipelineContext& context, StageReport& report) const override {
+        stage_.run_in_place(cloud, context, report);
     }
 
   private:
@@ -124,7 +124,7 @@ Entry entry(const char* doc, std::vector<Field<typename S::Params>> fields) {
     Entry e;
     e.doc.name = S::kName;
     e.doc.doc = doc;
-    e.doc.contract = S::contract();
+    e.doc.contract = S(typename S::Params{}).contract();
     const P defaults{};
     for (const auto& f : fields) {
         YAML::Emitter out;

@@ -28,10 +28,12 @@ class PipelineStage {
   public:
     virtual ~PipelineStage() = default;
     virtual const std::string& name() const = 0;
+    /// What the stage needs and provides, from its parameters.
     virtual StageContract contract() const = 0;
     /// The parameters with every default filled in (for config.resolved.yaml).
     virtual YAML::Node resolved() const = 0;
-    virtual Cloud run(const Cloud& in, StageReport& report) const = 0;
+    /// Runs the stage on `cloud` in place (a selection is compacted without a copy).
+    virtual void run(Cloud& cloud, PipelineContext& context, StageReport& report) const = 0;
 };
 
 /// Builds stage `name` from `params` (a map, or null for all defaults). Throws InputError naming

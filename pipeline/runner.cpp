@@ -17,6 +17,7 @@
 #include "pipeline/io/grasp_json.hpp"
 #include "pipeline/io/grasps_ply.hpp"
 #include "pipeline/io/report.hpp"
+#include "pipeline/output_folder.hpp"
 #include "pipeline/provenance.hpp"
 #include "pipeline/source.hpp"
 
@@ -28,15 +29,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-/// The points with finite positions and normals: what the search gets and points.pcd holds.
-std::vector<std::uint32_t> searchable(const Cloud& c) {
-    std::vector<std::uint32_t> keep;
-    for (std::size_t i = 0; i < c.size(); ++i)
-        if (c.positions[i].allFinite() && c.normals[i].allFinite())
-            keep.push_back(static_cast<std::uint32_t>(i));
-    return keep;
 }
 
 /// The index of the stage `until` names: a stage name (its only occurrence) or an index.
@@ -58,204 +50,276 @@ std::size_t until_index(const PipelineConfig& config, const std::string& until) 
     throw InputError("--until", "'" + until + "' is neither a stage of the config nor an index");
 }
 
-}  // namespace
+std::string new_run_id() {
+    std::ostringstream id;
+    id << std::hex << std::chrono::system_clock::now().time_since_epoch().count() << "-"
+       << std::dec << ::getpid();
+    return id.str();
+}
 
-RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) {
-    const auto start = Clock::now();
-    RunResult r;
-    r.output_dir = options.output_dir.empty() ? config.output_dir : options.output_dir;
-    const std::size_t last = options.until ? until_index(config, *options.until)
-                                           : config.stages.size() - (config.stages.empty() ? 0 : 1);
-    const auto say = [&](const std::string& step, std::size_t points, const std::string& line) {
-        if (!options.progress) return;
+/// One run of a pipeline: the steps of run_pipeline() and the state they share.
+class Run {
+  public:
+    Run(const PipelineConfig& config, const RunOptions& options)
+        : config_(config),
+          options_(options),
+          start_(Clock::now()),
+          run_id_(new_run_id()),
+          output_(options.output_dir.empty() ? config.output_dir : options.output_dir, run_id_) {
+        result_.output_dir = output_.target();
+        last_stage_ = options.until ? until_index(config, *options.until)
+                                    : (config.stages.empty() ? 0 : config.stages.size() - 1);
+        search_ = options.grasp && !options.until;
+        if (options.dump_stages) fs::create_directories(staging() / "stages");
+    }
+
+    /// The source, with a leading depth_range done at the pixel for depth images.
+    void load() {
+        SourceOptions source_options;
+        fuse_depth_range_ = config_.source["type"].IsScalar() &&
+                            config_.source["type"].Scalar() == "depth" &&
+                            !config_.stages.empty() && config_.stages[0]->name() == "depth_range";
+        if (fuse_depth_range_) {
+            const YAML::Node p = config_.stages[0]->resolved();
+            source_options.depth_range_m = {p["min"].as<double>(), p["max"].as<double>()};
+        }
+        const auto t = Clock::now();
+        source_ = load_source(config_.source, source_options);
+        result_.source_seconds = seconds_since(t);
+        cloud_ = std::move(source_.cloud);
+        context_.depth_images = std::move(source_.depth_images);
+        std::size_t cut = 0;
+        if (source_.depth_range_dropped)
+            cut = source_.depth_range_dropped->first + source_.depth_range_dropped->second;
+        result_.source_points = cloud_.size() + cut;
+        result_.source_dropped_non_finite = source_.dropped_non_finite + source_.holes;
+        say("source", result_.source_points,
+            "source: " + std::to_string(result_.source_points) + " points" +
+                (result_.source_dropped_non_finite
+                     ? " (" + std::to_string(result_.source_dropped_non_finite) +
+                           " invalid dropped)"
+                     : ""));
+        // A valid source with no points (an all-zero depth image, a mesh of zero-area faces) is
+        // not an error: the stages are skipped and the result says why.
+        empty_source_ = cloud_.empty() && result_.source_points == 0;
+        if (empty_source_ && source_.empty_reason.empty())
+            source_.empty_reason =
+                "the source gave no valid points: every reading is missing or not finite (a "
+                "depth image of zeros has none); check the file and its depth_scale";
+    }
+
+    void run_stages() {
+        for (std::size_t i = 0; i < config_.stages.size() && i <= last_stage_; ++i) {
+            check_cancel();
+            const PipelineStage& stage = *config_.stages[i];
+            StageRecord rec;
+            rec.name = stage.name();
+            rec.points_in = i == 0 ? result_.source_points : cloud_.size();
+            const auto t = Clock::now();
+            if (empty_source_) {
+                rec.report.add("skipped_empty_input", 1);
+            } else if (i == 0 && fuse_depth_range_) {
+                record_fused_depth_range(rec);
+            } else {
+                stage.run(cloud_, context_, rec.report);
+            }
+            rec.seconds = seconds_since(t);
+            rec.points_out = cloud_.size();
+            say(rec.name, rec.points_out,
+                rec.name + ": " + std::to_string(rec.points_in) + " -> " +
+                    std::to_string(rec.points_out) + " points");
+            if (options_.dump_stages) dump(i, rec.name);
+            result_.stages.push_back(std::move(rec));
+        }
+    }
+
+    bool search_wanted() const { return search_; }
+
+    /// The grasp search on the final points, and grasps.json, grasps.ply and report.png.
+    void search_and_write_grasps() {
+        if (!empty_source_ && (!cloud_.has_normals() || !cloud_.normals_inward))
+            throw InputError(config_.path.empty() ? "grasp" : config_.path,
+                             "the search needs inward normals and the source has none; end the "
+                             "stages with estimate_normals and orient_normals");
+        SurfacePoints points;
+        points.positions = to_double(cloud_.positions);
+        points.normals = to_double(cloud_.normals);
+        say("grasp", points.size(), "grasp: searching " + std::to_string(points.size()) + " points");
+        nlohmann::json doc = points.size() >= 4 ? search(points) : empty_document(points);
+        check_cancel();
+        doc["run_id"] = run_id_;
+        doc["provenance"] = provenance(config_);
+        if (points.size() > 0) {
+            write_grasps_ply((staging() / "grasps.ply").string(), points.positions,
+                             points.normals, doc);
+            write_report_png((staging() / "report.png").string(), points.positions,
+                             points.normals, doc);
+        }
+        write_json_atomically((staging() / "grasps.json").string(), doc);
+        say("outputs", points.size(), "outputs: grasps.json, grasps.ply, report.png");
+    }
+
+    /// points.pcd, config.resolved.yaml and stages.json, then the folder swap.
+    RunResult finish() {
+        check_cancel();
+        result_.total_seconds = seconds_since(start_);
+        write_cloud_pcd((staging() / "points.pcd").string(), cloud_, "fcgrasp run_id " + run_id_);
+        {
+            std::ofstream yaml(staging() / "config.resolved.yaml");
+            yaml << "# fcgrasp run_id " << run_id_ << "\n" << config_.resolved << "\n";
+        }
+        std::ofstream(staging() / "stages.json") << stages_document().dump(1) << "\n";
+        output_.commit();
+        result_.cloud = std::move(cloud_);
+        result_.context = std::move(context_);
+        return std::move(result_);
+    }
+
+  private:
+    fs::path staging() const { return fs::path(output_.staging()); }
+
+    void check_cancel() const {
+        if (options_.cancel && options_.cancel->load()) throw InputError("interrupted", "stopped");
+    }
+
+    void say(const std::string& step, std::size_t points, const std::string& line) const {
+        if (!options_.progress) return;
         RunProgress p;
         p.step = step;
         p.points = points;
-        p.elapsed_s = seconds_since(start);
+        p.elapsed_s = seconds_since(start_);
         p.message = line;
-        options.progress(p);
-    };
-
-    // Outputs go to a private folder first and are moved into place together at the end.
-    std::ostringstream id;
-    id << std::hex << std::chrono::system_clock::now().time_since_epoch().count() << "-"
-       << ::getpid();
-    const std::string run_id = id.str();
-    const fs::path out_dir(r.output_dir);
-    const fs::path tmp = out_dir / (".tmp-" + run_id);
-    std::error_code ec;
-    fs::create_directories(tmp, ec);
-    if (ec) throw InputError(r.output_dir, "cannot create the output folder: " + ec.message());
-    struct Cleanup {
-        fs::path dir;
-        bool keep = false;
-        ~Cleanup() {
-            std::error_code e;
-            if (!keep) fs::remove_all(dir, e);
-        }
-    } cleanup{tmp};
-
-    nlohmann::json stages_json = nlohmann::json::array();
-    const auto t_source = Clock::now();
-    SourceResult source = load_source(config.source);
-    r.source_seconds = seconds_since(t_source);
-    r.source_points = source.cloud.size();
-    r.source_dropped_non_finite = source.dropped_non_finite;
-    say("source", r.source_points,
-        "source: " + std::to_string(r.source_points) + " points" +
-            (r.source_dropped_non_finite
-                 ? " (" + std::to_string(r.source_dropped_non_finite) + " non-finite dropped)"
-                 : ""));
-    if (options.dump_stages) fs::create_directories(tmp / "stages");
-
-    Cloud cloud = std::move(source.cloud);
-    // A valid source with no points (an all-zero depth image, a mesh of zero-area faces) is not
-    // an error: the stages are skipped and the result says why.
-    const bool empty_source = std::none_of(cloud.positions.begin(), cloud.positions.end(),
-                                           [](const Eigen::Vector3d& p) { return p.allFinite(); });
-    if (empty_source && source.empty_reason.empty())
-        source.empty_reason =
-            "the source gave no valid points: every reading is missing or not finite (a depth "
-            "image of zeros has none); check the file and its depth_scale";
-    for (std::size_t i = 0; i < config.stages.size() && (config.stages.empty() || i <= last); ++i) {
-        if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
-        const PipelineStage& stage = *config.stages[i];
-        StageRecord rec;
-        rec.name = stage.name();
-        rec.points_in = cloud.size();
-        const auto t = Clock::now();
-        if (empty_source) rec.report.add("skipped_empty_input", 1);
-        Cloud next = empty_source ? cloud : stage.run(cloud, rec.report);
-        rec.seconds = seconds_since(t);
-        rec.points_out = next.size();
-        cloud = std::move(next);
-        say(rec.name, rec.points_out,
-            rec.name + ": " + std::to_string(rec.points_in) + " -> " +
-                std::to_string(rec.points_out) + " points");
-        if (options.dump_stages) {
-            std::ostringstream name;
-            name << std::setw(2) << std::setfill('0') << i << "_" << rec.name << ".pcd";
-            write_cloud_pcd((tmp / "stages" / name.str()).string(), cloud);
-        }
-        nlohmann::json s = {{"name", rec.name},
-                            {"points_in", rec.points_in},
-                            {"points_out", rec.points_out},
-                            {"seconds", rec.seconds}};
-        for (const auto& [k, v] : rec.report.counters) s[k] = v;
-        stages_json.push_back(s);
-        r.stages.push_back(std::move(rec));
+        options_.progress(p);
     }
-    r.cloud = cloud;
 
-    const bool cut = options.until && last + 1 < config.stages.size();
-    if (options.grasp && !cut) {
-        if (!empty_source && (!cloud.has_normals() || !cloud.normals_inward))
-            throw InputError(config.path.empty() ? "grasp" : config.path,
-                             "the search needs inward normals and the source has none; end the "
-                             "stages with estimate_normals and orient_normals");
-        // The search and points.pcd get the same points, so grasp indices refer to points.pcd.
-        const std::vector<std::uint32_t> keep = searchable(cloud);
-        if (keep.size() != cloud.size()) cloud = cloud.subset(keep);
-        SurfacePoints points;
-        points.positions = cloud.positions;
-        points.normals = cloud.normals;
-        PlanParams plan = config.grasp;
-        plan.search.cancel = options.cancel;
-        if (options.progress)
-            plan.search.progress = [&](const SearchProgress& sp) {
-                RunProgress p;
-                p.step = "search";
-                p.points = points.size();
-                p.grasps = sp.grasps;
-                p.cells_fraction =
-                    sp.cells_total ? static_cast<double>(sp.cells_done) / sp.cells_total : 1.0;
-                p.elapsed_s = seconds_since(start);
-                p.message = "search: " + std::to_string(sp.cells_done) + "/" +
-                            std::to_string(sp.cells_total) + " cells, " +
-                            std::to_string(sp.grasps) + " grasps";
-                options.progress(p);
-            };
+    /// depth_range was applied during back-projection; its record carries what it dropped.
+    void record_fused_depth_range(StageRecord& rec) const {
+        const auto [near, far] = *source_.depth_range_dropped;
+        rec.report.add("near_dropped", static_cast<double>(near));
+        rec.report.add("far_dropped", static_cast<double>(far));
+        rec.report.add("along_optical_axis", 1);
+        rec.report.add("done_in_source", 1);
+        if (cloud_.empty()) {
+            throw InputError("depth_range",
+                             "removed every point (" + std::to_string(rec.points_in) + " in): " +
+                                 std::to_string(near) + " nearer than min, " +
+                                 std::to_string(far) +
+                                 " farther than max (metres along the optical axis)");
+        }
+    }
+
+    void dump(std::size_t i, const std::string& name) const {
+        std::ostringstream file;
+        file << std::setw(2) << std::setfill('0') << i << "_" << name << ".pcd";
+        write_cloud_pcd((staging() / "stages" / file.str()).string(), cloud_);
+    }
+
+    nlohmann::json search(const SurfacePoints& points) {
+        PlanParams plan = config_.grasp;
+        plan.search.cancel = options_.cancel;
+        if (options_.progress) plan.search.progress = [&](const SearchProgress& sp) {
+            RunProgress p;
+            p.step = "search";
+            p.points = points.size();
+            p.grasps = sp.grasps;
+            p.cells_fraction =
+                sp.cells_total ? static_cast<double>(sp.cells_done) / sp.cells_total : 1.0;
+            p.elapsed_s = seconds_since(start_);
+            p.message = "search: " + std::to_string(sp.cells_done) + "/" +
+                        std::to_string(sp.cells_total) + " cells, " + std::to_string(sp.grasps) +
+                        " grasps";
+            options_.progress(p);
+        };
+        // Per-point finger reachability against the dense scene points and the table.
+        ReachabilityParams reach;
+        reach.finger_length = plan.hand.finger_length > 0 ? plan.hand.finger_length
+                                                          : 0.5 * points_diagonal(points);
+        plan.hand.finger_length = reach.finger_length;
+        std::vector<std::uint8_t> reachable;
+        if (reach.finger_length > 0)
+            reachable = contact_reachability(
+                points.positions, points.normals,
+                context_.dense_positions.empty() ? cloud_.positions : context_.dense_positions,
+                context_.support_plane, reach);
+        result_.grasps = plan_grasps(points, plan, reachable);
+        const PlanStats& st = result_.grasps->stats;
         say("grasp", points.size(),
-            "grasp: searching " + std::to_string(points.size()) + " points");
-        nlohmann::json doc;
-        if (points.size() >= 4) {
-            // Per-point finger reachability against the dense object points and the table.
-            ReachabilityParams reach;
-            reach.finger_length = plan.hand.finger_length > 0 ? plan.hand.finger_length
-                                                              : 0.5 * points_diagonal(points);
-            plan.hand.finger_length = reach.finger_length;
-            std::vector<std::uint8_t> reachable;
-            if (reach.finger_length > 0)
-                reachable = contact_reachability(
-                    points.positions, points.normals,
-                    cloud.dense_positions.empty() ? cloud.positions : cloud.dense_positions,
-                    cloud.support_plane, reach);
-            r.grasps = plan_grasps(points, plan, reachable);
-            doc = grasps_document(points, plan, *r.grasps);
-            const PlanStats& st = r.grasps->stats;
-            std::string stopped;
-            if (st.stopped_early == "grasp_limit")
-                stopped = "; stopped early at grasp.max_grasps_in_memory = " +
-                          std::to_string(plan.search.max_grasps_in_memory) +
-                          " grasps (memory): raise it, or bound the run with grasp.max_grasps "
-                          "or grasp.time_budget_s";
-            else if (!st.stopped_early.empty())
-                stopped = "; stopped early: " + st.stopped_early + " (the first " +
-                          std::to_string(st.search.cells_completed) + " of " +
-                          std::to_string(st.search.top_level_cells) + " top-level cells)";
-            say("grasp", points.size(),
-                "grasp: " + std::to_string(st.num_grasps) + " grasps found, " +
-                    std::to_string(r.grasps->grasps.size()) + " in the output" + stopped);
-        } else {
-            const std::string why =
-                !source.empty_reason.empty()
-                    ? source.empty_reason
-                    : "only " + std::to_string(points.size()) +
-                          " points reached the search; it needs at least 4: loosen the stages' "
-                          "filters or check the source";
-            doc = {{"format", "fcgrasp.grasps/1"},
-                   {"units", "m"},
-                   {"grasps", nlohmann::json::array()},
-                   {"stats", {{"num_points", points.size()}, {"num_grasps", 0}}},
-                   {"reason", why}};
-        }
-        if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
-        doc["run_id"] = run_id;
-        doc["provenance"] = provenance(config);
-        write_json_atomically((tmp / "grasps.json").string(), doc);
-        if (points.size() > 0) {
-            write_grasps_ply((tmp / "grasps.ply").string(), points.positions, points.normals, doc);
-            write_report_png((tmp / "report.png").string(), points.positions, points.normals, doc);
-        }
-        say("outputs", points.size(), "outputs: grasps.json, grasps.ply, report.png");
+            "grasp: " + std::to_string(st.num_grasps) + " grasps found, " +
+                std::to_string(result_.grasps->grasps.size()) + " in the output" +
+                stopped_note(plan, st));
+        return grasps_document(points, plan, *result_.grasps);
     }
-    if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
-    r.total_seconds = seconds_since(start);
 
-    write_cloud_pcd((tmp / "points.pcd").string(), cloud, "fcgrasp run_id " + run_id);
-    {
-        std::ofstream yaml(tmp / "config.resolved.yaml");
-        yaml << "# fcgrasp run_id " << run_id << "\n" << config.resolved << "\n";
+    static std::string stopped_note(const PlanParams& plan, const PlanStats& st) {
+        if (st.stopped_early == "grasp_limit")
+            return "; stopped early at grasp.max_grasps_in_memory = " +
+                   std::to_string(plan.search.max_grasps_in_memory) +
+                   " grasps (memory): raise it, or bound the run with grasp.max_grasps or "
+                   "grasp.time_budget_s";
+        if (!st.stopped_early.empty())
+            return "; stopped early: " + st.stopped_early + " (the first " +
+                   std::to_string(st.search.cells_completed) + " of " +
+                   std::to_string(st.search.top_level_cells) + " top-level cells)";
+        return "";
     }
-    nlohmann::json stages_doc = {{"run_id", run_id},
-                                 {"source",
-                                  {{"points", r.source_points},
-                                   {"dropped_non_finite", r.source_dropped_non_finite},
-                                   {"dropped_degenerate_faces", source.dropped_degenerate_faces},
-                                   {"seconds", r.source_seconds}}},
-                                 {"stages", stages_json},
-                                 {"total_seconds", r.total_seconds}};
-    std::ofstream(tmp / "stages.json") << stages_doc.dump(1) << "\n";
 
-    // Move the set into place: old outputs of these names are replaced together.
-    fs::create_directories(out_dir);
-    for (const auto& entry : fs::directory_iterator(tmp)) {
-        const fs::path target = out_dir / entry.path().filename();
-        fs::remove_all(target, ec);
-        fs::rename(entry.path(), target, ec);
-        if (ec) throw InputError(r.output_dir, "cannot move outputs into place: " + ec.message());
+    nlohmann::json empty_document(const SurfacePoints& points) const {
+        const std::string why =
+            !source_.empty_reason.empty()
+                ? source_.empty_reason
+                : "only " + std::to_string(points.size()) +
+                      " points reached the search; it needs at least 4: loosen the stages' "
+                      "filters or check the source";
+        return {{"format", "fcgrasp.grasps/1"},
+                {"units", "m"},
+                {"grasps", nlohmann::json::array()},
+                {"stats", {{"num_points", points.size()}, {"num_grasps", 0}}},
+                {"reason", why}};
     }
-    return r;
+
+    nlohmann::json stages_document() const {
+        nlohmann::json stages = nlohmann::json::array();
+        for (const StageRecord& rec : result_.stages) {
+            nlohmann::json s = {{"name", rec.name},
+                                {"points_in", rec.points_in},
+                                {"points_out", rec.points_out},
+                                {"seconds", rec.seconds}};
+            for (const auto& [k, v] : rec.report.counters) s[k] = v;
+            stages.push_back(s);
+        }
+        return {{"run_id", run_id_},
+                {"source",
+                 {{"points", result_.source_points},
+                  {"dropped_non_finite", source_.dropped_non_finite},
+                  {"holes", source_.holes},
+                  {"dropped_degenerate_faces", source_.dropped_degenerate_faces},
+                  {"sensors", cloud_.sensors.size()},
+                  {"seconds", result_.source_seconds}}},
+                {"stages", stages},
+                {"total_seconds", result_.total_seconds}};
+    }
+
+    const PipelineConfig& config_;
+    const RunOptions& options_;
+    const Clock::time_point start_;
+    const std::string run_id_;
+    OutputFolder output_;
+    std::size_t last_stage_ = 0;
+    bool search_ = true, fuse_depth_range_ = false, empty_source_ = false;
+    SourceResult source_;
+    Cloud cloud_;
+    PipelineContext context_;
+    RunResult result_;
+};
+
+}  // namespace
+
+RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) {
+    Run run(config, options);
+    run.load();
+    run.run_stages();
+    if (run.search_wanted()) run.search_and_write_grasps();
+    return run.finish();
 }
 
 }  // namespace fcgrasp

@@ -22,7 +22,8 @@ struct RunProgress {
 
 struct RunOptions {
     std::string output_dir;            ///< overrides config.output_dir when not empty
-    std::optional<std::string> until;  ///< stop after this stage (a name, or an index)
+    /// Stop after this stage (a name, or an index): no search, the points after it are written.
+    std::optional<std::string> until;
     bool dump_stages = false;          ///< write each stage's cloud to DIR/stages/NN_name.pcd
     bool grasp = true;                 ///< run the grasp search after the stages
     const std::atomic<bool>* cancel = nullptr;
@@ -37,7 +38,10 @@ struct StageRecord {
 };
 
 struct RunResult {
-    Cloud cloud;  ///< after the last stage run
+    Cloud cloud;              ///< after the last stage run
+    PipelineContext context;  ///< what the source and the stages left in it
+    /// Valid points of the source (before a depth range done at the pixel) and the invalid ones
+    /// it dropped (holes of organised inputs, non-finite points).
     std::size_t source_points = 0, source_dropped_non_finite = 0;
     double source_seconds = 0.0, total_seconds = 0.0;
     std::vector<StageRecord> stages;
@@ -48,8 +52,9 @@ struct RunResult {
 /// Runs everything in-process and writes DIR/points.pcd, DIR/config.resolved.yaml,
 /// DIR/stages.json and, when the search ran, DIR/grasps.json (with provenance and per-finger
 /// reachability), DIR/grasps.ply and DIR/report.png. Every file carries the run id. The files are
-/// written to DIR/.tmp-RUNID/ and moved into place together at the end, so a failed run leaves no
-/// mixture of old and new outputs. Throws InputError naming the stage or file that failed.
+/// written to a private sibling folder and swapped into place as one folder at the end
+/// (OutputFolder), so a failed run leaves no mixture of old and new outputs; DIR must be a folder
+/// fcgrasp wrote, or new, or empty. Throws InputError naming the stage or file that failed.
 RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options);
 
 }  // namespace fcgrasp

@@ -51,10 +51,9 @@ Eigen::Isometry3d pose_of(const YAML::Node& node, const std::string& where) {
 
 Cloud from_surface_points(const SurfacePoints& p) {
     Cloud c;
-    c.positions = p.positions;
-    c.normals = p.normals;
+    c.positions = to_float(p.positions);
+    c.normals = to_float(p.normals);
     c.normals_inward = true;
-    c.width = static_cast<std::uint32_t>(p.size());
     return c;
 }
 
@@ -134,6 +133,7 @@ SourceResult scans(const YAML::Node& s, double scale) {
         params.T_world_scan = pose;
         Scan scan = load_scan(path, params);
         r.dropped_non_finite += scan.dropped_non_finite;
+        r.holes += scan.holes;
         clouds.push_back(std::move(scan.cloud));
     }
     const bool inward = s["normals"] && s["normals"].as<std::string>() == "inward";
@@ -144,7 +144,7 @@ SourceResult scans(const YAML::Node& s, double scale) {
     return r;
 }
 
-SourceResult depth(const YAML::Node& s, double scale_units) {
+SourceResult depth(const YAML::Node& s, double scale_units, const SourceOptions& options) {
     check_keys(
         s, "source",
         {"depth", "mask", "pose", "frames", "trajectory", "intrinsics", "depth_scale", "units"});
@@ -169,13 +169,25 @@ SourceResult depth(const YAML::Node& s, double scale_units) {
                              : 0.001;
     depth_scale *= scale_units;
     SourceResult r;
+    std::optional<DepthCut> cut;
+    if (options.depth_range_m) {
+        cut.emplace();
+        cut->min_m = options.depth_range_m->first;
+        cut->max_m = options.depth_range_m->second;
+    }
+    const auto finish = [&]() {
+        if (cut) r.depth_range_dropped = std::make_pair(cut->near, cut->far);
+        return r;
+    };
     if (s["depth"]) {
         std::optional<Eigen::Isometry3d> pose;
         if (s["pose"]) pose = pose_of(s["pose"], "source.pose");
         std::optional<std::string> mask;
         if (s["mask"]) mask = s["mask"].as<std::string>();
-        r.cloud = depth_to_cloud(s["depth"].as<std::string>(), k, depth_scale, mask, pose);
-        return r;
+        r.depth_images.emplace_back();
+        r.cloud = depth_to_cloud(s["depth"].as<std::string>(), k, depth_scale, mask, pose,
+                                 cut ? &*cut : nullptr, &r.depth_images.back(), &r.holes);
+        return finish();
     }
     if (!s["frames"] || !s["frames"].IsSequence())
         throw InputError("source", "a depth source needs `depth:` or `frames: [...]`");
@@ -204,8 +216,9 @@ SourceResult depth(const YAML::Node& s, double scale_units) {
             throw InputError(where, "needs a pose (or give source.trajectory)");
         frames.push_back(frame);
     }
-    r.cloud = fuse_depth_frames(frames, k, depth_scale);
-    return r;
+    r.cloud = fuse_depth_frames(frames, k, depth_scale, cut ? &*cut : nullptr, &r.depth_images,
+                                &r.holes);
+    return finish();
 }
 
 }  // namespace
@@ -218,14 +231,14 @@ bool source_is_mesh(const YAML::Node& source) {
     return is_ply_mesh(source["path"].as<std::string>());
 }
 
-SourceResult load_source(const YAML::Node& source) {
+SourceResult load_source(const YAML::Node& source, const SourceOptions& options) {
     const std::string type = value<std::string>(source["type"], "source.type", "a string");
     const double scale = units_scale(source);
     if (type == "pcd" || type == "ply") {
         if (source_is_mesh(source)) return mesh(source, scale, type);
         return scans(source, scale);
     }
-    if (type == "depth") return depth(source, scale);
+    if (type == "depth") return depth(source, scale, options);
     if (type == "mesh") return mesh(source, scale, type);
     if (type == "torus") {
         check_keys(source, "source", {"major_radius", "minor_radius", "count", "seed", "units"});

@@ -3,15 +3,30 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cstddef>
+#include <optional>
+#include <utility>
+#include <vector>
 #include <string>
 
 #include "filters/cloud.hpp"
 
 namespace fcgrasp {
 
+/// What the runner may ask the source to do at the pixel.
+struct SourceOptions {
+    /// For a depth source: apply this range along the optical axis during back-projection (the
+    /// pipeline's first stage is depth_range with these bounds).
+    std::optional<std::pair<double, double>> depth_range_m;
+};
+
 struct SourceResult {
-    Cloud cloud;
+    Cloud cloud;  ///< finite points only
     std::size_t dropped_non_finite = 0;        ///< points with a non-finite coordinate, dropped
+    std::size_t holes = 0;  ///< invalid pixels or points of organised inputs, dropped
+    /// The depth images of a depth source, one per sensor (for the pipeline context).
+    std::vector<DepthImage> depth_images;
+    /// Set when SourceOptions::depth_range_m was applied: what it dropped.
+    std::optional<std::pair<std::size_t, std::size_t>> depth_range_dropped;  ///< near, far
     std::size_t dropped_degenerate_faces = 0;  ///< mesh faces of zero area, never sampled
     /// Why the cloud is empty for a valid input (e.g. every mesh face has zero area), else "".
     std::string empty_reason;
@@ -26,6 +41,6 @@ bool source_is_mesh(const YAML::Node& source);
 /// coordinates to metres on load. `type: pcd|ply` with `path:` a PLY with faces is a mesh: sampled
 /// by area to `count` points (default 1200, `seed` 1) with inward normals from the winding, as
 /// `type: mesh`; a PLY without faces is a scan. Throws InputError naming the file or key.
-SourceResult load_source(const YAML::Node& source);
+SourceResult load_source(const YAML::Node& source, const SourceOptions& options = {});
 
 }  // namespace fcgrasp

@@ -1,6 +1,7 @@
 #include "pipeline/io/cloud_pcd.hpp"
 
 #include <fstream>
+#include <vector>
 
 #include "grasp/error.hpp"
 
@@ -11,22 +12,36 @@ void write_cloud_pcd(const std::string& path, const Cloud& cloud, const std::str
     if (!out) throw InputError(path, "cannot write the file (does its folder exist?)");
     const bool normals = cloud.has_normals();
     const std::size_t n = cloud.size();
-    const std::size_t width = cloud.organised() ? cloud.width : n;
-    const std::size_t height = cloud.organised() ? cloud.height : 1;
+    std::string names = "x y z";
+    std::size_t columns = 3;
+    if (normals) {
+        names += " normal_x normal_y normal_z";
+        columns += 3;
+    }
+    for (const PointField& f : cloud.fields) {
+        names += " " + f.name;
+        ++columns;
+    }
+    std::string sizes, types, counts;
+    for (std::size_t c = 0; c < columns; ++c) {
+        sizes += c ? " 4" : "4";
+        types += c ? " F" : "F";
+        counts += c ? " 1" : "1";
+    }
     out << "# .PCD v0.7 - Point Cloud Data file format\n";
     if (!comment.empty()) out << "# " << comment << "\n";
-    out << "VERSION 0.7\n"
-        << (normals ? "FIELDS x y z normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4\nTYPE F F F F F "
-                      "F\nCOUNT 1 1 1 1 1 1\n"
-                    : "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n")
-        << "WIDTH " << width << "\nHEIGHT " << height << "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n
-        << "\nDATA binary\n";
+    out << "VERSION 0.7\nFIELDS " << names << "\nSIZE " << sizes << "\nTYPE " << types
+        << "\nCOUNT " << counts << "\nWIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS "
+        << n << "\nDATA binary\n";
+    std::vector<float> row(columns);
     for (std::size_t i = 0; i < n; ++i) {
-        float v[6];
-        for (int a = 0; a < 3; ++a) v[a] = static_cast<float>(cloud.positions[i][a]);
+        std::size_t c = 0;
+        for (int a = 0; a < 3; ++a) row[c++] = cloud.positions[i][a];
         if (normals)
-            for (int a = 0; a < 3; ++a) v[3 + a] = static_cast<float>(cloud.normals[i][a]);
-        out.write(reinterpret_cast<const char*>(v), (normals ? 6 : 3) * sizeof(float));
+            for (int a = 0; a < 3; ++a) row[c++] = cloud.normals[i][a];
+        for (const PointField& f : cloud.fields) row[c++] = f.values[i];
+        out.write(reinterpret_cast<const char*>(row.data()),
+                  static_cast<std::streamsize>(columns * sizeof(float)));
     }
     if (!out.flush()) throw InputError(path, "writing the file failed");
 }

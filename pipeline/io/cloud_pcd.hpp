@@ -1,6 +1,6 @@
 #pragma once
-/// Writes a pipeline Cloud as a binary PCD (x y z, plus normal_x normal_y normal_z when present),
-/// keeping an organised cloud's width and height.
+/// Writes a pipeline Cloud as an unorganised binary PCD: x y z, normal_x normal_y normal_z when
+/// present, and one float column per named field (e.g. orientation_confidence).
 #include <string>
 
 #include "filters/cloud.hpp"

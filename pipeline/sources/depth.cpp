@@ -14,6 +14,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <system_error>
 
 #include "grasp/error.hpp"
@@ -200,23 +202,6 @@ Intrinsics intrinsics_from(const std::string& path, const nlohmann::json& root) 
 
 }  // namespace
 
-void Intrinsics::validate() const {
-    const std::pair<const char*, double> focal[] = {{"fx", fx}, {"fy", fy}};
-    for (const auto& [name, value] : focal) {
-        if (!std::isfinite(value) || value <= 0.0) {
-            throw InputError(std::string("intrinsics.") + name,
-                             "= " + format_double(value) + " must be finite and > 0 (pixels)");
-        }
-    }
-    const std::pair<const char*, double> centre[] = {{"cx", cx}, {"cy", cy}};
-    for (const auto& [name, value] : centre) {
-        if (!std::isfinite(value)) {
-            throw InputError(std::string("intrinsics.") + name,
-                             "= " + format_double(value) + " must be finite (pixels)");
-        }
-    }
-}
-
 Intrinsics read_intrinsics(const std::string& path) {
     check_regular_file(path, "camera intrinsics (ROS CameraInfo YAML or JSON)");
     std::string ext = std::filesystem::path(path).extension().string();
@@ -249,7 +234,8 @@ Intrinsics read_intrinsics(const std::string& path) {
 
 Cloud depth_to_cloud(const std::string& path, const Intrinsics& intrinsics, double depth_scale,
                      const std::optional<std::string>& mask_path,
-                     const std::optional<Eigen::Isometry3d>& T_world_camera) {
+                     const std::optional<Eigen::Isometry3d>& T_world_camera, DepthCut* cut,
+                     DepthImage* image, std::size_t* holes) {
     intrinsics.validate();
     if (!std::isfinite(depth_scale) || depth_scale <= 0.0) {
         throw InputError("depth_scale", "= " + format_double(depth_scale) +
@@ -282,41 +268,112 @@ Cloud depth_to_cloud(const std::string& path, const Intrinsics& intrinsics, doub
     }
 
     const Eigen::Isometry3d T = T_world_camera.value_or(Eigen::Isometry3d::Identity());
-    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const Eigen::Matrix3f R = T.linear().cast<float>();
+    const Eigen::Vector3f t = T.translation().cast<float>();
     const bool metric = depth.type() == CV_32FC1;
-    Cloud cloud;
-    cloud.width = static_cast<std::uint32_t>(depth.cols);
-    cloud.height = static_cast<std::uint32_t>(depth.rows);
-    cloud.positions.reserve(static_cast<std::size_t>(depth.cols) * depth.rows);
-    for (int v = 0; v < depth.rows; ++v) {
-        const std::uint8_t* keep = mask.empty() ? nullptr : mask.ptr<std::uint8_t>(v);
-        for (int u = 0; u < depth.cols; ++u) {
-            const double z = metric ? static_cast<double>(depth.at<float>(v, u))
-                                    : depth.at<std::uint16_t>(v, u) * depth_scale;
-            if (!(std::isfinite(z) && z > 0.0) || (keep != nullptr && keep[u] == 0)) {
-                cloud.positions.emplace_back(nan, nan, nan);
-                continue;
-            }
-            const Eigen::Vector3d p((u - intrinsics.cx) * z / intrinsics.fx,
-                                    (v - intrinsics.cy) * z / intrinsics.fy, z);
-            cloud.positions.push_back(T * p);
-        }
+    const int width = depth.cols, height = depth.rows;
+    const float z_min = cut ? static_cast<float>(cut->min_m) : 0.0f;
+    const float z_max = cut ? static_cast<float>(cut->max_m) : std::numeric_limits<float>::max();
+    const float scale = static_cast<float>(depth_scale);
+    const float fx = static_cast<float>(intrinsics.fx), fy = static_cast<float>(intrinsics.fy);
+    const float cx = static_cast<float>(intrinsics.cx), cy = static_cast<float>(intrinsics.cy);
+    if (image) {
+        image->width = static_cast<std::uint32_t>(width);
+        image->height = static_cast<std::uint32_t>(height);
+        image->z_m.assign(static_cast<std::size_t>(width) * height, 0.0f);
     }
-    cloud.sensor_origins.assign(cloud.positions.size(), T.translation());
-    cloud.sensor_axes.assign(cloud.positions.size(),
-                             (T.linear() * Eigen::Vector3d::UnitZ()).normalized());
+
+    // Each row writes its valid points at the start of its own slice of the output; the slices
+    // are then closed up in order, so the cloud is row-major whatever the thread count.
+    Cloud cloud;
+    cloud.positions.resize(static_cast<std::size_t>(width) * height);
+    std::vector<std::uint32_t> row_count(height, 0), row_near(height, 0), row_far(height, 0),
+        row_holes(height, 0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, height, 8), [&](const auto& rows) {
+        for (int v = rows.begin(); v != rows.end(); ++v) {
+            const std::uint8_t* keep = mask.empty() ? nullptr : mask.ptr<std::uint8_t>(v);
+            const std::uint16_t* d16 = metric ? nullptr : depth.ptr<std::uint16_t>(v);
+            const float* d32 = metric ? depth.ptr<float>(v) : nullptr;
+            float* z_row = image ? image->z_m.data() + static_cast<std::size_t>(v) * width : nullptr;
+            Eigen::Vector3f* out = cloud.positions.data() + static_cast<std::size_t>(v) * width;
+            const float y_over_z = (static_cast<float>(v) - cy) / fy;
+            std::uint32_t count = 0, near = 0, far = 0, holes_here = 0;
+            for (int u = 0; u < width; ++u) {
+                const float z = metric ? d32[u] : static_cast<float>(d16[u]) * scale;
+                if (!(std::isfinite(z) && z > 0.0f) || (keep != nullptr && keep[u] == 0)) {
+                    ++holes_here;
+                    continue;
+                }
+                if (z_row) z_row[u] = z;
+                if (z < z_min) {
+                    ++near;
+                    continue;
+                }
+                if (z > z_max) {
+                    ++far;
+                    continue;
+                }
+                const Eigen::Vector3f p((static_cast<float>(u) - cx) / fx * z, y_over_z * z, z);
+                out[count++] = R * p + t;
+            }
+            row_count[v] = count;
+            row_near[v] = near;
+            row_far[v] = far;
+            row_holes[v] = holes_here;
+        }
+    });
+    std::size_t filled = 0, near = 0, far = 0, holes_total = 0;
+    for (int v = 0; v < height; ++v) {
+        const Eigen::Vector3f* row = cloud.positions.data() + static_cast<std::size_t>(v) * width;
+        if (filled != static_cast<std::size_t>(v) * width)
+            std::copy(row, row + row_count[v], cloud.positions.data() + filled);
+        filled += row_count[v];
+        near += row_near[v];
+        far += row_far[v];
+        holes_total += row_holes[v];
+    }
+    cloud.positions.resize(filled);
+    if (cut) {
+        cut->near += near;
+        cut->far += far;
+    }
+    if (holes) *holes += holes_total;
+    Sensor camera;
+    camera.T_world_sensor = T;
+    camera.has_axis = true;
+    camera.intrinsics = intrinsics;
+    camera.image_width = static_cast<std::uint32_t>(width);
+    camera.image_height = static_cast<std::uint32_t>(height);
+    cloud.sensors.push_back(camera);
     return cloud;
 }
 
 Cloud fuse_depth_frames(const std::vector<DepthFrame>& frames, const Intrinsics& intrinsics,
-                        double depth_scale) {
-    std::vector<Cloud> clouds;
-    clouds.reserve(frames.size());
-    for (const DepthFrame& frame : frames) {
-        clouds.push_back(depth_to_cloud(frame.depth_path, intrinsics, depth_scale, frame.mask_path,
-                                        frame.T_world_camera));
+                        double depth_scale, DepthCut* cut, std::vector<DepthImage>* images,
+                        std::size_t* holes) {
+    if (frames.size() > 65535)
+        throw InputError("source.frames", std::to_string(frames.size()) +
+                                              " frames; at most 65535 are supported");
+    Cloud out;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+        const DepthFrame& frame = frames[i];
+        DepthImage image;
+        const Cloud frame_cloud = depth_to_cloud(frame.depth_path, intrinsics, depth_scale,
+                                                 frame.mask_path, frame.T_world_camera, cut,
+                                                 images ? &image : nullptr, holes);
+        // Sensor i is frame i, also for a frame without a valid pixel.
+        out.sensors.push_back(frame_cloud.sensors.front());
+        out.positions.insert(out.positions.end(), frame_cloud.positions.begin(),
+                             frame_cloud.positions.end());
+        out.sensor_ids.insert(out.sensor_ids.end(), frame_cloud.size(),
+                              static_cast<std::uint16_t>(i));
+        if (images) {
+            image.sensor = static_cast<std::uint32_t>(i);
+            images->push_back(std::move(image));
+        }
     }
-    return fuse_scans(clouds);
+    if (out.sensors.size() < 2) out.sensor_ids.clear();
+    return out;
 }
 
 }  // namespace fcgrasp

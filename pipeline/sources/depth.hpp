@@ -2,6 +2,7 @@
 /// Depth images to organised point clouds (pinhole back-projection), their intrinsics, and the
 /// fusion of several posed frames.
 #include <Eigen/Geometry>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -9,17 +10,6 @@
 #include "filters/cloud.hpp"
 
 namespace fcgrasp {
-
-/// Pinhole intrinsics of a depth camera, pixels. Pixel (u, v) is (column, row), the centre of the
-/// top-left pixel is (0, 0); no skew, no distortion (the depth image is taken as rectified).
-struct Intrinsics {
-    double fx = 0.0;  ///< focal length along u, pixels, finite and > 0
-    double fy = 0.0;  ///< focal length along v, pixels, finite and > 0
-    double cx = 0.0;  ///< principal point column, pixels, finite
-    double cy = 0.0;  ///< principal point row, pixels, finite
-    /// Throws InputError("intrinsics.fx", "= 0 must be finite and > 0") and the like.
-    void validate() const;
-};
 
 /// Reads intrinsics, as JSON when the extension is `.json`, otherwise as YAML. Accepted keys, the
 /// first present wins:
@@ -31,14 +21,23 @@ struct Intrinsics {
 /// is not 9 numbers of the form above (non-zero skew, last row not 0 0 1), or invalid values.
 Intrinsics read_intrinsics(const std::string& path);
 
-/// Back-projects a depth image into an organised cloud (width x height of the image, row-major):
-/// z = d·depth_scale, x = (u − cx)·z/fx, y = (v − cy)·z/fy in the camera frame (x right, y down,
-/// z forward, metres), then world = T_world_camera·p. The image is read with OpenCV
-/// (PNG, TIFF, ...): 16-bit unsigned single-channel (d in units of depth_scale metres) or 32-bit
-/// float single-channel (d in metres; depth_scale ignored). Pixels with d = 0 (or a non-finite or
-/// negative float) and pixels whose mask value is 0 become NaN holes. The mask is an 8-bit
-/// single-channel image of the same size, nonzero = keep. Sensor origins: the camera position
-/// (T_world_camera's translation, the origin without a pose) for every point, holes included.
+/// A depth range along the optical axis applied during back-projection (the depth_range stage
+/// done at the pixel), with what it dropped.
+struct DepthCut {
+    double min_m = 0.0, max_m = std::numeric_limits<double>::infinity();
+    std::size_t near = 0, far = 0;  ///< pixels with a reading nearer than min / farther than max
+};
+
+/// Back-projects a depth image: z = d·depth_scale, x = (u − cx)·z/fx, y = (v − cy)·z/fy in the
+/// camera frame (x right, y down, z forward, metres), then world = T_world_camera·p. The image is
+/// read with OpenCV (PNG, TIFF, ...): 16-bit unsigned single-channel (d in units of depth_scale
+/// metres) or 32-bit float single-channel (d in metres; depth_scale ignored). Pixels with d = 0 (or
+/// a non-finite or negative float), pixels whose mask value is 0 and, with `cut`, pixels whose z
+/// is outside [cut.min_m, cut.max_m] give no point (the cloud holds the valid pixels in row-major
+/// order; `holes` counts the invalid and masked ones, `cut` the ones outside the range). The mask
+/// is an 8-bit single-channel image of the same size, nonzero = keep. The cloud has one sensor:
+/// the camera, with its pose, axis and intrinsics. `image`, when given, receives the z image
+/// (metres, 0 where there is no reading). Rows are back-projected in parallel.
 /// Throws InputError(path or mask path, ...) for a missing file, an undecodable image, a wrong
 /// type ("16-bit or 32-bit float single-channel image expected, got 8-bit 3-channel") or a mask
 /// of another size or type; InputError("intrinsics.fx", ...) etc. for bad intrinsics and
@@ -46,7 +45,9 @@ Intrinsics read_intrinsics(const std::string& path);
 Cloud depth_to_cloud(const std::string& path, const Intrinsics& intrinsics,
                      double depth_scale = 0.001,
                      const std::optional<std::string>& mask_path = std::nullopt,
-                     const std::optional<Eigen::Isometry3d>& T_world_camera = std::nullopt);
+                     const std::optional<Eigen::Isometry3d>& T_world_camera = std::nullopt,
+                     DepthCut* cut = nullptr, DepthImage* image = nullptr,
+                     std::size_t* holes = nullptr);
 
 /// One posed depth frame for fuse_depth_frames.
 struct DepthFrame {
@@ -55,9 +56,11 @@ struct DepthFrame {
     Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();  ///< metres
 };
 
-/// depth_to_cloud for every frame (shared intrinsics and scale), concatenated with fuse_scans:
-/// unorganised, holes dropped, each point's sensor origin its frame's camera position.
+/// depth_to_cloud for every frame (shared intrinsics and scale), concatenated: one sensor per
+/// frame. `images`, when given, receives each frame's z image (sensor = frame index); `cut` and
+/// `holes` add up over the frames.
 Cloud fuse_depth_frames(const std::vector<DepthFrame>& frames, const Intrinsics& intrinsics,
-                        double depth_scale = 0.001);
+                        double depth_scale = 0.001, DepthCut* cut = nullptr,
+                        std::vector<DepthImage>* images = nullptr, std::size_t* holes = nullptr);
 
 }  // namespace fcgrasp

@@ -11,6 +11,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -32,7 +33,6 @@ constexpr double kMinNormalLength = 1e-6;
 // A PLY header is a few hundred bytes; the cap stops a binary file without newlines from being
 // read whole as "header".
 constexpr std::size_t kMaxHeaderBytes = 1 << 20;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // PCL prints its own diagnostics for every failure; ours are more specific.
 class QuietPcl {
@@ -47,6 +47,12 @@ class QuietPcl {
   private:
     pcl::console::VERBOSITY_LEVEL saved_;
 };
+
+std::string vector_text(const Eigen::Vector3d& v) {
+    char buffer[96];
+    std::snprintf(buffer, sizeof buffer, "[%g, %g, %g]", v.x(), v.y(), v.z());
+    return buffer;
+}
 
 std::string format_double(double value) {
     char buffer[32];
@@ -264,8 +270,15 @@ std::string read_whole_file(const std::string& path) {
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-RawScan read_ply(const std::string& path) {
-    const std::string text = read_whole_file(path);
+struct PlyHeader {
+    std::string format;
+    std::vector<PlyElement> elements;
+    std::size_t data_offset = 0;  ///< bytes before the data
+    std::size_t lines = 0;        ///< header lines, end_header included
+};
+
+/// Parses the PLY header at the start of `text` (at most kMaxHeaderBytes are looked at).
+PlyHeader parse_ply_header(const std::string& path, const std::string& text) {
     std::size_t pos = 0, line_number = 0;
     const auto next_line = [&](std::string& line) {
         if (pos >= text.size() || pos > kMaxHeaderBytes) return false;
@@ -336,6 +349,20 @@ RawScan read_ply(const std::string& path) {
         }
     }
     if (format.empty()) throw InputError(path, "the PLY header has no format line");
+    PlyHeader header;
+    header.format = format;
+    header.elements = std::move(elements);
+    header.data_offset = pos;
+    header.lines = line_number;
+    return header;
+}
+
+RawScan read_ply(const std::string& path) {
+    const std::string text = read_whole_file(path);
+    const PlyHeader header = parse_ply_header(path, text);
+    const std::string& format = header.format;
+    const std::vector<PlyElement>& elements = header.elements;
+    std::size_t pos = header.data_offset, line_number = header.lines;
 
     std::size_t vertex_index = elements.size();
     for (std::size_t e = 0; e < elements.size(); ++e) {
@@ -492,6 +519,44 @@ std::string lower_extension(const std::string& path) {
 
 }  // namespace
 
+ScanHeader read_scan_header(const std::string& path) {
+    ScanHeader out;
+    const std::string ext = lower_extension(path);
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        throw InputError(
+            path, std::string("cannot be opened for reading (") + std::strerror(errno) + ")");
+    }
+    if (ext == ".pcd") {
+        const PcdHeader h = parse_pcd_header(path, in);
+        out.normals = h.find("normal_x") < h.fields.size() &&
+                      h.find("normal_y") < h.fields.size() && h.find("normal_z") < h.fields.size();
+        const std::vector<double> identity = {0, 0, 0, 1, 0, 0, 0};
+        out.viewpoint = !h.viewpoint.empty() && h.viewpoint != identity;
+        out.width = static_cast<std::uint32_t>(h.width);
+        out.height = static_cast<std::uint32_t>(h.height);
+        out.points = h.points;
+        return out;
+    }
+    if (ext != ".ply") {
+        throw InputError(path, "unknown scan extension '" + ext + "'; expected .pcd or .ply");
+    }
+    std::string text(kMaxHeaderBytes + 1, '\0');
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+    text.resize(static_cast<std::size_t>(in.gcount()));
+    const PlyHeader h = parse_ply_header(path, text);
+    for (const PlyElement& e : h.elements) {
+        if (e.name != "vertex") continue;
+        std::size_t found = 0;
+        for (const PlyProperty& p : e.properties)
+            found += p.name == "nx" || p.name == "ny" || p.name == "nz";
+        out.normals = found == 3;
+        out.points = e.count;
+        out.width = static_cast<std::uint32_t>(std::min<std::uint64_t>(e.count, 0xffffffffu));
+    }
+    return out;
+}
+
 void ScanParams::validate() const {
     if (!std::isfinite(scale) || scale <= 0.0) {
         throw InputError("scale", "= " + format_double(scale) +
@@ -530,10 +595,11 @@ Scan load_scan(const std::string& path, const ScanParams& params) {
     const bool with_normals = !raw.normals.empty();
     Scan scan;
     scan.had_viewpoint = raw.had_viewpoint;
+    scan.width = raw.width;
+    scan.height = raw.height;
     Cloud& cloud = scan.cloud;
     cloud.positions.reserve(raw.positions.size());
     if (with_normals) cloud.normals.reserve(raw.positions.size());
-    const Eigen::Vector3d nan3(kNaN, kNaN, kNaN);
     for (std::size_t i = 0; i < raw.positions.size(); ++i) {
         const Eigen::Vector3d& p = raw.positions[i];
         bool valid = p.allFinite();
@@ -547,69 +613,29 @@ Scan load_scan(const std::string& path, const ScanParams& params) {
                                            "length >= 1e-6 (or be NaN when unknown)");
             }
         }
+        const Eigen::Vector3d world = T * (params.scale * p);
+        if (valid && !world.cast<float>().allFinite()) {
+            throw InputError(path, "point " + std::to_string(i) + " " + vector_text(world) +
+                                       " m does not fit in float32 coordinates");
+        }
         if (!valid) {
-            if (!organised) {
-                ++scan.dropped_non_finite;
-                continue;
-            }
-            ++scan.holes;
-            cloud.positions.push_back(nan3);
-            if (with_normals) cloud.normals.push_back(nan3);
+            ++(organised ? scan.holes : scan.dropped_non_finite);
             continue;
         }
-        cloud.positions.push_back(T * (params.scale * p));
-        if (with_normals) cloud.normals.push_back((T.linear() * n).normalized());
-    }
-    if (organised) {
-        cloud.width = raw.width;
-        cloud.height = raw.height;
-    } else {
-        cloud.width = static_cast<std::uint32_t>(cloud.positions.size());
-        cloud.height = 1;
+        cloud.positions.push_back(world.cast<float>());
+        if (with_normals) cloud.normals.push_back((T.linear() * n).normalized().cast<float>());
     }
     if (params.T_world_scan || raw.had_viewpoint) {
-        cloud.sensor_origins.assign(cloud.positions.size(), T * (params.scale * raw.viewpoint));
+        Sensor sensor;
+        sensor.T_world_sensor = T * Eigen::Translation3d(params.scale * raw.viewpoint);
+        cloud.sensors.push_back(sensor);
     }
     return scan;
 }
 
 Cloud fuse_scans(const std::vector<Cloud>& scans) {
     Cloud out;
-    bool normals = true, origins = true, axes = true, inward = true, any = false,
-         any_normals = false;
-    std::size_t total = 0;
-    for (const Cloud& scan : scans) {
-        if (scan.size() == 0) continue;
-        any = true;
-        normals = normals && scan.has_normals();
-        origins = origins && scan.has_sensor_origins();
-        axes = axes && scan.has_sensor_axes();
-        if (scan.has_normals()) {
-            any_normals = true;
-            inward = inward && scan.normals_inward;
-        }
-        total += scan.size();
-    }
-    normals = normals && any;
-    origins = origins && any;
-    axes = axes && origins;
-    out.positions.reserve(total);
-    if (normals) out.normals.reserve(total);
-    if (origins) out.sensor_origins.reserve(total);
-    if (axes) out.sensor_axes.reserve(total);
-    for (const Cloud& scan : scans) {
-        for (std::size_t i = 0; i < scan.size(); ++i) {
-            // Only organised clouds hold holes; the fused cloud is unorganised.
-            if (!scan.positions[i].allFinite()) continue;
-            out.positions.push_back(scan.positions[i]);
-            if (normals) out.normals.push_back(scan.normals[i]);
-            if (origins) out.sensor_origins.push_back(scan.sensor_origins[i]);
-            if (axes) out.sensor_axes.push_back(scan.sensor_axes[i]);
-        }
-    }
-    out.normals_inward = normals && any_normals && inward;
-    out.width = static_cast<std::uint32_t>(out.positions.size());
-    out.height = 1;
+    for (const Cloud& scan : scans) out.append(scan);
     return out;
 }
 

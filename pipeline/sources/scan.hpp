@@ -29,15 +29,29 @@ struct Scan {
     bool had_viewpoint = false;
     /// Points of an unorganised file with a non-finite coordinate or normal, dropped.
     std::size_t dropped_non_finite = 0;
-    /// Points of an organised file with a non-finite coordinate or normal, kept as NaN holes.
+    /// Points of an organised file with a non-finite coordinate or normal, dropped.
     std::size_t holes = 0;
+    /// The file's WIDTH and HEIGHT (HEIGHT > 1: an organised scan, e.g. one camera frame).
+    std::uint32_t width = 0, height = 1;
 };
+
+/// What a scan file's header says, read by the loaders' own header parsers.
+struct ScanHeader {
+    bool normals = false;    ///< all three normal fields present
+    bool viewpoint = false;  ///< a PCD VIEWPOINT other than PCL's default 0 0 0 1 0 0 0
+    std::uint32_t width = 0, height = 1;  ///< HEIGHT > 1: organised (PCD only)
+    std::uint64_t points = 0;
+};
+
+/// Reads only the header of a `.pcd` or `.ply` scan. Throws InputError(path, ...) as load_scan
+/// does for a bad header.
+ScanHeader read_scan_header(const std::string& path);
 
 /// Loads a scan, chosen by extension (case-insensitive):
 ///  - `.pcd`: DATA ascii, binary or binary_compressed; any fields, of which x y z (float32 or
 ///    float64, COUNT 1) are read, and normal_x normal_y normal_z when all three are present.
-///    HEIGHT > 1 makes an organised cloud (width x height, row-major) whose invalid points stay as
-///    NaN holes (position and normal); an unorganised file drops them (counted).
+///    HEIGHT > 1 is an organised file (Scan::width x height, row-major); its invalid points are
+///    dropped and counted as `holes`, those of an unorganised file as `dropped_non_finite`.
 ///  - `.ply` (ascii, binary_little_endian, binary_big_endian): a point set, the `vertex` element's
 ///    x y z and, when all three are present, nx ny nz (any scalar type). Other elements without
 ///    faces (e.g. Cyberware `range_grid`) are skipped; the cloud is unorganised. A PLY with faces
@@ -45,9 +59,9 @@ struct Scan {
 /// A point is invalid when a coordinate or (with normals) a normal component is not finite. Normals
 /// are rotated with the pose and normalised to unit length (outward/inward unknown:
 /// `normals_inward` is false).
-/// Sensor origins (one per point, holes included): T·(scale·v) where v is the VIEWPOINT
-/// translation when a pose is given or the PCD has a non-default VIEWPOINT, v = 0 otherwise — so a
-/// pose alone puts the sensor at the scan frame's origin. With neither, they stay empty (unknown).
+/// The sensor: one, at T·(scale·v) where v is the VIEWPOINT translation, when a pose is given or
+/// the PCD has a non-default VIEWPOINT (v = 0 otherwise — so a pose alone puts the sensor at the
+/// scan frame's origin); its optical axis is unknown. With neither, the cloud has no sensor.
 /// The VIEWPOINT rotation is not applied to the points (as in PCL, the points are already in the
 /// cloud's frame).
 /// Throws InputError(path, ...) for a missing or non-regular file, an unknown extension, a
@@ -56,10 +70,9 @@ struct Scan {
 /// for bad params.
 Scan load_scan(const std::string& path, const ScanParams& params = {});
 
-/// Concatenates clouds in order, dropping organisation and the NaN holes of organised inputs.
-/// Normals and sensor origins are kept only when every non-empty input has them (otherwise the
-/// field is empty in the result); `normals_inward` is kept only if every input with normals has it
-/// set. Support planes and dense points are not carried over.
+/// Concatenates clouds in order (Cloud::append): each input's sensors are appended to the
+/// table. Normals and sensors are kept only when every non-empty input has them;
+/// `normals_inward` only if every input has it set.
 Cloud fuse_scans(const std::vector<Cloud>& scans);
 
 }  // namespace fcgrasp
