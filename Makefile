@@ -2,7 +2,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 
-.PHONY: deps build demo test test-sanitize fuzz bench format clean
+.PHONY: deps build build-app demo test test-sanitize fuzz bench format clean
 ASAN_BUILD ?= build-asan
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 60
@@ -16,7 +16,11 @@ $(BUILD)/CMakeCache.txt: | deps
 build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j$(JOBS)
 
-demo: build
+# The command-line tool alone (no tests, no benchmarks): all the demo runs.
+build-app: deps $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j$(JOBS) --target fcgrasp
+
+demo: build-app
 	@bash scripts/demo.sh $(BUILD)
 
 test: build

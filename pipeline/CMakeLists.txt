@@ -16,6 +16,7 @@ add_library(pipeline
     io/grasp_json.cpp
     io/report.cpp
     io/grasps_ply.cpp
+    yaml_access.cpp
     registry.cpp
     config.cpp
     source.cpp

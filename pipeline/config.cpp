@@ -8,6 +8,7 @@
 #include "grasp/error.hpp"
 #include "pipeline/source.hpp"
 #include "pipeline/sources/depth.hpp"
+#include "pipeline/yaml_access.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -19,9 +20,11 @@ std::string resolve(const std::string& base, const std::string& p) {
     return (fs::path(base) / p).lexically_normal().string();
 }
 
+/// Resolves the path under `key` of the map `node`; values of another kind are left to the
+/// reader of the key, which reports them.
 void resolve_key(YAML::Node node, const char* key, const std::string& base) {
     if (node.IsMap() && node[key] && node[key].IsScalar())
-        node[key] = resolve(base, node[key].as<std::string>());
+        node[key] = resolve(base, node[key].Scalar());
 }
 
 void resolve_source_paths(YAML::Node source, const std::string& base) {
@@ -51,9 +54,8 @@ auto at_line(const YAML::Node& node, F&& f) -> decltype(f()) {
     try {
         return f();
     } catch (const InputError& e) {
-        const YAML::Mark mark = node.Mark();
-        if (mark.line < 0 || e.subject().rfind("line ", 0) == 0) throw;
-        throw InputError("line " + std::to_string(mark.line + 1) + ": " + e.subject(), e.message());
+        if (yaml_line(node) == 0 || e.subject().rfind("line ", 0) == 0) throw;
+        throw InputError(yaml_subject(node, e.subject()), e.message());
     }
 }
 
@@ -87,73 +89,63 @@ void check_node_count(const YAML::Node& node, std::size_t& count, const std::str
     }
 }
 
-template <class T>
-T get(const YAML::Node& node, const std::string& where, const char* expected) {
-    if (!node.IsScalar()) throw InputError(where, std::string("expected ") + expected);
-    try {
-        return node.as<T>();
-    } catch (const YAML::Exception&) {
-        throw InputError(where,
-                         std::string("expected ") + expected + ", got '" + node.Scalar() + "'");
-    }
-}
-
 PlanParams parse_grasp(const YAML::Node& g) {
     PlanParams p;
     if (!g || g.IsNull()) return p;
-    if (!g.IsMap()) throw InputError("grasp", "must be a map of key: value");
+    yaml_require_map(g, "grasp", "a map of key: value like {depth: 4}");
     SearchParams& s = p.search;
     bool has_half = false, has_mu = false;
     for (const auto& kv : g) {
-        const std::string key = kv.first.as<std::string>();
+        const std::string key = yaml_key(kv.first, "grasp");
         const std::string where = "grasp." + key;
         const YAML::Node& v = kv.second;
         if (key == "half_angle_deg") {
-            s.half_angle_deg = get<double>(v, where, "a number");
+            s.half_angle_deg = yaml_scalar<double>(v, where, "a number");
             has_half = true;
         } else if (key == "mu") {
-            const double mu = get<double>(v, where, "a number");
+            const double mu = yaml_scalar<double>(v, where, "a number");
             if (!(mu > 0.0) || !std::isfinite(mu)) throw InputError(where, "must be > 0");
             s.half_angle_deg = std::atan(mu) * 180.0 / 3.14159265358979323846;
             has_mu = true;
         } else if (key == "depth") {
-            s.depth = get<int>(v, where, "an integer");
+            s.depth = yaml_scalar<int>(v, where, "an integer");
         } else if (key == "subdivision") {
-            s.subdivision = get<int>(v, where, "an integer");
+            s.subdivision = yaml_scalar<int>(v, where, "an integer");
         } else if (key == "samples_per_cell") {
-            s.samples_per_cell = get<int>(v, where, "an integer");
+            s.samples_per_cell = yaml_scalar<int>(v, where, "an integer");
         } else if (key == "cube_scale") {
-            s.cube_scale = get<double>(v, where, "a number");
+            s.cube_scale = yaml_scalar<double>(v, where, "a number");
         } else if (key == "seed") {
-            s.seed = get<std::uint64_t>(v, where, "an integer");
+            s.seed = yaml_scalar<std::uint64_t>(v, where, "an integer");
         } else if (key == "threads") {
-            s.threads = get<int>(v, where, "an integer");
+            s.threads = yaml_scalar<int>(v, where, "an integer");
         } else if (key == "time_budget_s") {
-            s.time_budget_s = get<double>(v, where, "a number");
+            s.time_budget_s = yaml_scalar<double>(v, where, "a number");
         } else if (key == "max_grasps") {
-            s.max_grasps = get<std::uint64_t>(v, where, "an integer");
+            s.max_grasps = yaml_scalar<std::uint64_t>(v, where, "an integer");
         } else if (key == "max_grasps_in_memory") {
-            s.max_grasps_in_memory = get<std::uint64_t>(v, where, "an integer");
+            s.max_grasps_in_memory = yaml_scalar<std::uint64_t>(v, where, "an integer");
         } else if (key == "enumeration") {
-            s.enumeration = parse_enumeration_method(get<std::string>(v, where, "a string"));
+            s.enumeration =
+                parse_enumeration_method(yaml_scalar<std::string>(v, where, "a string"));
         } else if (key == "method") {
-            p.method = parse_search_method(get<std::string>(v, where, "a string"));
+            p.method = parse_search_method(yaml_scalar<std::string>(v, where, "a string"));
         } else if (key == "max_tests") {
-            p.max_tests = get<std::uint64_t>(v, where, "an integer");
+            p.max_tests = yaml_scalar<std::uint64_t>(v, where, "an integer");
         } else if (key == "output_grasps") {
-            p.output_grasps = get<std::uint64_t>(v, where, "an integer");
+            p.output_grasps = yaml_scalar<std::uint64_t>(v, where, "an integer");
         } else if (key == "min_contact_separation") {
-            p.hand.min_contact_separation = get<double>(v, where, "a distance in metres");
+            p.hand.min_contact_separation = yaml_scalar<double>(v, where, "a distance in metres");
         } else if (key == "max_span") {
-            p.hand.max_span = get<double>(v, where, "a distance in metres");
+            p.hand.max_span = yaml_scalar<double>(v, where, "a distance in metres");
         } else if (key == "require_reachable") {
-            p.hand.require_reachable = get<bool>(v, where, "true or false");
+            p.hand.require_reachable = yaml_scalar<bool>(v, where, "true or false");
         } else if (key == "finger_length") {
-            p.hand.finger_length = get<double>(v, where, "a distance in metres");
+            p.hand.finger_length = yaml_scalar<double>(v, where, "a distance in metres");
         } else if (key == "diversity") {
-            p.hand.diversity = get<bool>(v, where, "true or false");
+            p.hand.diversity = yaml_scalar<bool>(v, where, "true or false");
         } else if (key == "diversity_distance") {
-            p.hand.diversity_distance = get<double>(v, where, "a distance in metres");
+            p.hand.diversity_distance = yaml_scalar<double>(v, where, "a distance in metres");
         } else {
             throw InputError(
                 where,
@@ -170,26 +162,26 @@ PlanParams parse_grasp(const YAML::Node& g) {
 
 YAML::Node resolved_grasp(const PlanParams& p) {
     YAML::Node g;
-    g["half_angle_deg"] = p.search.half_angle_deg;
+    g["half_angle_deg"] = yaml_number(p.search.half_angle_deg);
     g["depth"] = p.search.depth;
     g["subdivision"] = p.search.subdivision;
     g["samples_per_cell"] = p.search.samples_per_cell;
-    g["cube_scale"] = p.search.cube_scale;
+    g["cube_scale"] = yaml_number(p.search.cube_scale);
     g["seed"] = p.search.seed;
     g["threads"] = p.search.threads;
-    g["time_budget_s"] = p.search.time_budget_s;
+    g["time_budget_s"] = yaml_number(p.search.time_budget_s);
     g["max_grasps"] = p.search.max_grasps;
     g["max_grasps_in_memory"] = p.search.max_grasps_in_memory;
     g["enumeration"] = to_string(p.search.enumeration);
     g["method"] = to_string(p.method);
     g["max_tests"] = p.max_tests;
     g["output_grasps"] = p.output_grasps;
-    g["min_contact_separation"] = p.hand.min_contact_separation;
-    g["max_span"] = p.hand.max_span;
+    g["min_contact_separation"] = yaml_number(p.hand.min_contact_separation);
+    g["max_span"] = yaml_number(p.hand.max_span);
     g["require_reachable"] = p.hand.require_reachable;
-    g["finger_length"] = p.hand.finger_length;
+    g["finger_length"] = yaml_number(p.hand.finger_length);
     g["diversity"] = p.hand.diversity;
-    g["diversity_distance"] = p.hand.diversity_distance;
+    g["diversity_distance"] = yaml_number(p.hand.diversity_distance);
     return g;
 }
 
@@ -217,7 +209,8 @@ void apply_override(YAML::Node root, const std::string& assignment) {
         for (std::size_t i = 0; i < stages.size(); ++i) {
             const YAML::Node item = stages[i];
             if (!item.IsMap() || item.size() != 1) continue;
-            const std::string name = item.begin()->first.as<std::string>();
+            const std::string name = yaml_key(
+                item.begin()->first, "stages[" + std::to_string(i) + "]", "a stage name (string)");
             if (name == parts[1] || std::to_string(i) == parts[1]) {
                 YAML::Node params = item.begin()->second;
                 if (!params.IsMap()) {
@@ -237,7 +230,14 @@ void apply_override(YAML::Node root, const std::string& assignment) {
         root[parts[0]] = YAML::Node(YAML::NodeType::Map);
         node = root[parts[0]];
     }
-    for (std::size_t i = 1; i + 1 < parts.size(); ++i) node = node[parts[i]];
+    std::string walked = parts[0];
+    for (std::size_t i = 1; i < parts.size(); ++i) {
+        if (node.IsDefined() && !node.IsNull() && !node.IsMap())
+            throw InputError("--set " + key, walked + " is " + yaml_shown(node) + ", not a map");
+        if (i + 1 == parts.size()) break;
+        node = node[parts[i]];
+        walked += "." + parts[i];
+    }
     node[parts.back()] = value;
 }
 
@@ -290,8 +290,8 @@ void check_depth_source(const YAML::Node& source) {
     for (int i = 0; i < 4; ++i) {
         const std::string where = std::string("source.intrinsics.") + names[i];
         if (!k[names[i]]) at_line(k, [&]() -> int { throw InputError(where, "missing"); });
-        *values[i] =
-            at_line(k[names[i]], [&] { return get<double>(k[names[i]], where, "a number"); });
+        *values[i] = at_line(k[names[i]],
+                             [&] { return yaml_scalar<double>(k[names[i]], where, "a number"); });
     }
     at_line(k, [&] {
         try {
@@ -306,7 +306,7 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
                      const std::vector<std::string>& overrides) {
     if (!root.IsMap()) throw InputError(subject, "the config must be a YAML map");
     for (const auto& kv : root) {
-        const std::string key = kv.first.as<std::string>();
+        const std::string key = yaml_key(kv.first, "top level", "source, stages, grasp or output");
         if (key != "source" && key != "stages" && key != "grasp" && key != "output")
             throw InputError(subject, "line " + std::to_string(kv.first.Mark().line + 1) +
                                           ": unknown top-level key '" + key +
@@ -316,15 +316,19 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
 
     PipelineConfig c;
     c.base_dir = base;
-    if (!root["source"] || !root["source"].IsMap() || !root["source"]["type"])
+    if (!root["source"] || root["source"].IsNull() ||
+        (root["source"].IsMap() && !root["source"]["type"]))
         throw InputError("source", "missing: give `source: {type: pcd|ply|mesh|depth|torus, ...}`");
+    yaml_require_map(root["source"], "source", "a map like {type: pcd, path: scan.pcd}");
+    // Checked here, on the loaded YAML that knows the lines; the copy below has none.
+    check_source_values(root["source"]);
     c.source = YAML::Clone(root["source"]);
     resolve_source_paths(c.source, base);
 
     YAML::Node resolved_stages(YAML::NodeType::Sequence);
     const YAML::Node stages = root["stages"];
-    if (stages && !stages.IsNull() && !stages.IsSequence())
-        throw InputError("stages", "must be a list of `- name: {params}`");
+    if (stages && !stages.IsNull())
+        yaml_require_list(stages, "stages", "a list of `- name: {params}`");
     check_depth_source(root["source"]);
     std::uint32_t fields = source_fields(c.source);
     if (stages) {
@@ -332,15 +336,20 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
             const YAML::Node item = stages[i];
             const std::string where = "stages[" + std::to_string(i) + "]";
             if (item.IsScalar()) {
-                c.stages.push_back(at_line(
-                    item, [&] { return make_stage(item.as<std::string>(), YAML::Node()); }));
+                c.stages.push_back(
+                    at_line(item, [&] { return make_stage(item.Scalar(), YAML::Node()); }));
             } else if (item.IsMap() && item.size() == 1) {
-                const std::string name = item.begin()->first.as<std::string>();
-                YAML::Node params = YAML::Clone(item.begin()->second);
-                if (name == "orient_normals") resolve_key(params, "mesh", base);
+                const std::string name =
+                    yaml_key(item.begin()->first, where, "a stage name (string)");
+                // Only orient_normals has a path to resolve; the others keep their lines.
+                YAML::Node params = item.begin()->second;
+                if (name == "orient_normals") {
+                    params = YAML::Clone(params);
+                    resolve_key(params, "mesh", base);
+                }
                 c.stages.push_back(at_line(item, [&] { return make_stage(name, params); }));
             } else {
-                throw InputError(where, "each stage is `- name: {params}`");
+                throw_wrong_kind(item, where, "a stage `- name: {params}` or `- name`");
             }
             const PipelineStage& stage = *c.stages.back();
             const StageContract contract = stage.contract();
@@ -359,13 +368,14 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
     c.grasp = at_grasp_key(root["grasp"], [&] { return parse_grasp(root["grasp"]); });
     if (root["output"]) {
         const YAML::Node out = root["output"];
-        if (!out.IsMap()) throw InputError("output", "must be a map like {dir: out}");
-        for (const auto& kv : out)
-            if (kv.first.as<std::string>() != "dir")
-                throw InputError("output." + kv.first.as<std::string>(),
+        yaml_require_map(out, "output", "a map like {dir: out}");
+        for (const auto& kv : out) {
+            const std::string key = yaml_key(kv.first, "output");
+            if (key != "dir")
+                throw InputError(yaml_subject(kv.first, "output." + key),
                                  "unknown key; known keys: dir");
-        if (out["dir"])
-            c.output_dir = resolve(base, get<std::string>(out["dir"], "output.dir", "a path"));
+        }
+        if (out["dir"]) c.output_dir = resolve(base, yaml_path(out["dir"], "output.dir"));
     } else {
         c.output_dir = resolve(base, "out");
     }
@@ -387,7 +397,7 @@ PipelineConfig build_named(const YAML::Node& root, const std::string& subject,
         if (e.subject() == subject) throw;
         throw InputError(subject, e.subject() + ": " + e.message());
     } catch (const YAML::Exception& e) {
-        // A value of the wrong YAML kind where a scalar was read (e.g. a map as a key).
+        // A yaml-cpp error that no typed read (pipeline/yaml_access) turned into an InputError.
         const std::string line =
             e.mark.line >= 0 ? "line " + std::to_string(e.mark.line + 1) + ": " : "";
         throw InputError(subject, line + (e.msg == "bad conversion"
@@ -400,7 +410,8 @@ PipelineConfig build_named(const YAML::Node& root, const std::string& subject,
 }  // namespace
 
 std::uint32_t source_fields(const YAML::Node& source) {
-    const std::string type = source["type"] ? source["type"].as<std::string>() : "";
+    const std::string type =
+        source["type"] ? yaml_scalar<std::string>(source["type"], "source.type", kSourceTypes) : "";
     if (type == "mesh" || type == "torus") return kFieldNormals | kFieldInwardNormals;
     if ((type == "pcd" || type == "ply") && source_is_mesh(source))  // a PLY with faces
         return kFieldNormals | kFieldInwardNormals;
@@ -411,11 +422,14 @@ std::uint32_t source_fields(const YAML::Node& source) {
     if (type == "pcd" || type == "ply") {
         std::uint32_t f = 0;
         std::vector<std::string> paths;
-        if (source["path"]) paths.push_back(source["path"].as<std::string>());
+        if (source["path"]) paths.push_back(yaml_path(source["path"], "source.path"));
         bool all_posed = source["scans"] && source["scans"].IsSequence();
         if (source["scans"] && source["scans"].IsSequence())
-            for (const auto& s : source["scans"]) {
-                if (s["path"]) paths.push_back(s["path"].as<std::string>());
+            for (std::size_t i = 0; i < source["scans"].size(); ++i) {
+                const YAML::Node s = source["scans"][i];
+                const std::string where = "source.scans[" + std::to_string(i) + "]";
+                yaml_require_map(s, where, "a scan {path: scan.pcd, pose: [...]}");
+                if (s["path"]) paths.push_back(yaml_path(s["path"], where + ".path"));
                 all_posed = all_posed && s["pose"];
             }
         if (source["conf"]) all_posed = true;
@@ -430,7 +444,9 @@ std::uint32_t source_fields(const YAML::Node& source) {
                         h.find("HEIGHT 1\n") == std::string::npos;
         }
         if (normals) f |= kFieldNormals;
-        if (normals && source["normals"] && source["normals"].as<std::string>() == "inward")
+        if (normals && source["normals"] &&
+            yaml_scalar<std::string>(source["normals"], "source.normals", "inward or unoriented") ==
+                "inward")
             f |= kFieldInwardNormals;
         if (all_posed || viewpoint || (source["pose"] && source["path"])) f |= kFieldSensorOrigins;
         if (organised) f |= kFieldOrganised;

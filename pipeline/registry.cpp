@@ -14,6 +14,7 @@
 #include "filters/statistical_outlier_removal.hpp"
 #include "filters/voxel_downsample.hpp"
 #include "grasp/error.hpp"
+#include "pipeline/yaml_access.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -26,37 +27,26 @@ struct Field {
     std::function<YAML::Node(const P&)> write;
 };
 
-std::string shown(const YAML::Node& node) {
-    if (node.IsScalar()) return "'" + node.Scalar() + "'";
-    return node.IsSequence() ? "a list" : node.IsMap() ? "a map" : "nothing";
-}
-
-template <class T>
-T scalar(const YAML::Node& node, const std::string& where, const char* expected) {
-    if (!node.IsScalar())
-        throw InputError(where, "expected " + std::string(expected) + ", got " + shown(node));
-    try {
-        return node.as<T>();
-    } catch (const YAML::Exception&) {
-        throw InputError(where, "expected " + std::string(expected) + ", got " + shown(node));
-    }
-}
-
 template <class P, class T>
 Field<P> number(const char* name, T P::*member, const char* doc) {
     const char* type = std::is_integral_v<T> ? "integer" : "number";
     return {name, type, doc,
             [member, type](P& p, const YAML::Node& n, const std::string& where) {
-                p.*member = scalar<T>(n, where, type);
+                p.*member = yaml_scalar<T>(n, where, type);
             },
-            [member](const P& p) { return YAML::Node(p.*member); }};
+            [member](const P& p) {
+                if constexpr (std::is_floating_point_v<T>)
+                    return yaml_number(p.*member);
+                else
+                    return YAML::Node(p.*member);
+            }};
 }
 
 template <class P>
 Field<P> text(const char* name, std::string P::*member, const char* doc) {
     return {name, "string", doc,
             [member](P& p, const YAML::Node& n, const std::string& where) {
-                p.*member = scalar<std::string>(n, where, "a string");
+                p.*member = yaml_scalar<std::string>(n, where, "a string");
             },
             [member](const P& p) { return YAML::Node(p.*member); }};
 }
@@ -66,13 +56,17 @@ Field<P> point3(const char* name, std::array<double, 3> P::*member, const char* 
     return {name, "[x, y, z]", doc,
             [member](P& p, const YAML::Node& n, const std::string& where) {
                 if (!n.IsSequence() || n.size() != 3)
-                    throw InputError(where, "expected [x, y, z], got " + shown(n));
+                    throw InputError(yaml_subject(n, where),
+                                     "expected [x, y, z], got " +
+                                         (n.IsSequence() ? "a list of " + std::to_string(n.size())
+                                                         : yaml_shown(n)));
                 for (int i = 0; i < 3; ++i)
-                    (p.*member)[i] = scalar<double>(n[i], where, "a number");
+                    (p.*member)[i] = yaml_scalar<double>(
+                        n[i], where + "[" + std::to_string(i) + "]", "a number");
             },
             [member](const P& p) {
                 YAML::Node n;
-                for (double v : p.*member) n.push_back(v);
+                for (double v : p.*member) n.push_back(yaml_number(v));
                 n.SetStyle(YAML::EmitterStyle::Flow);
                 return n;
             }};
@@ -83,7 +77,7 @@ Field<P> choice(const char* name, E P::*member, E (*parse)(const std::string&),
                 const char* (*print)(E), const char* doc) {
     return {name, "string", doc,
             [member, parse](P& p, const YAML::Node& n, const std::string& where) {
-                p.*member = parse(scalar<std::string>(n, where, "a string"));
+                p.*member = parse(yaml_scalar<std::string>(n, where, "a string"));
             },
             [member, print](const P& p) { return YAML::Node(std::string(print(p.*member))); }};
 }
@@ -128,7 +122,6 @@ Entry entry(const char* doc, std::vector<Field<typename S::Params>> fields) {
     const P defaults{};
     for (const auto& f : fields) {
         YAML::Emitter out;
-        out.SetDoublePrecision(15);
         out << YAML::Flow << f.write(defaults);
         e.doc.params.push_back({f.name, f.type, out.c_str(), f.doc});
     }
@@ -138,9 +131,9 @@ Entry entry(const char* doc, std::vector<Field<typename S::Params>> fields) {
         if (node && !node.IsNull()) {
             if (!node.IsMap())
                 throw InputError(stage,
-                                 "parameters must be a map of key: value, got " + shown(node));
+                                 "parameters must be a map of key: value, got " + yaml_shown(node));
             for (const auto& kv : node) {
-                const std::string key = kv.first.as<std::string>();
+                const std::string key = yaml_key(kv.first, stage, "a parameter name (string)");
                 const Field<P>* field = nullptr;
                 for (const auto& f : fields)
                     if (f.name == key) field = &f;

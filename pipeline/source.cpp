@@ -11,24 +11,23 @@
 #include "pipeline/sources/pose.hpp"
 #include "pipeline/sources/scan.hpp"
 #include "pipeline/sources/torus.hpp"
+#include "pipeline/yaml_access.hpp"
 
 namespace fcgrasp {
 namespace {
 
-/// Reads a typed value of the source map; `where` names it in errors (e.g. "source.count").
-template <class T>
-T value(const YAML::Node& node, const std::string& where, const char* expected) {
-    try {
-        return node.as<T>();
-    } catch (const YAML::Exception&) {
-        throw InputError(where, std::string("expected ") + expected);
-    }
-}
+constexpr const char* kPoseKinds = "a pose (7 numbers x y z qx qy qz qw, or 16 of a 4x4 matrix)";
+constexpr const char* kIntrinsicsKinds = "a path (string) or a map {fx, fy, cx, cy}";
+constexpr const char* kNormalsKinds = "inward or unoriented";
+constexpr const char* kScansKinds = "a list of scans [{path: scan.pcd, pose: [...]}, ...]";
+constexpr const char* kScanKinds = "a scan {path: scan.pcd, pose: [...]}";
+constexpr const char* kFramesKinds = "a list of frames [{depth: d.png, pose: [...]}, ...]";
+constexpr const char* kFrameKinds = "a frame {depth: d.png, mask: m.png, pose: [...]}";
 
 void check_keys(const YAML::Node& node, const std::string& where, std::set<std::string> known) {
     known.insert("type");
     for (const auto& kv : node) {
-        const std::string key = kv.first.as<std::string>();
+        const std::string key = yaml_key(kv.first, where);
         if (!known.count(key)) {
             std::string list;
             for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
@@ -39,14 +38,14 @@ void check_keys(const YAML::Node& node, const std::string& where, std::set<std::
 
 double units_scale(const YAML::Node& source) {
     if (!source["units"]) return 1.0;
-    const std::string u = value<std::string>(source["units"], "source.units", "m or mm");
+    const std::string u = yaml_scalar<std::string>(source["units"], "source.units", "m or mm");
     if (u == "m") return 1.0;
     if (u == "mm") return 0.001;
     throw InputError("source.units", "'" + u + "' must be m or mm");
 }
 
 Eigen::Isometry3d pose_of(const YAML::Node& node, const std::string& where) {
-    return parse_pose(value<std::vector<double>>(node, where, "7 or 16 numbers"), where);
+    return parse_pose(yaml_numbers(node, where, kPoseKinds), where);
 }
 
 Cloud from_surface_points(const SurfacePoints& p) {
@@ -69,7 +68,7 @@ bool is_ply_mesh(const std::string& path) { return is_ply_path(path) && ply_face
 
 SourceResult mesh(const YAML::Node& s, double scale, const std::string& type) {
     for (const auto& kv : s) {
-        const std::string key = kv.first.as<std::string>();
+        const std::string key = yaml_key(kv.first, "source");
         if (key != "type" && key != "path" && key != "count" && key != "seed" && key != "units") {
             throw InputError("source." + key,
                              type == "mesh"
@@ -79,17 +78,18 @@ SourceResult mesh(const YAML::Node& s, double scale, const std::string& type) {
         }
     }
     if (!s["path"]) throw InputError("source.path", "missing: the mesh file");
-    const TriangleMesh triangles = load_mesh(s["path"].as<std::string>(), scale);
+    const std::string path = yaml_path(s["path"], "source.path");
+    const TriangleMesh triangles = load_mesh(path, scale);
     MeshSampleParams p;
-    if (s["count"]) p.count = value<int>(s["count"], "source.count", "an integer");
-    if (s["seed"]) p.seed = value<std::uint64_t>(s["seed"], "source.seed", "an integer");
+    if (s["count"]) p.count = yaml_scalar<int>(s["count"], "source.count", "an integer");
+    if (s["seed"]) p.seed = yaml_scalar<std::uint64_t>(s["seed"], "source.seed", "an integer >= 0");
     const MeshSample sample = sample_mesh(triangles, p);
     SourceResult r;
     r.cloud = from_surface_points(sample.points);
     r.dropped_degenerate_faces = sample.dropped_faces;
     if (sample.points.size() == 0) {
-        r.empty_reason = "all " + std::to_string(triangles.faces.size()) + " faces of " +
-                         s["path"].as<std::string>() + " have zero area";
+        r.empty_reason = "all " + std::to_string(triangles.faces.size()) + " faces of " + path +
+                         " have zero area";
     }
     return r;
 }
@@ -100,22 +100,22 @@ SourceResult scans(const YAML::Node& s, double scale) {
     if (s["path"]) {
         std::optional<Eigen::Isometry3d> pose;
         if (s["pose"]) pose = pose_of(s["pose"], "source.pose");
-        inputs.emplace_back(value<std::string>(s["path"], "source.path", "a path"), pose);
+        inputs.emplace_back(yaml_path(s["path"], "source.path"), pose);
     }
     if (s["scans"]) {
-        if (!s["scans"].IsSequence()) throw InputError("source.scans", "must be a list");
+        yaml_require_list(s["scans"], "source.scans", kScansKinds);
         for (std::size_t i = 0; i < s["scans"].size(); ++i) {
             const YAML::Node item = s["scans"][i];
             const std::string where = "source.scans[" + std::to_string(i) + "]";
+            yaml_require_map(item, where, kScanKinds);
             if (!item["path"]) throw InputError(where, "needs a path");
             std::optional<Eigen::Isometry3d> pose;
             if (item["pose"]) pose = pose_of(item["pose"], where + ".pose");
-            inputs.emplace_back(value<std::string>(item["path"], where + ".path", "a path"), pose);
+            inputs.emplace_back(yaml_path(item["path"], where + ".path"), pose);
         }
     }
     if (s["conf"]) {
-        for (const NamedPose& np :
-             read_bunny_conf(value<std::string>(s["conf"], "source.conf", "a path")))
+        for (const NamedPose& np : read_bunny_conf(yaml_path(s["conf"], "source.conf")))
             inputs.emplace_back(np.path, np.T_world_scan);
     }
     if (inputs.empty()) throw InputError("source", "give path, scans or conf");
@@ -136,9 +136,11 @@ SourceResult scans(const YAML::Node& s, double scale) {
         r.dropped_non_finite += scan.dropped_non_finite;
         clouds.push_back(std::move(scan.cloud));
     }
-    const bool inward = s["normals"] && s["normals"].as<std::string>() == "inward";
-    if (s["normals"] && !inward && s["normals"].as<std::string>() != "unoriented")
-        throw InputError("source.normals", "must be inward or unoriented");
+    const std::string normals =
+        s["normals"] ? yaml_scalar<std::string>(s["normals"], "source.normals", kNormalsKinds) : "";
+    const bool inward = normals == "inward";
+    if (s["normals"] && !inward && normals != "unoriented")
+        throw InputError("source.normals", "'" + normals + "' must be inward or unoriented");
     r.cloud = clouds.size() == 1 ? std::move(clouds.front()) : fuse_scans(clouds);
     if (r.cloud.has_normals()) r.cloud.normals_inward = inward;
     return r;
@@ -153,35 +155,37 @@ SourceResult depth(const YAML::Node& s, double scale_units) {
                          "missing: give {fx, fy, cx, cy} or a CameraInfo YAML / JSON file");
     Intrinsics k;
     if (s["intrinsics"].IsScalar()) {
-        k = read_intrinsics(s["intrinsics"].as<std::string>());
+        k = read_intrinsics(yaml_path(s["intrinsics"], "source.intrinsics"));
     } else {
+        yaml_require_map(s["intrinsics"], "source.intrinsics", kIntrinsicsKinds);
         for (const char* key : {"fx", "fy", "cx", "cy"})
             if (!s["intrinsics"][key])
                 throw InputError(std::string("source.intrinsics.") + key, "missing");
-        k.fx = value<double>(s["intrinsics"]["fx"], "source.intrinsics.fx", "a number");
-        k.fy = value<double>(s["intrinsics"]["fy"], "source.intrinsics.fy", "a number");
-        k.cx = value<double>(s["intrinsics"]["cx"], "source.intrinsics.cx", "a number");
-        k.cy = value<double>(s["intrinsics"]["cy"], "source.intrinsics.cy", "a number");
+        k.fx = yaml_scalar<double>(s["intrinsics"]["fx"], "source.intrinsics.fx", "a number");
+        k.fy = yaml_scalar<double>(s["intrinsics"]["fy"], "source.intrinsics.fy", "a number");
+        k.cx = yaml_scalar<double>(s["intrinsics"]["cx"], "source.intrinsics.cx", "a number");
+        k.cy = yaml_scalar<double>(s["intrinsics"]["cy"], "source.intrinsics.cy", "a number");
         k.validate();
     }
-    double depth_scale = s["depth_scale"]
-                             ? value<double>(s["depth_scale"], "source.depth_scale", "a number")
-                             : 0.001;
+    double depth_scale =
+        s["depth_scale"] ? yaml_scalar<double>(s["depth_scale"], "source.depth_scale", "a number")
+                         : 0.001;
     depth_scale *= scale_units;
     SourceResult r;
     if (s["depth"]) {
         std::optional<Eigen::Isometry3d> pose;
         if (s["pose"]) pose = pose_of(s["pose"], "source.pose");
         std::optional<std::string> mask;
-        if (s["mask"]) mask = s["mask"].as<std::string>();
-        r.cloud = depth_to_cloud(s["depth"].as<std::string>(), k, depth_scale, mask, pose);
+        if (s["mask"]) mask = yaml_path(s["mask"], "source.mask");
+        r.cloud = depth_to_cloud(yaml_path(s["depth"], "source.depth"), k, depth_scale, mask, pose);
         return r;
     }
-    if (!s["frames"] || !s["frames"].IsSequence())
+    if (!s["frames"])
         throw InputError("source", "a depth source needs `depth:` or `frames: [...]`");
+    yaml_require_list(s["frames"], "source.frames", kFramesKinds);
     std::vector<TimedPose> trajectory;
     if (s["trajectory"]) {
-        trajectory = read_tum_trajectory(s["trajectory"].as<std::string>());
+        trajectory = read_tum_trajectory(yaml_path(s["trajectory"], "source.trajectory"));
         if (trajectory.size() != s["frames"].size())
             throw InputError("source.trajectory", std::to_string(trajectory.size()) +
                                                       " poses for " +
@@ -192,10 +196,11 @@ SourceResult depth(const YAML::Node& s, double scale_units) {
     for (std::size_t i = 0; i < s["frames"].size(); ++i) {
         const YAML::Node f = s["frames"][i];
         const std::string where = "source.frames[" + std::to_string(i) + "]";
+        yaml_require_map(f, where, kFrameKinds);
         if (!f["depth"]) throw InputError(where, "needs depth: <image>");
         DepthFrame frame;
-        frame.depth_path = f["depth"].as<std::string>();
-        if (f["mask"]) frame.mask_path = f["mask"].as<std::string>();
+        frame.depth_path = yaml_path(f["depth"], where + ".depth");
+        if (f["mask"]) frame.mask_path = yaml_path(f["mask"], where + ".mask");
         if (f["pose"])
             frame.T_world_camera = pose_of(f["pose"], where + ".pose");
         else if (!trajectory.empty())
@@ -211,15 +216,64 @@ SourceResult depth(const YAML::Node& s, double scale_units) {
 }  // namespace
 
 bool source_is_mesh(const YAML::Node& source) {
-    const std::string type = source["type"] ? source["type"].as<std::string>() : "";
+    const std::string type =
+        source["type"] ? yaml_scalar<std::string>(source["type"], "source.type", kSourceTypes) : "";
     if (type == "mesh") return true;
     if (type != "pcd" && type != "ply") return false;
     if (!source["path"] || !source["path"].IsScalar()) return false;
-    return is_ply_mesh(source["path"].as<std::string>());
+    return is_ply_mesh(source["path"].Scalar());
+}
+
+void check_source_values(const YAML::Node& source) {
+    yaml_require_map(source, "source", "a map like {type: pcd, path: scan.pcd}");
+    for (const auto& kv : source) {
+        const std::string key = yaml_key(kv.first, "source");
+        const std::string where = "source." + key;
+        const YAML::Node& v = kv.second;
+        if (key == "type") {
+            yaml_scalar<std::string>(v, where, kSourceTypes);
+        } else if (key == "path" || key == "depth" || key == "mask" || key == "trajectory" ||
+                   key == "conf") {
+            yaml_path(v, where);
+        } else if (key == "units") {
+            yaml_scalar<std::string>(v, where, "m or mm");
+        } else if (key == "normals") {
+            yaml_scalar<std::string>(v, where, kNormalsKinds);
+        } else if (key == "pose") {
+            yaml_numbers(v, where, kPoseKinds);
+        } else if (key == "count") {
+            yaml_scalar<int>(v, where, "an integer");
+        } else if (key == "seed") {
+            yaml_scalar<std::uint64_t>(v, where, "an integer >= 0");
+        } else if (key == "major_radius" || key == "minor_radius" || key == "depth_scale") {
+            yaml_scalar<double>(v, where, "a number");
+        } else if (key == "intrinsics") {
+            if (v.IsScalar()) {
+                yaml_path(v, where);
+            } else {
+                yaml_require_map(v, where, kIntrinsicsKinds);
+                for (const auto& item : v) yaml_key(item.first, where);
+            }
+        } else if (key == "scans" || key == "frames") {
+            yaml_require_list(v, where, key == "scans" ? kScansKinds : kFramesKinds);
+            for (std::size_t i = 0; i < v.size(); ++i) {
+                const YAML::Node item = v[i];
+                const std::string at = where + "[" + std::to_string(i) + "]";
+                yaml_require_map(item, at, key == "scans" ? kScanKinds : kFrameKinds);
+                for (const auto& field : item) {
+                    const std::string name = yaml_key(field.first, at);
+                    if (name == "path" || name == "depth" || name == "mask")
+                        yaml_path(field.second, at + "." + name);
+                    else if (name == "pose")
+                        yaml_numbers(field.second, at + "." + name, kPoseKinds);
+                }
+            }
+        }
+    }
 }
 
 SourceResult load_source(const YAML::Node& source) {
-    const std::string type = value<std::string>(source["type"], "source.type", "a string");
+    const std::string type = yaml_scalar<std::string>(source["type"], "source.type", kSourceTypes);
     const double scale = units_scale(source);
     if (type == "pcd" || type == "ply") {
         if (source_is_mesh(source)) return mesh(source, scale, type);
@@ -231,14 +285,15 @@ SourceResult load_source(const YAML::Node& source) {
         check_keys(source, "source", {"major_radius", "minor_radius", "count", "seed", "units"});
         TorusParams p;
         if (source["major_radius"])
-            p.major_radius_m =
-                scale * value<double>(source["major_radius"], "source.major_radius", "a number");
+            p.major_radius_m = scale * yaml_scalar<double>(source["major_radius"],
+                                                           "source.major_radius", "a number");
         if (source["minor_radius"])
-            p.minor_radius_m =
-                scale * value<double>(source["minor_radius"], "source.minor_radius", "a number");
-        if (source["count"]) p.count = value<int>(source["count"], "source.count", "an integer");
+            p.minor_radius_m = scale * yaml_scalar<double>(source["minor_radius"],
+                                                           "source.minor_radius", "a number");
+        if (source["count"])
+            p.count = yaml_scalar<int>(source["count"], "source.count", "an integer");
         if (source["seed"])
-            p.seed = value<std::uint64_t>(source["seed"], "source.seed", "an integer");
+            p.seed = yaml_scalar<std::uint64_t>(source["seed"], "source.seed", "an integer >= 0");
         SourceResult r;
         r.cloud = from_surface_points(sample_torus(p));
         return r;

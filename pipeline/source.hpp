@@ -17,6 +17,15 @@ struct SourceResult {
     std::string empty_reason;
 };
 
+/// What `source.type` may be, for messages.
+inline constexpr const char* kSourceTypes = "a source type (pcd, ply, mesh, depth or torus)";
+
+/// Checks the kind of every value of the map `source` without reading any file: paths are
+/// strings, poses lists of numbers, `scans` and `frames` lists of maps, `intrinsics` a path or a
+/// map, keys are names. Throws InputError naming the full key ("source.frames[2].depth") and,
+/// when the YAML knows it, its line. Which keys a source type accepts is load_source's check.
+void check_source_values(const YAML::Node& source);
+
 /// True when `source` is read as a mesh: `type: mesh`, or `type: pcd|ply` whose `path:` is a
 /// `.ply` declaring faces (`element face N`, N > 0). Reads that PLY's header only; throws
 /// InputError(path, ...) if it is missing or not a PLY.

@@ -101,7 +101,10 @@ nlohmann::json yaml_to_json(const YAML::Node& node) {
         case YAML::NodeType::Map: {
             nlohmann::json out = nlohmann::json::object();
             for (const auto& item : node) {
-                out[item.first.as<std::string>()] = yaml_to_json(item.second);
+                if (!item.first.IsScalar())
+                    throw YAML::Exception(item.first.Mark(),
+                                          "a key is a list or a map, not a name");
+                out[item.first.Scalar()] = yaml_to_json(item.second);
             }
             return out;
         }
@@ -113,7 +116,7 @@ nlohmann::json yaml_to_json(const YAML::Node& node) {
         case YAML::NodeType::Scalar: {
             double value = 0.0;
             if (YAML::convert<double>::decode(node, value)) return value;
-            return node.as<std::string>();
+            return node.Scalar();
         }
         default:
             return nullptr;

@@ -174,6 +174,30 @@ def main():
     write("yaml_alias_bomb.yaml", torus + "x_bomb:\n" +
           "".join("  " + line + "\n" for line in bomb.splitlines()))
     write("yaml_map_as_key.yaml", torus + "stages:\n  - ? [a, b]\n    : {}\n")
+    # Values of the wrong YAML kind: each names its full key and line.
+    pose = "[0, 0, 0, 0, 0, 0, 1]"
+    depth_src = "source:\n  type: depth\n"
+    write("yaml_depth_as_list.yaml",
+          depth_src + f"  depth: [depth_zero.png]\n  intrinsics: {intr}\n")
+    write("yaml_frames_not_a_list.yaml",
+          depth_src + f"  frames: depth_zero.png\n  intrinsics: {intr}\n")
+    write("yaml_frame_depth_as_map.yaml",
+          depth_src + f"  intrinsics: {intr}\n  frames:\n"
+          f"    - {{depth: depth_zero.png, pose: {pose}}}\n"
+          f"    - {{depth: depth_zero.png, pose: {pose}}}\n"
+          f"    - {{depth: {{file: depth_zero.png}}, pose: {pose}}}\n")
+    write("yaml_mask_as_number_list.yaml",
+          depth_src + f"  depth: depth_zero.png\n  mask: [1, 2]\n  intrinsics: {intr}\n")
+    write("yaml_intrinsics_as_list.yaml",
+          depth_src + "  depth: depth_zero.png\n  intrinsics: [525, 525, 1.5, 1]\n")
+    write("yaml_source_type_as_map.yaml", "source:\n  type: {name: torus}\n  count: 200\n")
+    write("yaml_source_key_as_map.yaml", "source:\n  type: torus\n  ? {count: 1}\n  : 200\n")
+    write("yaml_scan_path_as_list.yaml",
+          "source:\n  type: pcd\n  scans:\n    - {path: [pcd_three_points.pcd]}\n")
+    write("yaml_units_as_list.yaml", "source:\n  type: torus\n  units: [mm]\n")
+    write("yaml_stage_params_as_list.yaml", torus + "stages:\n  - voxel_downsample: [0.01]\n")
+    write("yaml_grasp_depth_string.yaml", torus + "grasp:\n  depth: four\n")
+    write("yaml_output_as_list.yaml", torus + "output: [out]\n")
     # --- grasps files for `fcgrasp verify` ---
     write("verify_bad_torque_reference.json",
           '{"format": "fcgrasp.grasps/1", "parameters": {"half_angle_deg": 10},'

@@ -1,0 +1,73 @@
+#include "pipeline/yaml_access.hpp"
+
+#include <charconv>
+#include <cmath>
+
+#include "grasp/error.hpp"
+
+namespace fcgrasp {
+
+int yaml_line(const YAML::Node& node) {
+    if (!node.IsDefined()) return 0;
+    const YAML::Mark mark = node.Mark();
+    if (mark.line < 0) return 0;
+    if (mark.pos == 0 && mark.line == 0 && mark.column == 0) return 0;
+    return mark.line + 1;
+}
+
+std::string yaml_subject(const YAML::Node& node, const std::string& key) {
+    const int line = yaml_line(node);
+    return line > 0 ? "line " + std::to_string(line) + ": " + key : key;
+}
+
+std::string yaml_shown(const YAML::Node& node) {
+    if (!node.IsDefined()) return "nothing";
+    if (node.IsScalar()) return "'" + node.Scalar() + "'";
+    return node.IsSequence() ? "a list" : node.IsMap() ? "a map" : "nothing";
+}
+
+void throw_wrong_kind(const YAML::Node& node, const std::string& key, const std::string& expected) {
+    throw InputError(yaml_subject(node, key), "expected " + expected + ", got " + yaml_shown(node));
+}
+
+std::string yaml_path(const YAML::Node& node, const std::string& key) {
+    return yaml_scalar<std::string>(node, key, "a path (string)");
+}
+
+std::string yaml_key(const YAML::Node& key_node, const std::string& map_key,
+                     const std::string& expected) {
+    if (!key_node.IsDefined() || !key_node.IsScalar())
+        throw_wrong_kind(key_node, map_key, expected);
+    return key_node.Scalar();
+}
+
+void yaml_require_map(const YAML::Node& node, const std::string& key, const std::string& expected) {
+    if (!node.IsDefined() || !node.IsMap()) throw_wrong_kind(node, key, expected);
+}
+
+void yaml_require_list(const YAML::Node& node, const std::string& key,
+                       const std::string& expected) {
+    if (!node.IsDefined() || !node.IsSequence()) throw_wrong_kind(node, key, expected);
+}
+
+std::vector<double> yaml_numbers(const YAML::Node& node, const std::string& key,
+                                 const std::string& expected) {
+    yaml_require_list(node, key, expected);
+    std::vector<double> values;
+    for (std::size_t i = 0; i < node.size(); ++i)
+        values.push_back(
+            yaml_scalar<double>(node[i], key + "[" + std::to_string(i) + "]", "a number"));
+    return values;
+}
+
+std::string shortest_number(double value) {
+    if (std::isnan(value)) return ".nan";
+    if (std::isinf(value)) return value > 0 ? ".inf" : "-.inf";
+    char buffer[32];
+    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
+    return std::string(buffer, result.ptr);
+}
+
+YAML::Node yaml_number(double value) { return YAML::Node(shortest_number(value)); }
+
+}  // namespace fcgrasp

@@ -1,0 +1,4 @@
+source:
+  type: depth
+  frames: depth_zero.png
+  intrinsics: {fx: 525, fy: 525, cx: 1.5, cy: 1}

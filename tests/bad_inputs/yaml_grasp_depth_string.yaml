@@ -1,0 +1,3 @@
+source: {type: torus, count: 200}
+grasp:
+  depth: four

@@ -1,0 +1,2 @@
+source: {type: torus, count: 200}
+output: [out]

@@ -1,0 +1,4 @@
+source:
+  type: pcd
+  scans:
+    - {path: [pcd_three_points.pcd]}

@@ -1,0 +1,4 @@
+source:
+  type: torus
+  ? {count: 1}
+  : 200

@@ -1,0 +1,3 @@
+source:
+  type: {name: torus}
+  count: 200

@@ -1,0 +1,3 @@
+source: {type: torus, count: 200}
+stages:
+  - voxel_downsample: [0.01]

@@ -1,0 +1,3 @@
+source:
+  type: torus
+  units: [mm]
