@@ -1,5 +1,8 @@
 // fcgrasp bench paper-tables: Tables I and II of the paper, re-measured beside the paper's figures.
 // fcgrasp bench pipeline CONFIG.yaml: median in-process seconds of the source and of each stage.
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,9 +15,6 @@
 #include <memory>
 #include <sstream>
 #include <thread>
-
-#include <sys/resource.h>
-#include <unistd.h>
 
 #include "apps/commands.hpp"
 #include "filters/mesh.hpp"

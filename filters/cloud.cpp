@@ -100,42 +100,50 @@ Cloud Cloud::subset(const std::vector<std::uint32_t>& indices) const {
 }
 
 void Cloud::append(const Cloud& other) {
-    if (other.empty()) return;
-    if (empty()) {
+    if (empty() && sensors.empty()) {
         *this = other;
         return;
     }
-    // Sensors stay known only when both sides know theirs.
-    if (has_sensors() && other.has_sensors()) {
+    // A side without points constrains nothing, but its sensors still get their ids (so sensor
+    // i of a fusion is input i). Sensors stay known only when both sides know theirs.
+    const bool known = (has_sensors() || empty()) && (other.has_sensors() || other.empty());
+    if (known) {
         if (sensors.size() + other.sensors.size() > 65535)
             throw std::length_error("Cloud::append: more than 65535 sensors");
-        if (sensor_ids.empty()) sensor_ids.assign(size(), 0);
         const std::size_t base = sensors.size();
-        sensor_ids.reserve(size() + other.size());
-        for (std::size_t i = 0; i < other.size(); ++i) {
-            const std::size_t id = other.sensor_ids.empty() ? 0 : other.sensor_ids[i];
-            sensor_ids.push_back(static_cast<std::uint16_t>(base + id));
+        if (sensor_ids.empty() && base + other.sensors.size() > 1) sensor_ids.assign(size(), 0);
+        if (base + other.sensors.size() > 1) {
+            sensor_ids.reserve(size() + other.size());
+            for (std::size_t i = 0; i < other.size(); ++i) {
+                const std::size_t id = other.sensor_ids.empty() ? 0 : other.sensor_ids[i];
+                sensor_ids.push_back(static_cast<std::uint16_t>(base + id));
+            }
         }
         sensors.insert(sensors.end(), other.sensors.begin(), other.sensors.end());
     } else {
         sensors.clear();
         sensor_ids.clear();
     }
-    if (has_normals() && other.has_normals()) {
+    const bool with_normals = (has_normals() || empty()) && (other.has_normals() || other.empty());
+    if (with_normals) {
         normals.insert(normals.end(), other.normals.begin(), other.normals.end());
-        normals_inward = normals_inward && other.normals_inward;
+        normals_inward = (empty() || normals_inward) && (other.empty() || other.normals_inward);
     } else {
         normals.clear();
         normals_inward = false;
     }
-    std::vector<PointField> merged;
-    for (PointField& f : fields) {
-        if (const std::vector<float>* o = other.field(f.name)) {
-            f.values.insert(f.values.end(), o->begin(), o->end());
-            merged.push_back(std::move(f));
+    if (empty()) {
+        fields = other.fields;
+    } else if (!other.empty()) {
+        std::vector<PointField> merged;
+        for (PointField& f : fields) {
+            if (const std::vector<float>* o = other.field(f.name)) {
+                f.values.insert(f.values.end(), o->begin(), o->end());
+                merged.push_back(std::move(f));
+            }
         }
+        fields = std::move(merged);
     }
-    fields = std::move(merged);
     positions.insert(positions.end(), other.positions.begin(), other.positions.end());
 }
 

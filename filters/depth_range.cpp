@@ -39,7 +39,8 @@ StageOutput DepthRange::compute(const Cloud& in, PipelineContext&, StageReport& 
         Eigen::Vector3f origin, axis;
     };
     std::vector<Gauge> gauges;
-    for (const Sensor& s : in.sensors) gauges.push_back({s.origin().cast<float>(), s.axis().cast<float>()});
+    for (const Sensor& s : in.sensors)
+        gauges.push_back({s.origin().cast<float>(), s.axis().cast<float>()});
     const float lo = static_cast<float>(params_.min), hi = static_cast<float>(params_.max);
     std::vector<std::uint32_t> keep;
     keep.reserve(n);

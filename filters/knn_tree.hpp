@@ -22,8 +22,7 @@ class KnnTree {
     void nearest(const Eigen::Vector3f& q, std::size_t k, std::vector<Neighbour>& heap) const;
 
     /// The k nearest, sorted by distance (ties by index).
-    void nearest_sorted(const Eigen::Vector3f& q, std::size_t k,
-                        std::vector<Neighbour>& out) const;
+    void nearest_sorted(const Eigen::Vector3f& q, std::size_t k, std::vector<Neighbour>& out) const;
 
     /// Every point within `radius` of q (distance <= radius), in no particular order.
     void within(const Eigen::Vector3f& q, float radius, std::vector<Neighbour>& out) const;

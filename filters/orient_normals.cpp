@@ -70,24 +70,23 @@ Neighbours nearest_neighbours(const std::vector<Eigen::Vector3f>& positions, int
     Neighbours result;
     result.indices.resize(positions.size());
     result.mean_distance_m.resize(positions.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, positions.size(), 256),
-                      [&](const auto& range) {
-                          std::vector<KnnTree::Neighbour> found;
-                          for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                              tree.nearest_sorted(positions[i], wanted, found);
-                              double sum = 0.0;
-                              for (const auto& [d2, index] : found) {
-                                  if (index == i) continue;
-                                  if (static_cast<int>(result.indices[i].size()) == k) break;
-                                  result.indices[i].push_back(index);
-                                  sum += static_cast<double>((positions[index] - positions[i]).norm());
-                              }
-                              result.mean_distance_m[i] =
-                                  result.indices[i].empty()
-                                      ? 0.0
-                                      : sum / static_cast<double>(result.indices[i].size());
-                          }
-                      });
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, positions.size(), 256), [&](const auto& range) {
+            std::vector<KnnTree::Neighbour> found;
+            for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                tree.nearest_sorted(positions[i], wanted, found);
+                double sum = 0.0;
+                for (const auto& [d2, index] : found) {
+                    if (index == i) continue;
+                    if (static_cast<int>(result.indices[i].size()) == k) break;
+                    result.indices[i].push_back(index);
+                    sum += static_cast<double>((positions[index] - positions[i]).norm());
+                }
+                result.mean_distance_m[i] =
+                    result.indices[i].empty() ? 0.0
+                                              : sum / static_cast<double>(result.indices[i].size());
+            }
+        });
     return result;
 }
 
@@ -110,7 +109,8 @@ int crossings_beyond_own_skin(const RaycastScene& scene, const Eigen::Vector3d& 
 }
 
 /// True when normal n at p faces the sensor at `origin`: then the inward normal is -n.
-bool faces_sensor(const Eigen::Vector3f& n, const Eigen::Vector3f& p, const Eigen::Vector3f& origin) {
+bool faces_sensor(const Eigen::Vector3f& n, const Eigen::Vector3f& p,
+                  const Eigen::Vector3f& origin) {
     return n.dot(p - origin) < 0.0f;
 }
 
@@ -178,9 +178,8 @@ void orient_raycast(const OrientNormalsParams& params, const Cloud& out,
                 const Eigen::Vector3d side_axis = side == 0 ? axis : Eigen::Vector3d(-axis);
                 for (int r = 0; r < params.rays; ++r) {
                     const Eigen::Vector3d direction = sample_cone(side_axis, half_angle_rad, rng);
-                    const int crossings =
-                        crossings_beyond_own_skin(scene, origin, direction,
-                                                  kOwnSkinRadii * radii[i], kMergeRadii * radii[i]);
+                    const int crossings = crossings_beyond_own_skin(
+                        scene, origin, direction, kOwnSkinRadii * radii[i], kMergeRadii * radii[i]);
                     if (crossings % 2 == 1) ++inside_votes[side];
                 }
             }

@@ -44,10 +44,11 @@ struct OrientNormalsParams {
 };
 
 /// Contract: needs normals (and sensors for method viewpoint); makes inward normals
-/// (normals_inward = true); positions and every other field unchanged. Report: "flipped" (all methods); raycast adds "undecided",
-/// "resolved_from_neighbours", "resolved_from_viewpoint" and "unresolved" (undecided points with no
-/// decided point connected to them through nearest neighbours: left as given); mesh adds
-/// "nearest_centroid" (points whose ±n rays missed the mesh, matched to the nearest face centroid).
+/// (normals_inward = true); positions and every other field unchanged. Report: "flipped" (all
+/// methods); raycast adds "undecided", "resolved_from_neighbours", "resolved_from_viewpoint" and
+/// "unresolved" (undecided points with no decided point connected to them through nearest
+/// neighbours: left as given); mesh adds "nearest_centroid" (points whose ±n rays missed the mesh,
+/// matched to the nearest face centroid).
 class OrientNormals : public Stage<OrientNormals> {
   public:
     using Params = OrientNormalsParams;

@@ -1,6 +1,5 @@
 #include "filters/reachability.hpp"
 
-
 #include <algorithm>
 #include <cmath>
 #include <string>

@@ -29,9 +29,9 @@ class RemovePlane : public Stage<RemovePlane> {
     /// early once a better plane is unlikely at 99 % confidence), each scored on the same seeded
     /// draw of at most 16384 points (all of them when fewer), then a least-squares refit on the
     /// winner's inliers among all points. If the plane has >= min_inliers points within `distance`,
-    /// they are removed and stored in context.support_plane with the normal pointing toward the mean
-    /// sensor position (or +z without sensors); otherwise every point is kept, the context is left
-    /// as it was and "plane_found" is 0 (a legal case). The output is in input order. Counters
+    /// they are removed and stored in context.support_plane with the normal pointing toward the
+    /// mean sensor position (or +z without sensors); otherwise every point is kept, the context is
+    /// left as it was and "plane_found" is 0 (a legal case). The output is in input order. Counters
     /// "plane_found", "plane_inliers", "ransac_iterations". Throws InputError if the plane holds
     /// every point.
     StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;

@@ -92,8 +92,7 @@ StageOutput SelectCluster::compute(const Cloud& in, PipelineContext&, StageRepor
         CellKey key;
         if (!cell_of(in.positions[j], cell_size, key)) {
             throw InputError(kName, "tolerance = " + number_text(params_.tolerance) +
-                                        " is too small for point " +
-                                        vector_text(in.positions[j]) +
+                                        " is too small for point " + vector_text(in.positions[j]) +
                                         "; the grid index exceeds 2^62");
         }
         cell_of_point[j] = cells.insert(key);
@@ -156,8 +155,8 @@ StageOutput SelectCluster::compute(const Cloud& in, PipelineContext&, StageRepor
         cluster_of_point[j] = cluster;
         ++sizes[cluster];
         if (params_.pick == ClusterPick::kNearest) {
-            nearest_sq[cluster] =
-                std::min(nearest_sq[cluster], (in.positions[j].cast<double>() - target).squaredNorm());
+            nearest_sq[cluster] = std::min(nearest_sq[cluster],
+                                           (in.positions[j].cast<double>() - target).squaredNorm());
         }
     }
 

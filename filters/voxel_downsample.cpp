@@ -74,7 +74,8 @@ StageOutput VoxelDownsample::compute(const Cloud& in, PipelineContext& context,
             const bool flip = !in.normals_inward && in.normals[i].dot(in.normals[first[v]]) < 0.0f;
             normal_sum[v] += flip ? Eigen::Vector3d(-m) : m;
         }
-        for (std::size_t f = 0; f < in.fields.size(); ++f) field_sum[f][v] += in.fields[f].values[i];
+        for (std::size_t f = 0; f < in.fields.size(); ++f)
+            field_sum[f][v] += in.fields[f].values[i];
     }
     // Averages, skipping the voxels whose normals cancel.
     Cloud out;

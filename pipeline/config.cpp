@@ -7,8 +7,8 @@
 
 #include "grasp/error.hpp"
 #include "pipeline/source.hpp"
-#include "pipeline/sources/scan.hpp"
 #include "pipeline/sources/depth.hpp"
+#include "pipeline/sources/scan.hpp"
 #include "pipeline/yaml_access.hpp"
 
 namespace fcgrasp {
@@ -310,8 +310,8 @@ std::uint32_t source_context(const YAML::Node& source) {
 
 }  // namespace
 
-void check_contract(const StageContract& contract, const std::string& stage,
-                    std::uint32_t& fields, std::uint32_t& context) {
+void check_contract(const StageContract& contract, const std::string& stage, std::uint32_t& fields,
+                    std::uint32_t& context) {
     for (std::uint32_t f = 1; f <= kFieldSensorAxes; f <<= 1) {
         if ((contract.needs & f) && !(fields & f))
             throw InputError(stage, std::string("needs ") + field_name(f) +

@@ -44,7 +44,7 @@ std::uint32_t source_fields(const YAML::Node& source);
 /// Checks one stage's contract against the cloud fields and context items so far and updates
 /// them with what the stage makes and adds. Throws InputError(stage, "needs ...") naming what is
 /// missing.
-void check_contract(const StageContract& contract, const std::string& stage,
-                    std::uint32_t& fields, std::uint32_t& context);
+void check_contract(const StageContract& contract, const std::string& stage, std::uint32_t& fields,
+                    std::uint32_t& context);
 
 }  // namespace fcgrasp

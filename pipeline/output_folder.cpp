@@ -22,8 +22,8 @@ namespace fs = std::filesystem;
 // What a run writes: an older fcgrasp's folder holds only these (and no marker).
 const std::set<std::string>& run_files() {
     static const std::set<std::string> names = {
-        "grasps.json", "grasps.ply",  "report.png", "points.pcd", "config.resolved.yaml",
-        "stages.json", "stages",      OutputFolder::kMarker};
+        "grasps.json",          "grasps.ply",  "report.png", "points.pcd",
+        "config.resolved.yaml", "stages.json", "stages",     OutputFolder::kMarker};
     return names;
 }
 
@@ -101,8 +101,9 @@ void OutputFolder::commit() {
     std::error_code ec;
     const fs::path target(target_), staging(staging_);
     if (!replaceable_output_folder(target_))
-        throw InputError(target_, "changed during the run and is no longer a folder fcgrasp "
-                                  "wrote; the new outputs were not moved into place");
+        throw InputError(target_,
+                         "changed during the run and is no longer a folder fcgrasp "
+                         "wrote; the new outputs were not moved into place");
     if (!fs::exists(target, ec)) {
         fs::rename(staging, target, ec);
         if (ec) throw InputError(target_, "cannot move the outputs into place: " + ec.message());

@@ -52,8 +52,8 @@ std::size_t until_index(const PipelineConfig& config, const std::string& until) 
 
 std::string new_run_id() {
     std::ostringstream id;
-    id << std::hex << std::chrono::system_clock::now().time_since_epoch().count() << "-"
-       << std::dec << ::getpid();
+    id << std::hex << std::chrono::system_clock::now().time_since_epoch().count() << "-" << std::dec
+       << ::getpid();
     return id.str();
 }
 
@@ -77,8 +77,8 @@ class Run {
     void load() {
         SourceOptions source_options;
         fuse_depth_range_ = config_.source["type"].IsScalar() &&
-                            config_.source["type"].Scalar() == "depth" &&
-                            !config_.stages.empty() && config_.stages[0]->name() == "depth_range";
+                            config_.source["type"].Scalar() == "depth" && !config_.stages.empty() &&
+                            config_.stages[0]->name() == "depth_range";
         if (fuse_depth_range_) {
             const YAML::Node p = config_.stages[0]->resolved();
             source_options.depth_range_m = {p["min"].as<double>(), p["max"].as<double>()};
@@ -144,16 +144,17 @@ class Run {
         SurfacePoints points;
         points.positions = to_double(cloud_.positions);
         points.normals = to_double(cloud_.normals);
-        say("grasp", points.size(), "grasp: searching " + std::to_string(points.size()) + " points");
+        say("grasp", points.size(),
+            "grasp: searching " + std::to_string(points.size()) + " points");
         nlohmann::json doc = points.size() >= 4 ? search(points) : empty_document(points);
         check_cancel();
         doc["run_id"] = run_id_;
         doc["provenance"] = provenance(config_);
         if (points.size() > 0) {
-            write_grasps_ply((staging() / "grasps.ply").string(), points.positions,
-                             points.normals, doc);
-            write_report_png((staging() / "report.png").string(), points.positions,
-                             points.normals, doc);
+            write_grasps_ply((staging() / "grasps.ply").string(), points.positions, points.normals,
+                             doc);
+            write_report_png((staging() / "report.png").string(), points.positions, points.normals,
+                             doc);
         }
         write_json_atomically((staging() / "grasps.json").string(), doc);
         say("outputs", points.size(), "outputs: grasps.json, grasps.ply, report.png");
@@ -202,8 +203,7 @@ class Run {
         if (cloud_.empty()) {
             throw InputError("depth_range",
                              "removed every point (" + std::to_string(rec.points_in) + " in): " +
-                                 std::to_string(near) + " nearer than min, " +
-                                 std::to_string(far) +
+                                 std::to_string(near) + " nearer than min, " + std::to_string(far) +
                                  " farther than max (metres along the optical axis)");
         }
     }
@@ -217,23 +217,24 @@ class Run {
     nlohmann::json search(const SurfacePoints& points) {
         PlanParams plan = config_.grasp;
         plan.search.cancel = options_.cancel;
-        if (options_.progress) plan.search.progress = [&](const SearchProgress& sp) {
-            RunProgress p;
-            p.step = "search";
-            p.points = points.size();
-            p.grasps = sp.grasps;
-            p.cells_fraction =
-                sp.cells_total ? static_cast<double>(sp.cells_done) / sp.cells_total : 1.0;
-            p.elapsed_s = seconds_since(start_);
-            p.message = "search: " + std::to_string(sp.cells_done) + "/" +
-                        std::to_string(sp.cells_total) + " cells, " + std::to_string(sp.grasps) +
-                        " grasps";
-            options_.progress(p);
-        };
+        if (options_.progress)
+            plan.search.progress = [&](const SearchProgress& sp) {
+                RunProgress p;
+                p.step = "search";
+                p.points = points.size();
+                p.grasps = sp.grasps;
+                p.cells_fraction =
+                    sp.cells_total ? static_cast<double>(sp.cells_done) / sp.cells_total : 1.0;
+                p.elapsed_s = seconds_since(start_);
+                p.message = "search: " + std::to_string(sp.cells_done) + "/" +
+                            std::to_string(sp.cells_total) + " cells, " +
+                            std::to_string(sp.grasps) + " grasps";
+                options_.progress(p);
+            };
         // Per-point finger reachability against the dense scene points and the table.
         ReachabilityParams reach;
-        reach.finger_length = plan.hand.finger_length > 0 ? plan.hand.finger_length
-                                                          : 0.5 * points_diagonal(points);
+        reach.finger_length =
+            plan.hand.finger_length > 0 ? plan.hand.finger_length : 0.5 * points_diagonal(points);
         plan.hand.finger_length = reach.finger_length;
         std::vector<std::uint8_t> reachable;
         if (reach.finger_length > 0)

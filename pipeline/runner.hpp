@@ -21,11 +21,11 @@ struct RunProgress {
 };
 
 struct RunOptions {
-    std::string output_dir;            ///< overrides config.output_dir when not empty
+    std::string output_dir;  ///< overrides config.output_dir when not empty
     /// Stop after this stage (a name, or an index): no search, the points after it are written.
     std::optional<std::string> until;
-    bool dump_stages = false;          ///< write each stage's cloud to DIR/stages/NN_name.pcd
-    bool grasp = true;                 ///< run the grasp search after the stages
+    bool dump_stages = false;  ///< write each stage's cloud to DIR/stages/NN_name.pcd
+    bool grasp = true;         ///< run the grasp search after the stages
     const std::atomic<bool>* cancel = nullptr;
     std::function<void(const RunProgress&)> progress;  ///< per step and about every 0.5 s of search
 };

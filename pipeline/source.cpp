@@ -221,8 +221,8 @@ SourceResult depth(const YAML::Node& s, double scale_units, const SourceOptions&
             throw InputError(where, "needs a pose (or give source.trajectory)");
         frames.push_back(frame);
     }
-    r.cloud = fuse_depth_frames(frames, k, depth_scale, cut ? &*cut : nullptr, &r.depth_images,
-                                &r.holes);
+    r.cloud =
+        fuse_depth_frames(frames, k, depth_scale, cut ? &*cut : nullptr, &r.depth_images, &r.holes);
     return finish();
 }
 

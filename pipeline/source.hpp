@@ -4,9 +4,9 @@
 
 #include <cstddef>
 #include <optional>
+#include <string>
 #include <utility>
 #include <vector>
-#include <string>
 
 #include "filters/cloud.hpp"
 
@@ -20,9 +20,9 @@ struct SourceOptions {
 };
 
 struct SourceResult {
-    Cloud cloud;  ///< finite points only
-    std::size_t dropped_non_finite = 0;        ///< points with a non-finite coordinate, dropped
-    std::size_t holes = 0;  ///< invalid pixels or points of organised inputs, dropped
+    Cloud cloud;                         ///< finite points only
+    std::size_t dropped_non_finite = 0;  ///< points with a non-finite coordinate, dropped
+    std::size_t holes = 0;               ///< invalid pixels or points of organised inputs, dropped
     /// The depth images of a depth source, one per sensor (for the pipeline context).
     std::vector<DepthImage> depth_images;
     /// Set when SourceOptions::depth_range_m was applied: what it dropped.

@@ -30,9 +30,9 @@ void write_cloud_pcd(const std::string& path, const Cloud& cloud, const std::str
     }
     out << "# .PCD v0.7 - Point Cloud Data file format\n";
     if (!comment.empty()) out << "# " << comment << "\n";
-    out << "VERSION 0.7\nFIELDS " << names << "\nSIZE " << sizes << "\nTYPE " << types
-        << "\nCOUNT " << counts << "\nWIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS "
-        << n << "\nDATA binary\n";
+    out << "VERSION 0.7\nFIELDS " << names << "\nSIZE " << sizes << "\nTYPE " << types << "\nCOUNT "
+        << counts << "\nWIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n
+        << "\nDATA binary\n";
     std::vector<float> row(columns);
     for (std::size_t i = 0; i < n; ++i) {
         std::size_t c = 0;

@@ -1,5 +1,7 @@
 #include "pipeline/sources/depth.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -14,8 +16,6 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <system_error>
 
 #include "grasp/error.hpp"
@@ -297,7 +297,8 @@ Cloud depth_to_cloud(const std::string& path, const Intrinsics& intrinsics, doub
             const std::uint8_t* keep = mask.empty() ? nullptr : mask.ptr<std::uint8_t>(v);
             const std::uint16_t* d16 = metric ? nullptr : depth.ptr<std::uint16_t>(v);
             const float* d32 = metric ? depth.ptr<float>(v) : nullptr;
-            float* z_row = image ? image->z_m.data() + static_cast<std::size_t>(v) * width : nullptr;
+            float* z_row =
+                image ? image->z_m.data() + static_cast<std::size_t>(v) * width : nullptr;
             Eigen::Vector3f* out = cloud.positions.data() + static_cast<std::size_t>(v) * width;
             const float y_over_z = (static_cast<float>(v) - cy) / fy;
             std::uint32_t count = 0, near = 0, far = 0, holes_here = 0;
@@ -355,15 +356,15 @@ Cloud fuse_depth_frames(const std::vector<DepthFrame>& frames, const Intrinsics&
                         double depth_scale, DepthCut* cut, std::vector<DepthImage>* images,
                         std::size_t* holes) {
     if (frames.size() > 65535)
-        throw InputError("source.frames", std::to_string(frames.size()) +
-                                              " frames; at most 65535 are supported");
+        throw InputError("source.frames",
+                         std::to_string(frames.size()) + " frames; at most 65535 are supported");
     Cloud out;
     for (std::size_t i = 0; i < frames.size(); ++i) {
         const DepthFrame& frame = frames[i];
         DepthImage image;
-        const Cloud frame_cloud = depth_to_cloud(frame.depth_path, intrinsics, depth_scale,
-                                                 frame.mask_path, frame.T_world_camera, cut,
-                                                 images ? &image : nullptr, holes);
+        const Cloud frame_cloud =
+            depth_to_cloud(frame.depth_path, intrinsics, depth_scale, frame.mask_path,
+                           frame.T_world_camera, cut, images ? &image : nullptr, holes);
         // Sensor i is frame i, also for a frame without a valid pixel.
         out.sensors.push_back(frame_cloud.sensors.front());
         out.positions.insert(out.positions.end(), frame_cloud.positions.begin(),

@@ -101,9 +101,9 @@ TEST_F(DegenerateInput, AllZeroDepthImageGivesNoPointsAndAReason) {
     const nlohmann::json doc = run_config("degenerate_zero_depth.yaml");
     expect_empty_with_reason(doc);
     EXPECT_NE(reason_of(doc).find("no valid points"), std::string::npos) << doc;
-    // A depth image keeps its pixels as NaN holes (organised); none is dropped at the source.
-    EXPECT_EQ(stages_["source"]["dropped_non_finite"], 0) << stages_;
-    EXPECT_EQ(stages_["source"]["points"], 12) << stages_;
+    // The source drops a depth image's invalid pixels and counts them as holes.
+    EXPECT_EQ(stages_["source"]["holes"], 12) << stages_;
+    EXPECT_EQ(stages_["source"]["points"], 0) << stages_;
 }
 
 TEST_F(DegenerateInput, MeshOfZeroAreaFacesGivesNoPointsAndAReason) {

@@ -32,6 +32,9 @@ class RunTest : public ::testing::Test {
                ("fcgrasp_run_" + name + "_" + std::to_string(::getpid()));
         fs::remove_all(dir_);
         fs::create_directories(dir_);
+        // The outputs get a folder of their own: dir_ holds the test's files (config, stderr),
+        // which fcgrasp refuses to replace.
+        out_ = dir_ / "out";
     }
     void TearDown() override { fs::remove_all(dir_); }
 
@@ -131,7 +134,7 @@ class RunTest : public ::testing::Test {
             for (int a = 0; a < 3; ++a) x[k][a] = g["positions"][k][a].get<double>();
         return x;
     }
-    fs::path dir_;
+    fs::path dir_, out_;
     std::string last_line_;
 };
 
@@ -139,59 +142,59 @@ constexpr const char* kSmall =
     " --set grasp.depth=2 --set grasp.output_grasps=20 --set grasp.samples_per_cell=4 -q";
 
 TEST_F(RunTest, TorusSample) {
-    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + out_.string() +
                   " --set source.count=300" + kSmall),
               0)
         << last_line_;
-    const auto grasps = check_outputs(dir_);
+    const auto grasps = check_outputs(out_);
     EXPECT_GT(grasps["grasps"].size(), 10u);
     EXPECT_LE(grasps["grasps"].size(), 20u);
 }
 
 TEST_F(RunTest, DuckSample) {
-    ASSERT_EQ(run("run " + sample("duck.yaml") + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample("duck.yaml") + " -o " + out_.string() +
                   " --set source.count=300" + kSmall),
               0)
         << last_line_;
-    const auto grasps = check_outputs(dir_);
+    const auto grasps = check_outputs(out_);
     EXPECT_GT(grasps["grasps"].size(), 10u);
     EXPECT_LE(grasps["grasps"].size(), 20u);
 }
 
 TEST_F(RunTest, BunnyScansFusedAndOrientedByRayCasting) {
-    ASSERT_EQ(run("run " + sample("bunny_scans.yaml") + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample("bunny_scans.yaml") + " -o " + out_.string() +
                   " --set stages.sample.count=300" + kSmall),
               0)
         << last_line_;
-    EXPECT_GT(check_outputs(dir_)["grasps"].size(), 0u);
+    EXPECT_GT(check_outputs(out_)["grasps"].size(), 0u);
 }
 
 TEST_F(RunTest, SingleKinectViewGivesNoGraspAndSaysWhy) {
-    ASSERT_EQ(run("run " + sample("kinect_depth.yaml") + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample("kinect_depth.yaml") + " -o " + out_.string() +
                   " --set stages.sample.count=300" + kSmall),
               0)
         << last_line_;
-    const auto grasps = check_outputs(dir_);
+    const auto grasps = check_outputs(out_);
     EXPECT_TRUE(grasps["grasps"].empty());
     EXPECT_NE(grasps["reason"].get<std::string>().find("fuse more views"), std::string::npos);
 }
 
 TEST_F(RunTest, DuckDepthViewsFused) {
-    ASSERT_EQ(run("run " + sample("duck_depth_views.yaml") + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample("duck_depth_views.yaml") + " -o " + out_.string() +
                   " --set stages.sample.count=300" + kSmall),
               0)
         << last_line_;
-    EXPECT_GT(check_outputs(dir_)["grasps"].size(), 0u);
+    EXPECT_GT(check_outputs(out_)["grasps"].size(), 0u);
 }
 
 // The real single views: no concurrent grasp, and the reason says to fuse more views.
 class SingleView : public RunTest, public ::testing::WithParamInterface<const char*> {};
 TEST_P(SingleView, GivesNoGraspAndSaysWhy) {
-    ASSERT_EQ(run("run " + sample(GetParam()) + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample(GetParam()) + " -o " + out_.string() +
                   " --set stages.sample.count=300" + kSmall),
               0)
         << last_line_;
-    const auto grasps = check_outputs(dir_);
+    const auto grasps = check_outputs(out_);
     EXPECT_TRUE(grasps["grasps"].empty());
     EXPECT_NE(grasps["reason"].get<std::string>().find("fuse more views"), std::string::npos)
         << grasps["reason"];
@@ -200,11 +203,11 @@ INSTANTIATE_TEST_SUITE_P(Samples, SingleView,
                          ::testing::Values("milk_carton.yaml", "mug_on_table.yaml"));
 
 TEST_F(RunTest, MugOnTableKeepsTheTableForReachability) {
-    ASSERT_EQ(run("run " + sample("mug_on_table.yaml") + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample("mug_on_table.yaml") + " -o " + out_.string() +
                   " --set stages.sample.count=300 --no-grasp -q"),
               0)
         << last_line_;
-    const auto stages = read_json((dir_ / "stages.json").string());
+    const auto stages = read_json((out_ / "stages.json").string());
     bool removed = false;
     for (const auto& s : stages["stages"])
         if (s["name"] == "remove_plane") removed = s["points_out"] < s["points_in"];
@@ -214,14 +217,14 @@ TEST_F(RunTest, MugOnTableKeepsTheTableForReachability) {
 TEST_F(RunTest, HandFiltersHold) {
     // Torus R = 0.1, r = 0.05: separation 4 cm, span 25 cm, fingers of 15 cm that cannot reach
     // into the 10 cm hole, and diversity at 2 cm.
-    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + out_.string() +
                   " --set source.count=300 --set grasp.min_contact_separation=0.04"
                   " --set grasp.max_span=0.25 --set grasp.require_reachable=true"
                   " --set grasp.finger_length=0.15 --set grasp.diversity_distance=0.02" +
                   kSmall),
               0)
         << last_line_;
-    const auto doc = check_outputs(dir_);
+    const auto doc = check_outputs(out_);
     const auto& f = doc["stats"]["filters"];
     EXPECT_GT(f["min_contact_separation"]["removed"].get<int>(), 0);
     EXPECT_GT(f["require_reachable"]["removed"].get<int>(), 0);
@@ -252,11 +255,11 @@ TEST_F(RunTest, HandFiltersHold) {
 }
 
 TEST_F(RunTest, FiltersThatRemoveEverythingAreNamed) {
-    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + out_.string() +
                   " --set source.count=300 --set grasp.max_span=0.01" + kSmall),
               0)
         << last_line_;
-    const auto doc = check_outputs(dir_);
+    const auto doc = check_outputs(out_);
     EXPECT_TRUE(doc["grasps"].empty());
     EXPECT_NE(doc["reason"].get<std::string>().find("grasp.max_span"), std::string::npos)
         << doc["reason"];
@@ -264,12 +267,12 @@ TEST_F(RunTest, FiltersThatRemoveEverythingAreNamed) {
 
 TEST_F(RunTest, DefaultPipelineForAMeshInMillimetres) {
     // The duck is in millimetres; the default pipeline must notice and work in metres.
-    ASSERT_EQ(run("run " + sample("duck.ply") + " -o " + dir_.string() + " --count 300" + kSmall),
+    ASSERT_EQ(run("run " + sample("duck.ply") + " -o " + out_.string() + " --count 300" + kSmall),
               0)
         << last_line_;
-    const auto doc = check_outputs(dir_);
+    const auto doc = check_outputs(out_);
     EXPECT_GT(doc["grasps"].size(), 0u);
-    const YAML::Node resolved = YAML::LoadFile((dir_ / "config.resolved.yaml").string());
+    const YAML::Node resolved = YAML::LoadFile((out_ / "config.resolved.yaml").string());
     EXPECT_EQ(resolved["source"]["type"].as<std::string>(), "mesh");
     EXPECT_EQ(resolved["source"]["units"].as<std::string>(), "mm");
     EXPECT_LT(doc["torque_reference"]["length"].get<double>(), 1.0);  // metres, not millimetres
@@ -277,12 +280,12 @@ TEST_F(RunTest, DefaultPipelineForAMeshInMillimetres) {
 
 TEST_F(RunTest, DefaultPipelineForAScan) {
     ASSERT_EQ(run("run " + std::string(FCGRASP_SOURCE_DIR) + "/samples/pcl_scans/milk.pcd -o " +
-                  dir_.string() + " --count 300" + kSmall),
+                  out_.string() + " --count 300" + kSmall),
               0)
         << last_line_;
-    const auto doc = check_outputs(dir_);
+    const auto doc = check_outputs(out_);
     EXPECT_FALSE(doc.contains("reason") && doc["grasps"].size() > 0);
-    const YAML::Node resolved = YAML::LoadFile((dir_ / "config.resolved.yaml").string());
+    const YAML::Node resolved = YAML::LoadFile((out_ / "config.resolved.yaml").string());
     EXPECT_EQ(resolved["stages"][0]["voxel_downsample"]["leaf_size"].as<double>() > 0.0, true);
 }
 
@@ -322,20 +325,63 @@ TEST_F(RunTest, JsonProgressIsOneObjectPerLine) {
 }
 
 TEST_F(RunTest, QuietPrintsNothing) {
-    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + out_.string() +
                   " --set source.count=200 --set grasp.depth=1 -q"),
               0);
     EXPECT_TRUE(last_line_.empty()) << last_line_;
 }
 
 TEST_F(RunTest, UntilStopsAfterTheStageAndDumpsStages) {
-    ASSERT_EQ(run("run " + sample("kinect_depth.yaml") + " -o " + dir_.string() +
+    ASSERT_EQ(run("run " + sample("kinect_depth.yaml") + " -o " + out_.string() +
                   " --until voxel_downsample --dump-stages -q"),
               0)
         << last_line_;
+    EXPECT_FALSE(fs::exists(out_ / "grasps.json"));
+    EXPECT_TRUE(fs::exists(out_ / "stages" / "02_voxel_downsample.pcd"));
+    EXPECT_EQ(read_json((out_ / "stages.json").string())["stages"].size(), 3u);
+}
+
+TEST_F(RunTest, OutputsReplaceOnlyAFolderFcgraspWrote) {
+    const std::string args = " --set source.count=200 --set grasp.depth=1 -q";
+    // A user's folder (here the test's own, holding config.yaml and stderr.txt) is refused before
+    // anything runs, and left as it was.
+    write_config("source: {type: torus}\n");
+    EXPECT_EQ(run("run " + sample("torus.yaml") + " -o " + dir_.string() + args), 2);
+    EXPECT_NE(last_line_.find("did not write"), std::string::npos) << last_line_;
     EXPECT_FALSE(fs::exists(dir_ / "grasps.json"));
-    EXPECT_TRUE(fs::exists(dir_ / "stages" / "02_voxel_downsample.pcd"));
-    EXPECT_EQ(read_json((dir_ / "stages.json").string())["stages"].size(), 3u);
+    EXPECT_TRUE(fs::exists(dir_ / "config.yaml"));
+
+    // A run's folder carries the marker and is replaced as a whole by the next run: a file that
+    // only the old set had is gone, and no temporary folder is left beside it.
+    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + out_.string() + args), 0) << last_line_;
+    EXPECT_TRUE(fs::exists(out_ / ".fcgrasp-output"));
+    const std::string first = read_json((out_ / "grasps.json").string())["run_id"];
+    fs::create_directories(out_ / "stages");  // as a --dump-stages run would leave
+    // A stale temporary folder of a killed run (its process is gone) is cleaned up.
+    const fs::path stale = dir_ / ".fcgrasp-tmp-out-1234abcd-999999999";
+    fs::create_directories(stale);
+    ASSERT_EQ(run("run " + sample("torus.yaml") + " -o " + out_.string() + args), 0) << last_line_;
+    EXPECT_NE(read_json((out_ / "grasps.json").string())["run_id"], first);
+    EXPECT_FALSE(fs::exists(out_ / "stages"));
+    EXPECT_FALSE(fs::exists(stale));
+    for (const auto& e : fs::directory_iterator(dir_))
+        EXPECT_EQ(e.path().filename().string().rfind(".fcgrasp-tmp-", 0), std::string::npos)
+            << e.path();
+
+    // An older fcgrasp's folder (only files a run writes, no marker) may be replaced too.
+    fs::remove(out_ / ".fcgrasp-output");
+    EXPECT_EQ(run("run " + sample("torus.yaml") + " -o " + out_.string() + args), 0) << last_line_;
+}
+
+TEST_F(RunTest, UntilTheLastStageStillSkipsTheSearch) {
+    // --until means "stop after this stage", also when it is the last one (--no-grasp is "all
+    // stages, no search").
+    ASSERT_EQ(
+        run("run " + sample("kinect_depth.yaml") + " -o " + out_.string() + " --until sample -q"),
+        0)
+        << last_line_;
+    EXPECT_FALSE(fs::exists(out_ / "grasps.json"));
+    EXPECT_TRUE(fs::exists(out_ / "points.pcd"));
 }
 
 struct BadConfig {

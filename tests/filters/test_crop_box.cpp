@@ -22,19 +22,25 @@ void expect_input_error(const std::function<void()>& f, const std::string& what)
     }
 }
 
-// The grid {-1, -0.75, ..., 1}^3: 729 points, exact in binary.
+// The grid {-1, -0.75, ..., 1}^3: 729 points, exact in binary, with normals, a sensor per
+// x column (sensor i + 4 at (i, 0, 2)) and a named field holding each point's grid code.
 Cloud grid_box() {
     Cloud c;
+    std::vector<float> tag;
     for (int i = -4; i <= 4; ++i) {
         for (int j = -4; j <= 4; ++j) {
             for (int k = -4; k <= 4; ++k) {
-                c.positions.emplace_back(0.25 * i, 0.25 * j, 0.25 * k);
-                c.normals.push_back(Eigen::Vector3d(i, j, k + 0.5).normalized());
-                c.sensor_origins.emplace_back(i, 0.0, 2.0);
+                c.positions.emplace_back(0.25f * i, 0.25f * j, 0.25f * k);
+                c.normals.push_back(Eigen::Vector3f(i, j, k + 0.5f).normalized());
+                c.sensor_ids.push_back(static_cast<std::uint16_t>(i + 4));
+                tag.push_back(static_cast<float>(100 * i + 10 * j + k));
             }
         }
+        Sensor s;
+        s.T_world_sensor.translation() = Eigen::Vector3d(i, 0.0, 2.0);
+        c.sensors.push_back(s);
     }
-    c.width = static_cast<std::uint32_t>(c.size());
+    c.fields.push_back({"tag", tag});
     return c;
 }
 
@@ -47,25 +53,35 @@ TEST(CropBox, KeepsTheClosedBoxWithItsFields) {
     const Cloud out = CropBox(p).run(in, report);
     ASSERT_EQ(out.size(), 125u);  // 5 grid values per axis, bounds included
     ASSERT_EQ(out.normals.size(), 125u);
-    ASSERT_EQ(out.sensor_origins.size(), 125u);
+    ASSERT_EQ(out.sensor_ids.size(), 125u);
+    ASSERT_EQ(out.sensors.size(), 9u);
+    ASSERT_NE(out.field("tag"), nullptr);
+    ASSERT_EQ(out.field("tag")->size(), 125u);
     for (std::size_t i = 0; i < out.size(); ++i) {
-        EXPECT_LE(out.positions[i].cwiseAbs().maxCoeff(), 0.5);
-        const Eigen::Vector3d g = out.positions[i] / 0.25;
-        EXPECT_NEAR(out.normals[i].dot(Eigen::Vector3d(g.x(), g.y(), g.z() + 0.5).normalized()),
-                    1.0, 1e-12);
-        EXPECT_EQ(out.sensor_origins[i], Eigen::Vector3d(g.x(), 0.0, 2.0));
+        EXPECT_LE(out.positions[i].cwiseAbs().maxCoeff(), 0.5f);
+        const Eigen::Vector3f g = out.positions[i] / 0.25f;
+        EXPECT_NEAR(out.normals[i].dot(Eigen::Vector3f(g.x(), g.y(), g.z() + 0.5f).normalized()),
+                    1.0f, 1e-6f);
+        EXPECT_EQ(out.sensor_of(i).origin(), Eigen::Vector3d(g.x(), 0.0, 2.0));
+        EXPECT_EQ((*out.field("tag"))[i], 100 * g.x() + 10 * g.y() + g.z());
     }
-    ASSERT_EQ(report.counters.size(), 2u);
-    EXPECT_EQ(report.counters[1].first, "outside_dropped");
-    EXPECT_EQ(report.counters[1].second, 729.0 - 125.0);
+    ASSERT_EQ(report.counters.size(), 1u);
+    EXPECT_EQ(report.counters[0].first, "outside_dropped");
+    EXPECT_EQ(report.counters[0].second, 729.0 - 125.0);
+}
+
+TEST(CropBox, ContractIsASelection) {
+    const StageContract c = CropBox(CropBox::Params{}).contract();
+    EXPECT_TRUE(c.selects);
+    EXPECT_EQ(c.needs, 0u);
+    EXPECT_EQ(c.makes, 0u);
 }
 
 TEST(CropBox, MatchesPclCropBox) {
     std::mt19937_64 rng(7);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
     Cloud in;
     for (int i = 0; i < 5000; ++i) in.positions.emplace_back(u(rng), u(rng), u(rng));
-    in.width = 5000;
     CropBox::Params p;
     p.min = {-0.3, -0.6, 0.1};
     p.max = {0.4, 0.2, 0.9};
@@ -78,35 +94,12 @@ TEST(CropBox, MatchesPclCropBox) {
     oracle.setMax(Eigen::Vector4f(0.4f, 0.2f, 0.9f, 1.0f));
     pcl::Indices kept;
     oracle.filter(kept);
+    // The bounds are compared in double here and in float by PCL: a point within float rounding
+    // of a bound may differ; none does for this seed.
     ASSERT_EQ(out.size(), kept.size());
     for (std::size_t i = 0; i < kept.size(); ++i) {
         EXPECT_EQ(out.positions[i], in.positions[kept[i]]);
     }
-}
-
-TEST(CropBox, DropsNonFiniteAndOrganisation) {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    Cloud in;
-    in.positions = {{0, 0, 0}, {nan, nan, nan}, {0.1, 0, 0}, {5, 0, 0}};
-    in.width = 2;
-    in.height = 2;
-    StageReport report;
-    const Cloud out = CropBox(CropBox::Params{}).run(in, report);
-    ASSERT_EQ(out.size(), 2u);
-    EXPECT_FALSE(out.organised());
-    EXPECT_EQ(out.width, 2u);
-    EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("non_finite_dropped", 1.0)));
-    EXPECT_EQ(report.counters[1], (std::pair<std::string, double>("outside_dropped", 1.0)));
-}
-
-TEST(CropBox, RejectsNonFiniteInUnorganisedInput) {
-    Cloud in;
-    in.positions = {{0, 0, 0}, {std::numeric_limits<double>::infinity(), 0, 0}};
-    in.width = 2;
-    StageReport report;
-    expect_input_error([&] { CropBox(CropBox::Params{}).run(in, report); },
-                       "crop_box: point 1 [inf, 0, 0] is not finite in an unorganised cloud; "
-                       "only organised clouds may hold non-finite holes");
 }
 
 TEST(CropBox, RemovingEveryPointIsAnError) {

@@ -32,9 +32,9 @@ Cloud random_plane(int n) {
     const Eigen::Vector3d b = kPlaneNormal.cross(a);
     Cloud c;
     for (int i = 0; i < n; ++i) {
-        c.positions.push_back(Eigen::Vector3d(0.1, 0.2, 0.3) + u(rng) * a + u(rng) * b);
+        const Eigen::Vector3d p = Eigen::Vector3d(0.1, 0.2, 0.3) + u(rng) * a + u(rng) * b;
+        c.positions.push_back(p.cast<float>());
     }
-    c.width = static_cast<std::uint32_t>(n);
     return c;
 }
 
@@ -46,23 +46,23 @@ Cloud fibonacci_sphere(int n, const Eigen::Vector3d& centre) {
         const double z = 1.0 - 2.0 * (i + 0.5) / n;
         const double r = std::sqrt(1.0 - z * z);
         const Eigen::Vector3d d(r * std::cos(golden * i), r * std::sin(golden * i), z);
-        c.positions.push_back(centre + 0.1 * d);
+        c.positions.push_back((centre + 0.1 * d).cast<float>());
     }
-    c.width = static_cast<std::uint32_t>(n);
     return c;
 }
 
 TEST(EstimateNormals, PlaneNormalsAreThePlaneNormal) {
     Cloud in = random_plane(2000);
-    in.normals.assign(in.size(), Eigen::Vector3d::UnitX());
+    in.normals.assign(in.size(), Eigen::Vector3f::UnitX());
     in.normals_inward = true;
     StageReport report;
     const Cloud out = EstimateNormals(EstimateNormals::Params{}).run(in, report);
     ASSERT_EQ(out.size(), 2000u);
     EXPECT_FALSE(out.normals_inward);
-    for (const Eigen::Vector3d& n : out.normals) {
-        EXPECT_NEAR(n.norm(), 1.0, 1e-12);
-        EXPECT_NEAR(std::abs(n.dot(kPlaneNormal)), 1.0, 1e-6);
+    // Float32 points and normals: unit length to float rounding, the plane to about 1e-6.
+    for (const Eigen::Vector3f& n : out.normals) {
+        EXPECT_NEAR(n.norm(), 1.0f, 1e-6f);
+        EXPECT_NEAR(std::abs(n.cast<double>().dot(kPlaneNormal)), 1.0, 1e-6);
     }
 }
 
@@ -76,8 +76,9 @@ TEST(EstimateNormals, SphereNormalsAreRadial) {
         const Cloud out = EstimateNormals(p).run(in, report);
         ASSERT_EQ(out.size(), 2000u) << "radius " << radius;
         for (std::size_t i = 0; i < out.size(); ++i) {
-            const Eigen::Vector3d radial = (out.positions[i] - centre).normalized();
-            EXPECT_GT(std::abs(out.normals[i].dot(radial)), std::cos(2.0 * M_PI / 180.0));
+            const Eigen::Vector3d radial = (out.positions[i].cast<double>() - centre).normalized();
+            EXPECT_GT(std::abs(out.normals[i].cast<double>().dot(radial)),
+                      std::cos(2.0 * M_PI / 180.0));
         }
     }
 }
@@ -90,10 +91,9 @@ TEST(EstimateNormals, SameNormalsAsPcl) {
     std::uniform_real_distribution<double> u(-0.1, 0.1);
     for (int i = 0; i < 3000; ++i) {
         const double x = u(rng), y = u(rng);
-        in.positions.emplace_back(x, y,
-                                  0.02 * std::sin(30 * x) * std::cos(20 * y) + 0.0005 * g(rng));
+        const Eigen::Vector3d p(x, y, 0.02 * std::sin(30 * x) * std::cos(20 * y) + 0.0005 * g(rng));
+        in.positions.push_back(p.cast<float>());
     }
-    in.width = 3000;
     EstimateNormals::Params p;
     p.k = 15;
     StageReport report;
@@ -110,28 +110,26 @@ TEST(EstimateNormals, SameNormalsAsPcl) {
     ASSERT_EQ(expected.size(), in.size());
     for (std::size_t i = 0; i < out.size(); ++i) {
         const Eigen::Vector3d e(expected[i].normal_x, expected[i].normal_y, expected[i].normal_z);
-        EXPECT_NEAR(std::abs(out.normals[i].dot(e)), 1.0, 1e-5) << "point " << i;
+        EXPECT_NEAR(std::abs(out.normals[i].cast<double>().dot(e)), 1.0, 1e-5) << "point " << i;
     }
 }
 
 TEST(EstimateNormals, SparsePointsAreDroppedAndCounted) {
     Cloud in = random_plane(2000);
-    in.positions.emplace_back(5, 5, 5);
-    in.positions.emplace_back(5, 5, 5.001);
-    in.width = 2002;
+    in.positions.emplace_back(5.0f, 5.0f, 5.0f);
+    in.positions.emplace_back(5.0f, 5.0f, 5.001f);
     EstimateNormals::Params p;
     p.radius = 0.03;
     StageReport report;
     const Cloud out = EstimateNormals(p).run(in, report);
     EXPECT_EQ(out.size(), 2000u);
-    EXPECT_EQ(report.counters[1],
+    EXPECT_EQ(report.counters[0],
               (std::pair<std::string, double>("too_few_neighbors_dropped", 2.0)));
 }
 
 TEST(EstimateNormals, CollinearNeighbourhoodsAreDegenerate) {
     Cloud in;
-    for (int i = 0; i < 50; ++i) in.positions.emplace_back(0.25 * i, 0.5 * i, 0.0);
-    in.width = 50;
+    for (int i = 0; i < 50; ++i) in.positions.emplace_back(0.25f * i, 0.5f * i, 0.0f);
     StageReport report;
     expect_input_error([&] { EstimateNormals(EstimateNormals::Params{}).run(in, report); },
                        "estimate_normals: removed every point (50 in): every neighbourhood of k "
@@ -143,24 +141,40 @@ TEST(EstimateNormals, CollinearNeighbourhoodsAreDegenerate) {
                        "neighbours spanning a plane within radius = 0.1 m; raise radius");
 }
 
-TEST(EstimateNormals, OrganisedInputDropsHoles) {
-    Cloud in = random_plane(400);
-    in.width = 20;
-    in.height = 20;
-    in.positions[0].setConstant(std::numeric_limits<double>::quiet_NaN());
-    in.positions[399].setConstant(std::numeric_limits<double>::infinity());
+TEST(EstimateNormals, SelectionKeepsFieldsOfTheKeptPoints) {
+    // Two isolated points are dropped in radius mode; the sensor ids and a named field of the
+    // others follow them.
+    Cloud in = random_plane(300);
+    in.positions.emplace_back(5.0f, 5.0f, 5.0f);
+    in.positions.emplace_back(-5.0f, 5.0f, 5.0f);
+    std::vector<float> tag(in.size());
+    for (std::size_t i = 0; i < tag.size(); ++i) tag[i] = static_cast<float>(i);
+    in.fields.push_back({"tag", tag});
+    in.sensors.resize(2);
+    in.sensor_ids.assign(in.size(), 0);
+    in.sensor_ids[7] = 1;
+    EstimateNormals::Params p;
+    p.radius = 0.1;
     StageReport report;
-    const Cloud out = EstimateNormals(EstimateNormals::Params{}).run(in, report);
-    EXPECT_EQ(out.size(), 398u);
-    EXPECT_FALSE(out.organised());
-    EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("non_finite_dropped", 2.0)));
+    const Cloud out = EstimateNormals(p).run(in, report);
+    ASSERT_EQ(out.size(), 300u);
+    ASSERT_EQ(out.normals.size(), 300u);
+    ASSERT_EQ(out.sensor_ids.size(), 300u);
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        EXPECT_EQ((*out.field("tag"))[i], static_cast<float>(i));
+        EXPECT_EQ(out.sensor_ids[i], i == 7 ? 1 : 0);
+    }
+    const StageContract c = EstimateNormals(p).contract();
+    EXPECT_EQ(c.makes, static_cast<std::uint32_t>(kFieldNormals));
+    EXPECT_EQ(c.removes, static_cast<std::uint32_t>(kFieldInwardNormals));
+    EXPECT_TRUE(c.selects);
 }
 
 TEST(EstimateNormals, NeedsKPoints) {
     StageReport report;
     expect_input_error(
         [&] { EstimateNormals(EstimateNormals::Params{}).run(random_plane(19), report); },
-        "estimate_normals: k = 20 needs at least 20 finite points, the input has 19; lower k");
+        "estimate_normals: k = 20 needs at least 20 points, the input has 19; lower k");
 }
 
 TEST(EstimateNormals, ValidateRejectsEachRule) {

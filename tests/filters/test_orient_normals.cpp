@@ -96,24 +96,24 @@ Cloud make_noisy_cloud(const SurfacePoints& truth, double noise_m, double tilt_d
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     Cloud cloud;
     for (std::size_t i = 0; i < truth.size(); ++i) {
-        cloud.positions.push_back(truth.positions[i] +
-                                  Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+        const Eigen::Vector3d p =
+            truth.positions[i] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+        cloud.positions.push_back(p.cast<float>());
         const Eigen::Vector3d axis = truth.normals[i].unitOrthogonal();
         const double tilt = tilt_deg * M_PI / 180.0 * unit(rng);
         const double spin = 2.0 * M_PI * unit(rng);
         Eigen::Vector3d n = Eigen::AngleAxisd(spin, truth.normals[i]) *
                             (Eigen::AngleAxisd(tilt, axis) * truth.normals[i]);
         if (unit(rng) < 0.5) n = -n;
-        cloud.normals.push_back(n);
+        cloud.normals.push_back(n.cast<float>());
     }
-    cloud.width = static_cast<std::uint32_t>(cloud.size());
     return cloud;
 }
 
 double fraction_inward(const Cloud& out, const SurfacePoints& truth) {
     std::size_t correct = 0;
     for (std::size_t i = 0; i < truth.size(); ++i) {
-        if (out.normals[i].dot(truth.normals[i]) > 0.0) ++correct;
+        if (out.normals[i].cast<double>().dot(truth.normals[i]) > 0.0) ++correct;
     }
     return static_cast<double>(correct) / static_cast<double>(truth.size());
 }
@@ -206,7 +206,8 @@ TEST(OrientNormalsRaycast, UndecidedPointsUseTheViewpointWhenOriginsExist) {
         visible.normals.push_back(sphere.normals[i]);
     }
     Cloud in = make_noisy_cloud(visible, kNoiseM, 3.0, 10);
-    in.sensor_origins.assign(in.size(), sensor);
+    in.sensors.resize(1);
+    in.sensors[0].T_world_sensor.translation() = sensor;
     StageReport report;
     const Cloud out = OrientNormals(OrientNormalsParams{}).run(in, report);
     EXPECT_GE(fraction_inward(out, visible), 0.99);
@@ -225,7 +226,8 @@ TEST(OrientNormalsViewpoint, SphereSeenFromOutsideGetsInwardNormals) {
         visible.normals.push_back(sphere.normals[i]);
     }
     Cloud in = make_noisy_cloud(visible, 0.0, 0.0, 12);
-    in.sensor_origins.assign(in.size(), sensor);
+    in.sensors.resize(1);
+    in.sensors[0].T_world_sensor.translation() = sensor;
     OrientNormalsParams params;
     params.method = "viewpoint";
     StageReport report;
@@ -271,9 +273,30 @@ TEST(OrientNormals, CloudWithoutNormalsIsRejected) {
     in.positions = {{0, 0, 0}, {1, 0, 0}};
     StageReport report;
     EXPECT_THROW((void)OrientNormals(OrientNormalsParams{}).run(in, report), InputError);
-    const StageContract contract = OrientNormals::contract();
+    const StageContract contract = OrientNormals(OrientNormalsParams{}).contract();
     EXPECT_EQ(contract.needs, kFieldNormals);
     EXPECT_EQ(contract.makes, kFieldInwardNormals);
+    EXPECT_FALSE(contract.selects);
+}
+
+TEST(OrientNormals, ContractComesFromTheMethod) {
+    // viewpoint needs sensors, so a pipeline without them is refused when it is built.
+    OrientNormalsParams params;
+    params.method = "viewpoint";
+    EXPECT_EQ(OrientNormals(params).contract().needs,
+              static_cast<std::uint32_t>(kFieldNormals | kFieldSensors));
+}
+
+TEST(OrientNormalsMesh, MeshIsLoadedWhenTheStageIsBuilt) {
+    OrientNormalsParams params;
+    params.method = "mesh";
+    params.mesh = "/nonexistent/mesh.ply";
+    try {
+        OrientNormals stage(params);
+        FAIL() << "expected InputError";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.subject(), "/nonexistent/mesh.ply");
+    }
 }
 
 void expect_rejected(const OrientNormalsParams& params, const std::string& message) {

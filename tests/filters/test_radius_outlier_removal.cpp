@@ -26,11 +26,12 @@ void expect_input_error(const std::function<void()>& f, const std::string& what)
 Cloud grid_with_isolated_points() {
     Cloud c;
     for (int i = 0; i < 30; ++i) {
-        for (int j = 0; j < 30; ++j) c.positions.emplace_back(0.01 * i, 0.01 * j, 0.0);
+        for (int j = 0; j < 30; ++j) c.positions.emplace_back(0.01f * i, 0.01f * j, 0.0f);
     }
-    for (int i = 0; i < 10; ++i) c.positions.emplace_back(0.1 * i, 0.0, 0.5);
-    c.sensor_origins.assign(c.size(), Eigen::Vector3d(0, 0, 1));
-    c.width = static_cast<std::uint32_t>(c.size());
+    for (int i = 0; i < 10; ++i) c.positions.emplace_back(0.1f * i, 0.0f, 0.5f);
+    // Two sensors, alternating, so that the selection must carry the ids.
+    c.sensors.resize(2);
+    for (std::size_t i = 0; i < c.size(); ++i) c.sensor_ids.push_back(i % 2);
     return c;
 }
 
@@ -42,8 +43,12 @@ TEST(RadiusOutlierRemoval, CountsGridNeighboursExactly) {
     StageReport report;
     const Cloud out = RadiusOutlierRemoval(p).run(grid_with_isolated_points(), report);
     EXPECT_EQ(out.size(), 900u - 4u);
-    EXPECT_EQ(out.sensor_origins.size(), out.size());
-    EXPECT_EQ(report.counters[1], (std::pair<std::string, double>("outliers_dropped", 14.0)));
+    ASSERT_EQ(out.sensor_ids.size(), out.size());
+    // The grid's corners are points 0, 29, 870 and 899: point 1 (sensor 1) is now first.
+    EXPECT_EQ(out.sensor_ids[0], 1);
+    EXPECT_EQ(out.positions[0], Eigen::Vector3f(0.0f, 0.01f, 0.0f));
+    EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("outliers_dropped", 14.0)));
+    EXPECT_TRUE(RadiusOutlierRemoval(p).contract().selects);
     p.min_neighbors = 6;
     const Cloud inner = RadiusOutlierRemoval(p).run(grid_with_isolated_points(), report);
     EXPECT_EQ(inner.size(), 28u * 28u);
@@ -51,10 +56,9 @@ TEST(RadiusOutlierRemoval, CountsGridNeighboursExactly) {
 
 TEST(RadiusOutlierRemoval, SameKeptSetAsPcl) {
     std::mt19937_64 rng(11);
-    std::normal_distribution<double> g(0.0, 0.05);
+    std::normal_distribution<float> g(0.0f, 0.05f);
     Cloud in;
     for (int i = 0; i < 4000; ++i) in.positions.emplace_back(g(rng), g(rng), g(rng));
-    in.width = 4000;
     for (const auto& [radius, min_neighbors] :
          {std::pair<double, int>{0.01, 2}, {0.02, 10}, {0.03, 30}}) {
         RadiusOutlierRemoval::Params p;
@@ -74,21 +78,6 @@ TEST(RadiusOutlierRemoval, SameKeptSetAsPcl) {
             EXPECT_EQ(out.positions[i], in.positions[kept[i]]);
         }
     }
-}
-
-TEST(RadiusOutlierRemoval, OrganisedInputDropsHoles) {
-    Cloud in = grid_with_isolated_points();
-    in.width = 10;
-    in.height = 91;
-    in.positions[45].setConstant(std::numeric_limits<double>::quiet_NaN());
-    RadiusOutlierRemoval::Params p;
-    p.radius = 0.015;
-    p.min_neighbors = 3;
-    StageReport report;
-    const Cloud out = RadiusOutlierRemoval(p).run(in, report);
-    EXPECT_FALSE(out.organised());
-    EXPECT_EQ(out.size(), 899u);  // every grid point keeps >= 3 neighbours despite the hole
-    EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("non_finite_dropped", 1.0)));
 }
 
 TEST(RadiusOutlierRemoval, RemovingEveryPointIsAnError) {

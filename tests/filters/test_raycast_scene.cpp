@@ -117,7 +117,8 @@ TEST(RaycastSceneDiscs, RayThroughTheCentreHitsAndOutsideTheRadiusMisses) {
     EXPECT_NEAR(centre.t, 1.0, 1e-6);
     EXPECT_EQ(centre.geometry_id, id);
     EXPECT_EQ(centre.primitive_id, 0u);
-    EXPECT_NEAR((centre.normal - Eigen::Vector3d(0, 0, -1)).norm(), 0.0, 1e-12);
+    // Disc normals are float32 (the cloud's), so unit to about 1e-7.
+    EXPECT_NEAR((centre.normal - Eigen::Vector3d(0, 0, -1)).norm(), 0.0, 1e-6);
 
     // Inside the first disc's radius, then just outside it: the tilted second disc is hit instead.
     EXPECT_EQ(scene.cast({0.09, 0, 0}, {0, 0, 1}).primitive_id, 0u);
@@ -125,7 +126,7 @@ TEST(RaycastSceneDiscs, RayThroughTheCentreHitsAndOutsideTheRadiusMisses) {
     ASSERT_TRUE(past.hit());
     EXPECT_EQ(past.primitive_id, 1u);
     EXPECT_NEAR(past.t, 3.0 - 0.11, 1e-6);  // plane x + z = 3
-    EXPECT_NEAR((past.normal - Eigen::Vector3d(1, 0, 1).normalized()).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((past.normal - Eigen::Vector3d(1, 0, 1).normalized()).norm(), 0.0, 1e-6);
 
     // Outside both radii (the tilted disc of radius 0.5 reaches |x| < 0.5·cos 45°).
     EXPECT_FALSE(scene.cast({0.2, 0.45, 0}, {0, 0, 1}).hit());

@@ -14,28 +14,28 @@ namespace {
 
 constexpr double kR = 0.10, kr = 0.05;  // the paper's torus, R = 2r
 
-std::vector<Eigen::Vector3d> torus_obstacles() {
+std::vector<Eigen::Vector3f> torus_obstacles() {
     TorusParams t;
     t.major_radius_m = kR;
     t.minor_radius_m = kr;
     t.count = 20000;
     t.seed = 3;
-    return sample_torus(t).positions;
+    return to_float(sample_torus(t).positions);
 }
 
 // Dense points on the five visible faces of a 10 cm box standing on z = 0 (the bottom face is on
 // the table and not seen).
-std::vector<Eigen::Vector3d> box_obstacles() {
-    std::vector<Eigen::Vector3d> p;
+std::vector<Eigen::Vector3f> box_obstacles() {
+    std::vector<Eigen::Vector3f> p;
     const int n = 50;
     for (int i = 0; i <= n; ++i)
         for (int j = 0; j <= n; ++j) {
-            const double u = -0.05 + 0.1 * i / n, v = 0.1 * j / n, w = -0.05 + 0.1 * j / n;
-            p.emplace_back(u, w, 0.1);    // top
-            p.emplace_back(-0.05, u, v);  // sides
-            p.emplace_back(0.05, u, v);
-            p.emplace_back(u, -0.05, v);
-            p.emplace_back(u, 0.05, v);
+            const float u = -0.05f + 0.1f * i / n, v = 0.1f * j / n, w = -0.05f + 0.1f * j / n;
+            p.emplace_back(u, w, 0.1f);    // top
+            p.emplace_back(-0.05f, u, v);  // sides
+            p.emplace_back(0.05f, u, v);
+            p.emplace_back(u, -0.05f, v);
+            p.emplace_back(u, 0.05f, v);
         }
     return p;
 }

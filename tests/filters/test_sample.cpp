@@ -27,11 +27,48 @@ void expect_input_error(const std::function<void()>& f, const std::string& what)
 Cloud line(int n) {
     Cloud c;
     for (int i = 0; i < n; ++i) {
-        c.positions.emplace_back(i, 0, 0);
-        c.normals.emplace_back(0, 0, 1);
+        c.positions.emplace_back(static_cast<float>(i), 0.0f, 0.0f);
+        c.normals.emplace_back(0.0f, 0.0f, 1.0f);
     }
-    c.width = static_cast<std::uint32_t>(n);
     return c;
+}
+
+// line(n) with every per-point array: normals (1, i, 0) normalised, a sensor id i % 4 into a
+// table of 4 sensors (sensor s at (s, 0, 5)) and a "tag" field holding each point's index.
+Cloud tagged_line(int n) {
+    Cloud c;
+    std::vector<float> tag;
+    for (int i = 0; i < n; ++i) {
+        c.positions.emplace_back(static_cast<float>(i), 0.0f, 0.0f);
+        c.normals.push_back(Eigen::Vector3f(1.0f, static_cast<float>(i), 0.0f).normalized());
+        c.sensor_ids.push_back(static_cast<std::uint16_t>(i % 4));
+        tag.push_back(static_cast<float>(i));
+    }
+    for (int s = 0; s < 4; ++s) {
+        Sensor sensor;
+        sensor.T_world_sensor.translation() = Eigen::Vector3d(s, 0.0, 5.0);
+        c.sensors.push_back(sensor);
+    }
+    c.fields.push_back({"tag", tag});
+    return c;
+}
+
+// Every output point j is the input point tag[j] with all its per-point arrays.
+void expect_carries_every_array(const Cloud& in, const Cloud& out) {
+    ASSERT_EQ(out.normals.size(), out.size());
+    ASSERT_EQ(out.sensor_ids.size(), out.size());
+    ASSERT_EQ(out.sensors.size(), in.sensors.size());
+    ASSERT_NE(out.field("tag"), nullptr);
+    ASSERT_EQ(out.field("tag")->size(), out.size());
+    for (std::size_t j = 0; j < out.size(); ++j) {
+        const float tag = (*out.field("tag"))[j];
+        const std::size_t i = static_cast<std::size_t>(tag);
+        ASSERT_LT(i, in.size());
+        EXPECT_EQ(out.positions[j], in.positions[i]);
+        EXPECT_EQ(out.normals[j], in.normals[i]);
+        EXPECT_EQ(out.sensor_ids[j], in.sensor_ids[i]);
+        EXPECT_EQ(out.sensor_of(j).origin(), Eigen::Vector3d(i % 4, 0.0, 5.0));
+    }
 }
 
 TEST(Sample, RandomGivesExactlyCountDistinctPointsInInputOrder) {
@@ -50,6 +87,52 @@ TEST(Sample, RandomGivesExactlyCountDistinctPointsInInputOrder) {
     EXPECT_NE(Sample(p).run(line(1000), report).positions, out.positions);
 }
 
+TEST(Sample, RandomSelectionCarriesEveryPerPointArray) {
+    const Cloud in = tagged_line(500);
+    Sample::Params p;
+    p.count = 120;
+    StageReport report;
+    const Cloud out = Sample(p).run(in, report);
+    ASSERT_EQ(out.size(), 120u);
+    expect_carries_every_array(in, out);
+    // A selection: in input order.
+    for (std::size_t j = 1; j < out.size(); ++j) {
+        EXPECT_LT((*out.field("tag"))[j - 1], (*out.field("tag"))[j]);
+    }
+}
+
+TEST(Sample, FarthestCarriesEveryPerPointArrayInSelectionOrder) {
+    const Cloud in = tagged_line(101);
+    Sample::Params p;
+    p.count = 5;
+    p.method = SampleMethod::kFarthest;
+    StageReport report;
+    const Cloud out = Sample(p).run(in, report);
+    ASSERT_EQ(out.size(), 5u);
+    expect_carries_every_array(in, out);
+    // New data in selection order: the centre, the two ends, then the quarter points.
+    EXPECT_EQ(*out.field("tag"), (std::vector<float>{50, 0, 100, 25, 75}));
+}
+
+TEST(Sample, ContractSelectsOnlyForRandom) {
+    Sample::Params p;
+    StageContract c = Sample(p).contract();
+    EXPECT_TRUE(c.selects);
+    EXPECT_EQ(c.needs, 0u);
+    EXPECT_EQ(c.makes, 0u);
+    EXPECT_EQ(c.removes, 0u);
+    EXPECT_EQ(c.reads, 0u);
+    EXPECT_EQ(c.adds, 0u);
+    p.method = SampleMethod::kFarthest;
+    c = Sample(p).contract();
+    EXPECT_FALSE(c.selects);
+    EXPECT_EQ(c.needs, 0u);
+    EXPECT_EQ(c.makes, 0u);
+    EXPECT_EQ(c.removes, 0u);
+    EXPECT_EQ(c.reads, 0u);
+    EXPECT_EQ(c.adds, 0u);
+}
+
 TEST(Sample, RandomIsPortable) {
     // Regenerate with the stage if the algorithm changes on purpose; it must not change with the
     // compiler or standard library (mt19937_64 is specified, uniform_below is ours).
@@ -59,7 +142,7 @@ TEST(Sample, RandomIsPortable) {
     StageReport report;
     const Cloud out = Sample(p).run(line(100), report);
     std::vector<double> xs;
-    for (const Eigen::Vector3d& q : out.positions) xs.push_back(q.x());
+    for (const Eigen::Vector3f& q : out.positions) xs.push_back(q.x());
     EXPECT_EQ(xs, (std::vector<double>{0, 28, 45, 62, 79}));
     std::mt19937_64 rng(1);
     EXPECT_EQ(uniform_below(rng, 10), 2469588189546311528ull % 10);
@@ -73,7 +156,7 @@ TEST(Sample, RandomIsUniform) {
     StageReport report;
     for (std::uint64_t seed = 0; seed < 2000; ++seed) {
         p.seed = seed;
-        for (const Eigen::Vector3d& q : Sample(p).run(line(10), report).positions) {
+        for (const Eigen::Vector3f& q : Sample(p).run(line(10), report).positions) {
             ++hits[static_cast<int>(q.x())];
         }
     }
@@ -83,37 +166,39 @@ TEST(Sample, RandomIsUniform) {
 TEST(Sample, FarthestStartsNearestTheCentroid) {
     // x = 0..9 and 100: the centroid is x = 145 / 11 = 13.2, nearest to x = 9; then 100, then 0.
     Cloud in = line(10);
-    in.positions.emplace_back(100, 0, 0);
-    in.normals.emplace_back(0, 0, 1);
-    in.width = 11;
+    in.positions.emplace_back(100.0f, 0.0f, 0.0f);
+    in.normals.emplace_back(0.0f, 0.0f, 1.0f);
     Sample::Params p;
     p.count = 4;
     p.method = SampleMethod::kFarthest;
     StageReport report;
     const Cloud out = Sample(p).run(in, report);
     ASSERT_EQ(out.size(), 4u);
-    EXPECT_EQ(out.positions[0].x(), 9.0);
-    EXPECT_EQ(out.positions[1].x(), 100.0);
-    EXPECT_EQ(out.positions[2].x(), 0.0);
-    EXPECT_EQ(out.positions[3].x(), 4.0);  // 4 and 5 tie at distance 4 and 4; lowest index
+    EXPECT_EQ(out.normals.size(), 4u);
+    EXPECT_EQ(out.positions[0].x(), 9.0f);
+    EXPECT_EQ(out.positions[1].x(), 100.0f);
+    EXPECT_EQ(out.positions[2].x(), 0.0f);
+    EXPECT_EQ(out.positions[3].x(), 4.0f);  // 4 and 5 tie at distance 4 and 4; lowest index
 }
 
 TEST(Sample, FarthestBreaksTiesByLowestIndex) {
     // Cube corners i = (x, y, z) bits: all tie for the first pick, 7 is opposite to 0, and then
     // 1..6 all lie at distance 1 from {0, 7}.
     Cloud in;
-    for (int i = 0; i < 8; ++i) in.positions.emplace_back(i & 1, (i >> 1) & 1, (i >> 2) & 1);
-    in.width = 8;
+    for (int i = 0; i < 8; ++i) {
+        in.positions.emplace_back(static_cast<float>(i & 1), static_cast<float>((i >> 1) & 1),
+                                  static_cast<float>((i >> 2) & 1));
+    }
     Sample::Params p;
     p.count = 4;
     p.method = SampleMethod::kFarthest;
     StageReport report;
     const Cloud out = Sample(p).run(in, report);
     ASSERT_EQ(out.size(), 4u);
-    EXPECT_EQ(out.positions[0], Eigen::Vector3d(0, 0, 0));
-    EXPECT_EQ(out.positions[1], Eigen::Vector3d(1, 1, 1));
-    EXPECT_EQ(out.positions[2], Eigen::Vector3d(1, 0, 0));
-    EXPECT_EQ(out.positions[3], Eigen::Vector3d(0, 1, 0));
+    EXPECT_EQ(out.positions[0], Eigen::Vector3f(0, 0, 0));
+    EXPECT_EQ(out.positions[1], Eigen::Vector3f(1, 1, 1));
+    EXPECT_EQ(out.positions[2], Eigen::Vector3f(1, 0, 0));
+    EXPECT_EQ(out.positions[3], Eigen::Vector3f(0, 1, 0));
 }
 
 TEST(Sample, FarthestCoversALineEvenly) {
@@ -122,26 +207,22 @@ TEST(Sample, FarthestCoversALineEvenly) {
     p.method = SampleMethod::kFarthest;
     StageReport report;
     const Cloud out = Sample(p).run(line(101), report);
-    EXPECT_EQ(out.positions[0].x(), 50.0);
-    EXPECT_EQ(out.positions[1].x(), 0.0);
-    EXPECT_EQ(out.positions[2].x(), 100.0);
+    EXPECT_EQ(out.positions[0].x(), 50.0f);
+    EXPECT_EQ(out.positions[1].x(), 0.0f);
+    EXPECT_EQ(out.positions[2].x(), 100.0f);
 }
 
-TEST(Sample, OrganisedInputDropsHoles) {
-    Cloud in = line(100);
-    in.width = 10;
-    in.height = 10;
-    for (int i = 0; i < 100; i += 10) in.positions[i].setConstant(std::nan(""));
+TEST(Sample, CountAboveThePointsIsAnError) {
     Sample::Params p;
     p.count = 90;
     StageReport report;
-    const Cloud out = Sample(p).run(in, report);
-    EXPECT_EQ(out.size(), 90u);
-    EXPECT_FALSE(out.organised());
-    EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("non_finite_dropped", 10.0)));
+    EXPECT_EQ(Sample(p).run(line(90), report).size(), 90u);
     p.count = 91;
-    expect_input_error([&] { Sample(p).run(in, report); },
-                       "sample: count = 91 but only 90 finite points are available; lower count");
+    expect_input_error([&] { Sample(p).run(line(90), report); },
+                       "sample: count = 91 but only 90 points are available; lower count");
+    p.method = SampleMethod::kFarthest;
+    expect_input_error([&] { Sample(p).run(line(90), report); },
+                       "sample: count = 91 but only 90 points are available; lower count");
 }
 
 TEST(Sample, ValidateRejectsEachRule) {

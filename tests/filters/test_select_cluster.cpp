@@ -25,7 +25,7 @@ void expect_input_error(const std::function<void()>& f, const std::string& what)
 }
 
 // Dense spheres of 1 cm radius at least 0.3 m apart: A (200 points) at x = 0, B (300) at x = 0.3
-// and C (5) at x = 0.6, interleaved in input order.
+// and C (5) at x = 0.6, interleaved in input order (drawn in double, stored as float).
 Cloud three_blobs() {
     std::mt19937_64 rng(9);
     std::normal_distribution<double> g(0.0, 1.0);
@@ -35,11 +35,11 @@ Cloud three_blobs() {
         for (int b = 0; b < 3; ++b) {
             if (i >= sizes[b]) continue;
             const Eigen::Vector3d d = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
-            c.positions.push_back(Eigen::Vector3d(0.3 * b, 0, 0) + (b == 2 ? 0.002 : 0.01) * d);
-            c.normals.push_back(d);
+            const Eigen::Vector3d q = Eigen::Vector3d(0.3 * b, 0, 0) + (b == 2 ? 0.002 : 0.01) * d;
+            c.positions.push_back(q.cast<float>());
+            c.normals.push_back(d.cast<float>());
         }
     }
-    c.width = static_cast<std::uint32_t>(c.size());
     return c;
 }
 
@@ -48,10 +48,57 @@ TEST(SelectCluster, KeepsTheLargest) {
     StageReport report;
     const Cloud out = SelectCluster(SelectCluster::Params{}).run(in, report);
     ASSERT_EQ(out.size(), 300u);
-    for (const Eigen::Vector3d& p : out.positions) EXPECT_NEAR(p.x(), 0.3, 0.011);
+    for (const Eigen::Vector3f& p : out.positions) EXPECT_NEAR(p.x(), 0.3, 0.011);
     EXPECT_EQ(out.normals.size(), 300u);
-    EXPECT_EQ(report.counters[1], (std::pair<std::string, double>("clusters", 2.0)));
-    EXPECT_EQ(report.counters[2], (std::pair<std::string, double>("small_clusters_ignored", 1.0)));
+    ASSERT_EQ(report.counters.size(), 3u);
+    EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("clusters", 2.0)));
+    EXPECT_EQ(report.counters[1], (std::pair<std::string, double>("small_clusters_ignored", 1.0)));
+    EXPECT_EQ(report.counters[2], (std::pair<std::string, double>("kept_cluster_size", 300.0)));
+}
+
+TEST(SelectCluster, SelectionCarriesEveryPerPointArray) {
+    // three_blobs with a sensor per blob (sensor b at (b, 0, 2)) and a "tag" field holding each
+    // point's input index: B is kept with its normals, sensor ids and tags, in input order.
+    Cloud in = three_blobs();
+    std::vector<float> tag;
+    for (std::size_t i = 0; i < in.size(); ++i) {
+        const int blob = static_cast<int>(std::lround(in.positions[i].x() / 0.3f));
+        in.sensor_ids.push_back(static_cast<std::uint16_t>(blob));
+        tag.push_back(static_cast<float>(i));
+    }
+    in.fields.push_back({"tag", tag});
+    for (int b = 0; b < 3; ++b) {
+        Sensor s;
+        s.T_world_sensor.translation() = Eigen::Vector3d(b, 0.0, 2.0);
+        in.sensors.push_back(s);
+    }
+    StageReport report;
+    const Cloud out = SelectCluster(SelectCluster::Params{}).run(in, report);
+    ASSERT_EQ(out.size(), 300u);
+    ASSERT_EQ(out.normals.size(), 300u);
+    ASSERT_EQ(out.sensor_ids.size(), 300u);
+    ASSERT_EQ(out.sensors.size(), 3u);
+    ASSERT_NE(out.field("tag"), nullptr);
+    ASSERT_EQ(out.field("tag")->size(), 300u);
+    for (std::size_t j = 0; j < out.size(); ++j) {
+        const std::size_t i = static_cast<std::size_t>((*out.field("tag"))[j]);
+        if (j > 0) {
+            EXPECT_GT((*out.field("tag"))[j], (*out.field("tag"))[j - 1]);
+        }
+        EXPECT_EQ(out.positions[j], in.positions[i]);
+        EXPECT_EQ(out.normals[j], in.normals[i]);
+        EXPECT_EQ(out.sensor_of(j).origin(), Eigen::Vector3d(1.0, 0.0, 2.0));
+    }
+}
+
+TEST(SelectCluster, ContractIsASelection) {
+    const StageContract c = SelectCluster(SelectCluster::Params{}).contract();
+    EXPECT_TRUE(c.selects);
+    EXPECT_EQ(c.needs, 0u);
+    EXPECT_EQ(c.makes, 0u);
+    EXPECT_EQ(c.removes, 0u);
+    EXPECT_EQ(c.reads, 0u);
+    EXPECT_EQ(c.adds, 0u);
 }
 
 TEST(SelectCluster, KeepsTheNearest) {
@@ -61,7 +108,7 @@ TEST(SelectCluster, KeepsTheNearest) {
     StageReport report;
     const Cloud out = SelectCluster(p).run(three_blobs(), report);
     ASSERT_EQ(out.size(), 200u);
-    for (const Eigen::Vector3d& q : out.positions) EXPECT_NEAR(q.x(), 0.0, 0.011);
+    for (const Eigen::Vector3f& q : out.positions) EXPECT_NEAR(q.x(), 0.0, 0.011);
     // C is nearest to this point but smaller than min_size, so B wins.
     p.point = {0.7, 0.0, 0.0};
     EXPECT_EQ(SelectCluster(p).run(three_blobs(), report).size(), 300u);
@@ -71,10 +118,9 @@ TEST(SelectCluster, KeepsTheNearest) {
 
 TEST(SelectCluster, LargestMatchesPcl) {
     std::mt19937_64 rng(13);
-    std::uniform_real_distribution<double> u(0.0, 0.3);
+    std::uniform_real_distribution<float> u(0.0f, 0.3f);
     Cloud in;
-    for (int i = 0; i < 3000; ++i) in.positions.emplace_back(u(rng), u(rng), 0.5 * u(rng));
-    in.width = 3000;
+    for (int i = 0; i < 3000; ++i) in.positions.emplace_back(u(rng), u(rng), 0.5f * u(rng));
     SelectCluster::Params p;
     p.tolerance = 0.012;
     p.min_size = 1;
@@ -92,7 +138,7 @@ TEST(SelectCluster, LargestMatchesPcl) {
     oracle.extract(clusters);
     ASSERT_GE(clusters.size(), 3u);  // several components, so the choice matters
     ASSERT_GT(clusters[0].indices.size(), clusters[1].indices.size());
-    EXPECT_EQ(report.counters[1].second, static_cast<double>(clusters.size()));
+    EXPECT_EQ(report.counters[0].second, static_cast<double>(clusters.size()));
     ASSERT_EQ(out.size(), clusters[0].indices.size());
     for (std::size_t i = 0; i < out.size(); ++i) {
         EXPECT_EQ(out.positions[i], in.positions[clusters[0].indices[i]]);
@@ -102,19 +148,19 @@ TEST(SelectCluster, LargestMatchesPcl) {
 TEST(SelectCluster, ChainsLinkAcrossGridCells) {
     // 200 points on a diagonal line: steps of 0.9 tolerance chain into one cluster across
     // many grid cells; steps of 1.1 tolerance leave 200 singletons.
-    const Eigen::Vector3d direction = Eigen::Vector3d(1, 2, -2).normalized();
-    for (const double step : {0.9, 1.1}) {
+    const Eigen::Vector3f direction = Eigen::Vector3f(1, 2, -2).normalized();
+    for (const float step : {0.9f, 1.1f}) {
         Cloud in;
         for (int i = 0; i < 200; ++i) {
-            in.positions.push_back(Eigen::Vector3d(0.3, -0.1, 0.7) + step * 0.02 * i * direction);
+            in.positions.push_back(Eigen::Vector3f(0.3f, -0.1f, 0.7f) +
+                                   step * 0.02f * static_cast<float>(i) * direction);
         }
-        in.width = 200;
         SelectCluster::Params p;
         p.min_size = 1;
         StageReport report;
         const Cloud out = SelectCluster(p).run(in, report);
-        EXPECT_EQ(out.size(), step < 1.0 ? 200u : 1u) << "step " << step;
-        EXPECT_EQ(report.counters[1].second, step < 1.0 ? 1.0 : 200.0) << "step " << step;
+        EXPECT_EQ(out.size(), step < 1.0f ? 200u : 1u) << "step " << step;
+        EXPECT_EQ(report.counters[0].second, step < 1.0f ? 1.0 : 200.0) << "step " << step;
         // Ties between equal clusters go to the lowest input index.
         EXPECT_EQ(out.positions[0], in.positions[0]);
     }
@@ -131,10 +177,10 @@ TEST(SelectCluster, ClustersMatchPclOnAManyCellScene) {
         const Eigen::Vector3d centre(u(rng), u(rng), u(rng));
         const double spread = 0.01 + 0.03 * u(rng);
         for (int i = 0; i < 800; ++i) {
-            in.positions.push_back(centre + spread * Eigen::Vector3d(g(rng), g(rng), g(rng)));
+            const Eigen::Vector3d q = centre + spread * Eigen::Vector3d(g(rng), g(rng), g(rng));
+            in.positions.push_back(q.cast<float>());
         }
     }
-    in.width = static_cast<std::uint32_t>(in.size());
     const auto xyz = to_pcl_xyz(in.positions);
     auto tree = pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
     pcl::EuclideanClusterExtraction<pcl::PointXYZ> oracle;
@@ -150,7 +196,7 @@ TEST(SelectCluster, ClustersMatchPclOnAManyCellScene) {
     p.min_size = 1;
     StageReport report;
     const Cloud out = SelectCluster(p).run(in, report);
-    EXPECT_EQ(report.counters[1].second, static_cast<double>(clusters.size()));
+    EXPECT_EQ(report.counters[0].second, static_cast<double>(clusters.size()));
     ASSERT_EQ(out.size(), clusters[0].indices.size());
     for (std::size_t i = 0; i < out.size(); ++i) {
         EXPECT_EQ(out.positions[i], in.positions[clusters[0].indices[i]]);
@@ -158,7 +204,7 @@ TEST(SelectCluster, ClustersMatchPclOnAManyCellScene) {
     // Every PCL cluster, picked as the nearest to one of its points, comes back whole.
     p.pick = ClusterPick::kNearest;
     for (std::size_t c = 0; c < clusters.size(); c += 7) {
-        const Eigen::Vector3d q = in.positions[clusters[c].indices.front()];
+        const Eigen::Vector3d q = in.positions[clusters[c].indices.front()].cast<double>();
         p.point = {q.x(), q.y(), q.z()};
         const Cloud picked = SelectCluster(p).run(in, report);
         ASSERT_EQ(picked.size(), clusters[c].indices.size()) << "cluster " << c;
@@ -166,18 +212,6 @@ TEST(SelectCluster, ClustersMatchPclOnAManyCellScene) {
             EXPECT_EQ(picked.positions[i], in.positions[clusters[c].indices[i]]);
         }
     }
-}
-
-TEST(SelectCluster, OrganisedInputDropsHoles) {
-    Cloud in = three_blobs();
-    in.width = 5;
-    in.height = 101;
-    in.positions[0].setConstant(std::numeric_limits<double>::quiet_NaN());
-    StageReport report;
-    const Cloud out = SelectCluster(SelectCluster::Params{}).run(in, report);
-    EXPECT_FALSE(out.organised());
-    EXPECT_EQ(out.size(), 300u);
-    EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("non_finite_dropped", 1.0)));
 }
 
 TEST(SelectCluster, NoLargeEnoughClusterIsAnError) {
@@ -191,12 +225,12 @@ TEST(SelectCluster, NoLargeEnoughClusterIsAnError) {
 
 TEST(SelectCluster, RefusesAnOverflowingGrid) {
     Cloud in;
-    in.positions = {{0, 1e300, 0}};
-    in.width = 1;
+    // Positions are float now: the largest finite float stands in for the former 1e300.
+    in.positions = {{0.0f, std::numeric_limits<float>::max(), 0.0f}};
     StageReport report;
     expect_input_error([&] { SelectCluster(SelectCluster::Params{}).run(in, report); },
-                       "select_cluster: tolerance = 0.02 is too small for point [0, 1e+300, "
-                       "0]; the grid index exceeds 2^62");
+                       "select_cluster: tolerance = 0.02 is too small for point [0, "
+                       "3.4028234663852886e+38, 0]; the grid index exceeds 2^62");
 }
 
 TEST(SelectCluster, ValidateRejectsEachRule) {

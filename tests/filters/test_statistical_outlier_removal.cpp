@@ -22,7 +22,8 @@ void expect_input_error(const std::function<void()>& f, const std::string& what)
     }
 }
 
-// 3000 points on the unit sphere with 1 mm noise plus 30 outliers 0.2 .. 0.5 m off the surface.
+// 3000 points on the unit sphere with 1 mm noise plus 30 outliers 0.2 .. 0.5 m off the surface
+// (drawn in double, stored as float).
 Cloud noisy_sphere_with_outliers() {
     std::mt19937_64 rng(3);
     std::normal_distribution<double> g(0.0, 1.0);
@@ -30,15 +31,14 @@ Cloud noisy_sphere_with_outliers() {
     Cloud c;
     for (int i = 0; i < 3000; ++i) {
         const Eigen::Vector3d d = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
-        c.positions.push_back(d * (1.0 + 0.001 * g(rng)));
-        c.normals.push_back(d);
+        c.positions.push_back((d * (1.0 + 0.001 * g(rng))).cast<float>());
+        c.normals.push_back(d.cast<float>());
     }
     for (int i = 0; i < 30; ++i) {
         const Eigen::Vector3d d = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
-        c.positions.push_back(d * (1.0 + u(rng)));
-        c.normals.push_back(d);
+        c.positions.push_back((d * (1.0 + u(rng))).cast<float>());
+        c.normals.push_back(d.cast<float>());
     }
-    c.width = static_cast<std::uint32_t>(c.size());
     return c;
 }
 
@@ -49,11 +49,57 @@ TEST(StatisticalOutlierRemoval, DropsTheFarOutliersAndKeepsTheirFields) {
         StatisticalOutlierRemoval(StatisticalOutlierRemoval::Params{}).run(in, report);
     ASSERT_EQ(out.normals.size(), out.size());
     for (std::size_t i = 0; i < out.size(); ++i) {
-        EXPECT_LT(std::abs(out.positions[i].norm() - 1.0), 0.1);
-        EXPECT_NEAR(out.normals[i].dot(out.positions[i].normalized()), 1.0, 1e-2);
+        EXPECT_LT(std::abs(out.positions[i].norm() - 1.0f), 0.1f);
+        EXPECT_NEAR(out.normals[i].dot(out.positions[i].normalized()), 1.0f, 1e-2f);
     }
     EXPECT_LT(out.size(), 3000u);
     EXPECT_GT(out.size(), 2000u);
+}
+
+TEST(StatisticalOutlierRemoval, SelectionCarriesEveryPerPointArray) {
+    // Each point with a sensor id i % 3 (sensor s at (0, 0, 3 + s)) and a "tag" field holding its
+    // input index: the kept points keep them all, in input order.
+    Cloud in = noisy_sphere_with_outliers();
+    std::vector<float> tag;
+    for (std::size_t i = 0; i < in.size(); ++i) {
+        in.sensor_ids.push_back(static_cast<std::uint16_t>(i % 3));
+        tag.push_back(static_cast<float>(i));
+    }
+    in.fields.push_back({"tag", tag});
+    for (int s = 0; s < 3; ++s) {
+        Sensor sensor;
+        sensor.T_world_sensor.translation() = Eigen::Vector3d(0.0, 0.0, 3.0 + s);
+        in.sensors.push_back(sensor);
+    }
+    StageReport report;
+    const Cloud out =
+        StatisticalOutlierRemoval(StatisticalOutlierRemoval::Params{}).run(in, report);
+    ASSERT_LT(out.size(), in.size());
+    ASSERT_EQ(out.normals.size(), out.size());
+    ASSERT_EQ(out.sensor_ids.size(), out.size());
+    ASSERT_EQ(out.sensors.size(), 3u);
+    ASSERT_NE(out.field("tag"), nullptr);
+    ASSERT_EQ(out.field("tag")->size(), out.size());
+    for (std::size_t j = 0; j < out.size(); ++j) {
+        const std::size_t i = static_cast<std::size_t>((*out.field("tag"))[j]);
+        if (j > 0) {
+            EXPECT_GT((*out.field("tag"))[j], (*out.field("tag"))[j - 1]);
+        }
+        EXPECT_EQ(out.positions[j], in.positions[i]);
+        EXPECT_EQ(out.normals[j], in.normals[i]);
+        EXPECT_EQ(out.sensor_of(j).origin(), Eigen::Vector3d(0.0, 0.0, 3.0 + i % 3));
+    }
+}
+
+TEST(StatisticalOutlierRemoval, ContractIsASelection) {
+    const StageContract c =
+        StatisticalOutlierRemoval(StatisticalOutlierRemoval::Params{}).contract();
+    EXPECT_TRUE(c.selects);
+    EXPECT_EQ(c.needs, 0u);
+    EXPECT_EQ(c.makes, 0u);
+    EXPECT_EQ(c.removes, 0u);
+    EXPECT_EQ(c.reads, 0u);
+    EXPECT_EQ(c.adds, 0u);
 }
 
 TEST(StatisticalOutlierRemoval, SameKeptSetAsPcl) {
@@ -75,37 +121,20 @@ TEST(StatisticalOutlierRemoval, SameKeptSetAsPcl) {
         for (std::size_t i = 0; i < kept.size(); ++i) {
             EXPECT_EQ(out.positions[i], in.positions[kept[i]]);
         }
-        EXPECT_EQ(report.counters[1].first, "outliers_dropped");
-        EXPECT_EQ(report.counters[1].second, static_cast<double>(in.size() - kept.size()));
+        ASSERT_EQ(report.counters.size(), 2u);
+        EXPECT_EQ(report.counters[0].first, "outliers_dropped");
+        EXPECT_EQ(report.counters[0].second, static_cast<double>(in.size() - kept.size()));
+        EXPECT_EQ(report.counters[1].first, "distance_threshold");
     }
-}
-
-TEST(StatisticalOutlierRemoval, OrganisedInputDropsHolesFirst) {
-    Cloud in = noisy_sphere_with_outliers();
-    in.width = 101;
-    in.height = 30;
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    for (std::size_t i = 0; i < in.size(); i += 7) in.positions[i].setConstant(nan);
-    StageReport report;
-    const StatisticalOutlierRemoval stage(StatisticalOutlierRemoval::Params{});
-    const Cloud out = stage.run(in, report);
-    EXPECT_FALSE(out.organised());
-    EXPECT_EQ(report.counters[0].first, "non_finite_dropped");
-    EXPECT_EQ(report.counters[0].second, 433.0);
-
-    StageReport finite_report;
-    const Cloud expected = stage.run(finite_copy(in, finite_report), finite_report);
-    EXPECT_EQ(out.positions, expected.positions);
 }
 
 TEST(StatisticalOutlierRemoval, NeedsMoreThanKPoints) {
     Cloud in;
-    for (int i = 0; i < 20; ++i) in.positions.emplace_back(i, 0.0, 0.0);
-    in.width = 20;
+    for (int i = 0; i < 20; ++i) in.positions.emplace_back(static_cast<float>(i), 0.0f, 0.0f);
     StageReport report;
     expect_input_error(
         [&] { StatisticalOutlierRemoval(StatisticalOutlierRemoval::Params{}).run(in, report); },
-        "statistical_outlier_removal: k = 20 needs at least 21 finite points, the input has 20; "
+        "statistical_outlier_removal: k = 20 needs at least 21 points, the input has 20; "
         "lower k");
 }
 

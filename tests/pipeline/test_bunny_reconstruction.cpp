@@ -120,10 +120,10 @@ Agreement compare(const Cloud& cloud, const Reference& reference) {
     std::vector<double> distances;
     std::size_t within = 0, agree = 0;
     for (std::size_t i = 0; i < cloud.size(); ++i) {
-        const Reference::Nearest near = reference.nearest(cloud.positions[i]);
+        const Reference::Nearest near = reference.nearest(cloud.positions[i].cast<double>());
         distances.push_back(near.distance * 1000.0);
         within += near.distance < 0.002;
-        agree += cloud.normals[i].dot(near.inward) > 0.0;
+        agree += cloud.normals[i].cast<double>().dot(near.inward) > 0.0;
     }
     std::sort(distances.begin(), distances.end());
     Agreement a;
@@ -171,11 +171,15 @@ TEST(BunnyReconstruction, FusedOrientedScansAgreeWithTheZipperedMesh) {
     // samples/bunny_scans.yaml as it is, stopping before the grasp search.
     const PipelineConfig config =
         parse_pipeline_config(read_text(kSamples + "/bunny_scans.yaml"), kSamples);
-    Cloud cloud = load_source(config.source).cloud;
+    // As the runner does: one context for the run, seeded by the source, the stages in place.
+    SourceResult source = load_source(config.source);
+    Cloud cloud = std::move(source.cloud);
+    PipelineContext context;
+    context.depth_images = std::move(source.depth_images);
     Cloud oriented;
     for (const auto& stage : config.stages) {
         StageReport report;
-        cloud = stage->run(cloud, report);
+        stage->run(cloud, context, report);
         if (stage->name() == "orient_normals") oriented = cloud;
     }
     ASSERT_GT(oriented.size(), 1000u);

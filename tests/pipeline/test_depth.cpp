@@ -73,52 +73,98 @@ cv::Mat small_depth() {
 }
 
 TEST(DepthToCloud, ReproducesPclsCloudOfARealKinectFrame) {
-    const Cloud cloud = depth_to_cloud(kKinectDepth, kKinect, 0.001);
+    DepthImage image;
+    std::size_t holes = 0;
+    const Cloud cloud = depth_to_cloud(kKinectDepth, kKinect, 0.001, std::nullopt, std::nullopt,
+                                       nullptr, &image, &holes);
     pcl::PointCloud<pcl::PointXYZ> reference;
     ASSERT_EQ(pcl::io::loadPCDFile(kKinectCloud, reference), 0);
     ASSERT_EQ(reference.width, 640u);
     ASSERT_EQ(reference.height, 480u);
-    EXPECT_EQ(cloud.width, 640u);
-    EXPECT_EQ(cloud.height, 480u);
-    ASSERT_EQ(cloud.size(), reference.size());
+    // The image size is the camera's (and the z image's); the cloud holds the valid pixels only.
+    EXPECT_EQ(image.width, 640u);
+    EXPECT_EQ(image.height, 480u);
+    ASSERT_EQ(image.z_m.size(), reference.size());
+    EXPECT_EQ(cloud.size() + holes, reference.size());
+    // Walk the reference in row-major order: its valid points are the cloud's, in order, and
+    // its NaN points are exactly the pixels without a reading.
     std::size_t finite = 0, mask_mismatches = 0;
-    double max_error = 0.0;
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
+    double max_error = 0.0, max_coordinate = 0.0;
+    for (std::size_t i = 0; i < reference.size(); ++i) {
         const pcl::PointXYZ& r = reference[i];
         const bool reference_valid = std::isfinite(r.x) && std::isfinite(r.y) && std::isfinite(r.z);
-        const bool valid = cloud.positions[i].allFinite();
+        const bool valid = image.z_m[i] > 0.0f;
         if (valid != reference_valid) ++mask_mismatches;
         if (!valid || !reference_valid) continue;
+        if (finite >= cloud.size()) break;
+        const Eigen::Vector3d p = cloud.positions[finite].cast<double>();
         ++finite;
-        max_error = std::max(
-            max_error, (cloud.positions[i] - Eigen::Vector3d(r.x, r.y, r.z)).cwiseAbs().maxCoeff());
+        max_error = std::max(max_error, (p - Eigen::Vector3d(r.x, r.y, r.z)).cwiseAbs().maxCoeff());
+        max_coordinate = std::max(max_coordinate, p.cwiseAbs().maxCoeff());
     }
     EXPECT_EQ(mask_mismatches, 0u);
     EXPECT_EQ(finite, 271575u);  // tests/data/SOURCE.md
+    EXPECT_EQ(cloud.size(), 271575u);
+    EXPECT_EQ(holes, 640u * 480u - 271575u);
+    for (const Eigen::Vector3f& p : cloud.positions) ASSERT_TRUE(p.allFinite());
+    // Both clouds are float32 (PCL's computed its own way): 1e-6 m is a few float ulps at the
+    // largest coordinate (about 1.7 m), so the bound stays as it was with double positions.
     EXPECT_LT(max_error, 1e-6);
-    std::cout << "max |Δ| to PCL's cloud: " << max_error << " m\n";
-    ASSERT_EQ(cloud.sensor_origins.size(), cloud.size());
-    EXPECT_EQ(cloud.sensor_origins.back(), Eigen::Vector3d::Zero());
+    std::cout << "max |Δ| to PCL's cloud: " << max_error << " m (largest coordinate "
+              << max_coordinate << " m)\n";
+    // One sensor, the camera at the origin looking along +z, with the frame's intrinsics.
+    ASSERT_EQ(cloud.sensors.size(), 1u);
+    EXPECT_TRUE(cloud.sensor_ids.empty());
+    const Sensor& camera = cloud.sensors[0];
+    EXPECT_EQ(camera.origin(), Eigen::Vector3d::Zero());
+    EXPECT_TRUE(camera.has_axis);
+    EXPECT_TRUE(cloud.has_sensor_axes());
+    EXPECT_EQ(camera.axis(), Eigen::Vector3d::UnitZ());
+    ASSERT_TRUE(camera.intrinsics.has_value());
+    EXPECT_EQ(camera.intrinsics->fx, kKinect.fx);
+    EXPECT_EQ(camera.intrinsics->cy, kKinect.cy);
+    EXPECT_EQ(camera.image_width, 640u);
+    EXPECT_EQ(camera.image_height, 480u);
     EXPECT_FALSE(cloud.has_normals());
 }
 
-TEST(DepthToCloud, BackProjectsWithThePoseAndGivesTheCameraAsSensorOrigin) {
+TEST(DepthToCloud, BackProjectsWithThePoseAndGivesTheCameraAsSensor) {
     TempDir dir;
     const std::string path = dir.image("depth.png", small_depth());
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T.translation() = Eigen::Vector3d(0.5, 0.0, 2.0);
     const Intrinsics intrinsics{2.0, 4.0, 1.5, 1.0};
-    const Cloud cloud = depth_to_cloud(path, intrinsics, 0.001, std::nullopt, T);
-    ASSERT_EQ(cloud.size(), 12u);
-    EXPECT_EQ(cloud.width, 4u);
-    EXPECT_EQ(cloud.height, 3u);
-    EXPECT_TRUE(std::isnan(cloud.positions[1].x()));
-    // Pixel (u, v) = (3, 2): z = 1, x = (3 − 1.5)/2 = 0.75, y = (2 − 1)/4 = 0.25.
-    EXPECT_LT((cloud.positions[11] - T * Eigen::Vector3d(0.75, 0.25, 1.0)).norm(), 1e-15);
-    EXPECT_LT((cloud.positions[11] - Eigen::Vector3d(0.25, 0.75, 3.0)).norm(), 1e-15);
-    EXPECT_EQ(cloud.sensor_origins[1], T.translation());
-    EXPECT_EQ(cloud.sensor_origins[11], T.translation());
+    DepthImage image;
+    std::size_t holes = 0;
+    const Cloud cloud =
+        depth_to_cloud(path, intrinsics, 0.001, std::nullopt, T, nullptr, &image, &holes);
+    // 12 pixels, of which (u, v) = (1, 0) has no reading: 11 points, 1 hole.
+    ASSERT_EQ(cloud.size(), 11u);
+    EXPECT_EQ(holes, 1u);
+    EXPECT_EQ(image.width, 4u);
+    EXPECT_EQ(image.height, 3u);
+    ASSERT_EQ(image.z_m.size(), 12u);
+    for (std::size_t i = 0; i < 12; ++i) EXPECT_FLOAT_EQ(image.z_m[i], i == 1 ? 0.0f : 1.0f) << i;
+    // Float32 positions near (0.25, 0.75, 3) m: 1e-6 where double allowed 1e-15.
+    // Point 1 is pixel (2, 0), the one after the hole: z = 1, x = (2 − 1.5)/2, y = (0 − 1)/4.
+    EXPECT_LT((cloud.positions[1].cast<double>() - T * Eigen::Vector3d(0.25, -0.25, 1.0)).norm(),
+              1e-6);
+    // Pixel (u, v) = (3, 2), the last point: z = 1, x = (3 − 1.5)/2 = 0.75, y = (2 − 1)/4 = 0.25.
+    EXPECT_LT((cloud.positions[10].cast<double>() - T * Eigen::Vector3d(0.75, 0.25, 1.0)).norm(),
+              1e-6);
+    EXPECT_LT((cloud.positions[10].cast<double>() - Eigen::Vector3d(0.25, 0.75, 3.0)).norm(), 1e-6);
+    ASSERT_EQ(cloud.sensors.size(), 1u);
+    EXPECT_TRUE(cloud.sensor_ids.empty());
+    EXPECT_EQ(cloud.sensor_of(0).origin(), T.translation());
+    EXPECT_EQ(cloud.sensor_of(10).origin(), T.translation());
+    EXPECT_TRUE(cloud.sensors[0].has_axis);
+    EXPECT_LT((cloud.sensors[0].axis() - T.linear().col(2)).norm(), 1e-15);
+    EXPECT_EQ(cloud.sensors[0].image_width, 4u);
+    EXPECT_EQ(cloud.sensors[0].image_height, 3u);
+    ASSERT_TRUE(cloud.sensors[0].intrinsics.has_value());
+    EXPECT_EQ(cloud.sensors[0].intrinsics->fy, 4.0);
+    EXPECT_EQ(cloud.sensors[0].intrinsics->cx, 1.5);
 }
 
 TEST(DepthToCloud, MaskRemovesMaskedPixels) {
@@ -129,19 +175,30 @@ TEST(DepthToCloud, MaskRemovesMaskedPixels) {
     mask.at<std::uint8_t>(2, 3) = 0;
     const std::string mask_path = dir.image("mask.png", mask);
     const Cloud all = depth_to_cloud(depth, kKinect);
-    const Cloud masked = depth_to_cloud(depth, kKinect, 0.001, mask_path);
-    ASSERT_EQ(masked.size(), 12u);
-    EXPECT_EQ(masked.height, 3u);
+    std::size_t holes = 0;
+    const Cloud masked =
+        depth_to_cloud(depth, kKinect, 0.001, mask_path, std::nullopt, nullptr, nullptr, &holes);
+    ASSERT_EQ(all.size(), 11u);
+    // 12 pixels − 1 without a reading − 3 (column 0) − 1 ((3, 2)) masked.
+    ASSERT_EQ(masked.size(), 7u);
+    EXPECT_EQ(holes, 5u);
+    EXPECT_EQ(masked.sensors.at(0).image_height, 3u);
+    // Both clouds hold their kept pixels in row-major order: walk the image and match them up.
+    std::size_t in_all = 0, in_masked = 0;
     for (int v = 0; v < 3; ++v) {
         for (int u = 0; u < 4; ++u) {
-            const std::size_t i = static_cast<std::size_t>(v * 4 + u);
-            const bool kept = mask.at<std::uint8_t>(v, u) != 0 && !(u == 1 && v == 0);
-            EXPECT_EQ(masked.positions[i].allFinite(), kept) << u << " " << v;
+            if (u == 1 && v == 0) continue;  // no reading: in neither cloud
+            const bool kept = mask.at<std::uint8_t>(v, u) != 0;
             if (kept) {
-                EXPECT_EQ(masked.positions[i], all.positions[i]);
+                ASSERT_LT(in_masked, masked.size());
+                EXPECT_EQ(masked.positions[in_masked], all.positions[in_all]) << u << " " << v;
+                ++in_masked;
             }
+            ++in_all;
         }
     }
+    EXPECT_EQ(in_masked, masked.size());
+    EXPECT_EQ(in_all, all.size());
 }
 
 TEST(DepthToCloud, RejectsAMaskOfAnotherSizeOrType) {
@@ -164,11 +221,19 @@ TEST(DepthToCloud, ReadsFloatDepthInMetres) {
     const std::string path = dir.image("depth.tiff", depth);
     ASSERT_EQ(cv::imread(path, cv::IMREAD_UNCHANGED).type(), CV_32FC1);
     // depth_scale is ignored for float images.
-    const Cloud cloud = depth_to_cloud(path, {1.0, 1.0, 0.0, 0.0}, 0.5);
-    ASSERT_EQ(cloud.size(), 6u);
-    EXPECT_TRUE(std::isnan(cloud.positions[0].z()));
-    EXPECT_TRUE(std::isnan(cloud.positions[5].z()));
-    EXPECT_EQ(cloud.positions[4], Eigen::Vector3d(1.25, 1.25, 1.25));
+    DepthImage image;
+    std::size_t holes = 0;
+    const Cloud cloud = depth_to_cloud(path, {1.0, 1.0, 0.0, 0.0}, 0.5, std::nullopt, std::nullopt,
+                                       nullptr, &image, &holes);
+    // Pixels 0 (NaN) and 5 (zero) give no point.
+    ASSERT_EQ(cloud.size(), 4u);
+    EXPECT_EQ(holes, 2u);
+    ASSERT_EQ(image.z_m.size(), 6u);
+    EXPECT_EQ(image.z_m[0], 0.0f);
+    EXPECT_EQ(image.z_m[5], 0.0f);
+    EXPECT_EQ(image.z_m[4], 1.25f);
+    // Pixel 4, (u, v) = (1, 1), is the last valid one.
+    EXPECT_EQ(cloud.positions[3], Eigen::Vector3f(1.25f, 1.25f, 1.25f));
 }
 
 TEST(DepthToCloud, RefusesEightBitAndColourImages) {
@@ -227,14 +292,55 @@ TEST(FuseDepthFrames, ConcatenatesPosedFramesWithoutHoles) {
     DepthFrame first{depth, std::nullopt, Eigen::Isometry3d::Identity()};
     DepthFrame second = first;
     second.T_world_camera.translation() = Eigen::Vector3d(0.0, 0.0, -1.0);
-    const Cloud fused = fuse_depth_frames({first, second}, {1.0, 1.0, 0.0, 0.0});
+    std::vector<DepthImage> images;
+    std::size_t holes = 0;
+    const Cloud fused =
+        fuse_depth_frames({first, second}, {1.0, 1.0, 0.0, 0.0}, 0.001, nullptr, &images, &holes);
     ASSERT_EQ(fused.size(), 22u);
-    EXPECT_EQ(fused.height, 1u);
-    EXPECT_EQ(fused.width, 22u);
-    EXPECT_EQ(fused.positions[0], Eigen::Vector3d(0.0, 0.0, 1.0));
-    EXPECT_EQ(fused.positions[11], Eigen::Vector3d(0.0, 0.0, 0.0));
-    EXPECT_EQ(fused.sensor_origins[10], Eigen::Vector3d::Zero());
-    EXPECT_EQ(fused.sensor_origins[11], Eigen::Vector3d(0.0, 0.0, -1.0));
+    EXPECT_EQ(holes, 2u);
+    for (const Eigen::Vector3f& p : fused.positions) EXPECT_TRUE(p.allFinite());
+    EXPECT_EQ(fused.positions[0], Eigen::Vector3f(0.0f, 0.0f, 1.0f));
+    EXPECT_EQ(fused.positions[11], Eigen::Vector3f(0.0f, 0.0f, 0.0f));
+    // One sensor per frame, the points' ids saying which.
+    ASSERT_EQ(fused.sensors.size(), 2u);
+    ASSERT_EQ(fused.sensor_ids.size(), 22u);
+    EXPECT_EQ(fused.sensor_ids[10], 0u);
+    EXPECT_EQ(fused.sensor_ids[11], 1u);
+    EXPECT_EQ(fused.sensor_of(10).origin(), Eigen::Vector3d::Zero());
+    EXPECT_EQ(fused.sensor_of(11).origin(), Eigen::Vector3d(0.0, 0.0, -1.0));
+    EXPECT_TRUE(fused.has_sensor_axes());
+    ASSERT_EQ(images.size(), 2u);
+    EXPECT_EQ(images[0].sensor, 0u);
+    EXPECT_EQ(images[1].sensor, 1u);
+    EXPECT_EQ(images[1].z_m.size(), 12u);
+    EXPECT_EQ(images[1].z_m[1], 0.0f);
+}
+
+TEST(DepthToCloud, CutAppliesTheDepthRangeAtThePixelAndCountsNearAndFar) {
+    TempDir dir;
+    cv::Mat depth(1, 4, CV_16UC1, cv::Scalar(0));
+    depth.at<std::uint16_t>(0, 0) = 500;   // near
+    depth.at<std::uint16_t>(0, 1) = 1000;  // kept
+    depth.at<std::uint16_t>(0, 2) = 3000;  // far
+    const std::string path = dir.image("depth.png", depth);
+    DepthCut cut;
+    cut.min_m = 0.8;
+    cut.max_m = 2.0;
+    DepthImage image;
+    std::size_t holes = 0;
+    const Cloud cloud = depth_to_cloud(path, {1.0, 1.0, 0.0, 0.0}, 0.001, std::nullopt,
+                                       std::nullopt, &cut, &image, &holes);
+    ASSERT_EQ(cloud.size(), 1u);
+    EXPECT_LT((cloud.positions[0] - Eigen::Vector3f(1.0f, 0.0f, 1.0f)).norm(), 1e-6f);
+    EXPECT_EQ(cut.near, 1u);
+    EXPECT_EQ(cut.far, 1u);
+    EXPECT_EQ(holes, 1u);
+    // The z image keeps the readings outside the range (z = d·depth_scale in float32).
+    ASSERT_EQ(image.z_m.size(), 4u);
+    EXPECT_FLOAT_EQ(image.z_m[0], 0.5f);
+    EXPECT_FLOAT_EQ(image.z_m[1], 1.0f);
+    EXPECT_FLOAT_EQ(image.z_m[2], 3.0f);
+    EXPECT_EQ(image.z_m[3], 0.0f);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -196,19 +196,31 @@ TEST_F(DuckDepthViews, TheSampleHasTwelveSmallPosedViewsOfOneCamera) {
 }
 
 TEST_F(DuckDepthViews, FusedFramesLieOnTheDuckAndCoverIt) {
+    const std::vector<DepthFrame> frames = sample_frames();
     const Cloud cloud =
-        fuse_depth_frames(sample_frames(), read_intrinsics(kViews + "/intrinsics.json"), 0.001);
+        fuse_depth_frames(frames, read_intrinsics(kViews + "/intrinsics.json"), 0.001);
     ASSERT_GT(cloud.size(), 50000u);
-    ASSERT_EQ(cloud.sensor_origins.size(), cloud.size());
+    // One camera per frame at its pose, looking along its +z; every point knows its camera.
+    ASSERT_EQ(cloud.sensors.size(), frames.size());
+    ASSERT_EQ(cloud.sensor_ids.size(), cloud.size());
+    ASSERT_TRUE(cloud.has_sensor_axes());
+    for (std::size_t s = 0; s < frames.size(); ++s) {
+        EXPECT_EQ(cloud.sensors[s].origin(), frames[s].T_world_camera.translation()) << s;
+        EXPECT_LT((cloud.sensors[s].axis() - frames[s].T_world_camera.linear().col(2)).norm(),
+                  1e-12)
+            << s;
+    }
+    EXPECT_EQ(cloud.sensor_ids.front(), 0u);
+    EXPECT_EQ(cloud.sensor_ids.back(), frames.size() - 1);
 
     double worst = 0.0;
-    for (const Eigen::Vector3d& p : cloud.positions)
-        worst = std::max(worst, duck_->nearest(p).distance);
+    for (const Eigen::Vector3f& p : cloud.positions)
+        worst = std::max(worst, duck_->nearest(p.cast<double>()).distance);
     RecordProperty("worst_distance_mm", std::to_string(worst * 1000.0));
     EXPECT_LT(worst, 0.0015);
 
     auto fused = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-    for (const Eigen::Vector3d& p : cloud.positions) fused->push_back(to_pcl(p));
+    for (const Eigen::Vector3f& p : cloud.positions) fused->push_back(to_pcl(p.cast<double>()));
     pcl::KdTreeFLANN<pcl::PointXYZ> tree;
     tree.setInputCloud(fused);
     MeshSampleParams mp;
@@ -245,16 +257,20 @@ TEST_F(DuckDepthViews, RenderedThenBackProjectedPointsLieOnTheMesh) {
     const std::string png = (dir_ / "view.png").string();
     ASSERT_TRUE(cv::imwrite(png, image));
 
-    const Cloud cloud =
-        depth_to_cloud(png, Intrinsics{300.0, 300.0, 159.5, 119.5}, 0.001, {}, T_world_camera);
+    std::size_t holes = 0;
+    const Cloud cloud = depth_to_cloud(png, Intrinsics{300.0, 300.0, 159.5, 119.5}, 0.001, {},
+                                       T_world_camera, nullptr, nullptr, &holes);
+    // The cloud holds only the pixels with a reading (all finite); the others are counted.
     std::size_t valid = 0;
     double worst = 0.0;
-    for (const Eigen::Vector3d& p : cloud.positions) {
+    for (const Eigen::Vector3f& p : cloud.positions) {
         if (!p.allFinite()) continue;
         ++valid;
-        worst = std::max(worst, duck_->nearest(p).distance);
+        worst = std::max(worst, duck_->nearest(p.cast<double>()).distance);
     }
+    EXPECT_EQ(valid, cloud.size());
     EXPECT_EQ(valid, static_cast<std::size_t>(cv::countNonZero(image)));
+    EXPECT_EQ(holes, 320u * 240u - valid);
     EXPECT_GT(valid, 5000u);
     RecordProperty("round_trip_worst_mm", std::to_string(worst * 1000.0));
     EXPECT_LT(worst, 0.001);
@@ -283,8 +299,8 @@ TEST_F(DuckDepthViews, TheSamplePipelineOrientsTheNormalsInward) {
     ASSERT_EQ(cloud.normals.size(), cloud.size());
     int inward = 0;
     for (std::size_t i = 0; i < cloud.size(); ++i) {
-        const DuckMesh::Nearest n = duck_->nearest(cloud.positions[i]);
-        if (cloud.normals[i].dot(duck_->inward_normal(n.face)) > 0.0) ++inward;
+        const DuckMesh::Nearest n = duck_->nearest(cloud.positions[i].cast<double>());
+        if (cloud.normals[i].cast<double>().dot(duck_->inward_normal(n.face)) > 0.0) ++inward;
     }
     RecordProperty("inward_of_1200", inward);
     EXPECT_GE(inward, 1164) << "of 1200 normals point into the duck (97% needed)";

@@ -103,9 +103,8 @@ double fraction_near_reference(const Cloud& fused, const pcl::KdTreeFLANN<pcl::P
     std::vector<int> index(1);
     std::vector<float> squared(1);
     for (int s = 0; s < kSamples; ++s) {
-        const Eigen::Vector3d& p = fused.positions[pick(rng)];
-        pcl::PointXYZ query(static_cast<float>(p.x()), static_cast<float>(p.y()),
-                            static_cast<float>(p.z()));
+        const Eigen::Vector3f& p = fused.positions[pick(rng)];
+        pcl::PointXYZ query(p.x(), p.y(), p.z());
         if (tree.nearestKSearch(query, 1, index, squared) == 1 &&
             std::sqrt(squared[0]) < radius_m) {
             ++near;
@@ -126,9 +125,15 @@ TEST(Bunny, TenScansFusedWithBunConfPosesMatchTheReconstruction) {
         params.T_world_scan = pose.T_world_scan;
         Scan scan = load_scan(path, params);
         EXPECT_EQ(scan.dropped_non_finite, 0u);
-        EXPECT_FALSE(scan.cloud.organised());
-        ASSERT_EQ(scan.cloud.sensor_origins.size(), scan.cloud.size());
-        EXPECT_EQ(scan.cloud.sensor_origins.front(), pose.T_world_scan.translation());
+        // Unorganised: one row of WIDTH points, none of them a hole.
+        EXPECT_EQ(scan.height, 1u);
+        EXPECT_EQ(scan.width, scan.cloud.size());
+        EXPECT_EQ(scan.holes, 0u);
+        // The pose gives the scan's one sensor (every point's), at the scan frame's origin.
+        ASSERT_EQ(scan.cloud.sensors.size(), 1u);
+        EXPECT_TRUE(scan.cloud.sensor_ids.empty());
+        EXPECT_EQ(scan.cloud.sensors[0].origin(), pose.T_world_scan.translation());
+        EXPECT_FALSE(scan.cloud.sensors[0].has_axis);
         total += scan.cloud.size();
         conjugated.push_back(std::move(scan.cloud));
         // The same quaternion used as stored (world = R·p + t) instead of conjugated.
@@ -138,8 +143,15 @@ TEST(Bunny, TenScansFusedWithBunConfPosesMatchTheReconstruction) {
     EXPECT_EQ(total, 362272u);
     const Cloud fused = fuse_scans(conjugated);
     ASSERT_EQ(fused.size(), total);
-    EXPECT_EQ(fused.width, total);
-    EXPECT_EQ(fused.height, 1u);
+    // Fusion appends one sensor per scan and gives every point its scan's sensor.
+    ASSERT_EQ(fused.sensors.size(), poses.size());
+    ASSERT_EQ(fused.sensor_ids.size(), total);
+    for (std::size_t s = 0; s < poses.size(); ++s) {
+        EXPECT_EQ(fused.sensors[s].origin(), poses[s].T_world_scan.translation()) << s;
+    }
+    EXPECT_EQ(fused.sensor_ids.front(), 0u);
+    EXPECT_EQ(fused.sensor_ids.back(), poses.size() - 1);
+    EXPECT_EQ(fused.sensor_of(total - 1).origin(), poses.back().T_world_scan.translation());
 
     const TriangleMesh reference = load_mesh(kBunnyDir + "/bun_zipper_res2.ply");
     ASSERT_EQ(reference.vertices.size(), 8171u);
@@ -173,14 +185,14 @@ TEST_P(PcdFormats, LoadsPointsWithNormals) {
     ASSERT_EQ(scan.cloud.size(), written.size());
     ASSERT_TRUE(scan.cloud.has_normals());
     EXPECT_FALSE(scan.cloud.normals_inward);
-    EXPECT_FALSE(scan.cloud.organised());
-    EXPECT_EQ(scan.cloud.width, written.size());
+    EXPECT_EQ(scan.height, 1u);
+    EXPECT_EQ(scan.width, written.size());
     EXPECT_FALSE(scan.had_viewpoint);
-    EXPECT_FALSE(scan.cloud.has_sensor_origins());
+    EXPECT_FALSE(scan.cloud.has_sensors());
     for (std::size_t i = 0; i < written.size(); ++i) {
         EXPECT_EQ(scan.cloud.positions[i],
-                  Eigen::Vector3d(written[i].x, written[i].y, written[i].z));
-        EXPECT_EQ(scan.cloud.normals[i], Eigen::Vector3d(0, 0, 1));
+                  Eigen::Vector3f(written[i].x, written[i].y, written[i].z));
+        EXPECT_EQ(scan.cloud.normals[i], Eigen::Vector3f(0, 0, 1));
     }
 }
 
@@ -193,10 +205,10 @@ TEST_P(PcdFormats, LoadsPointsWithoutNormals) {
     const Scan scan = load_scan(path);
     ASSERT_EQ(scan.cloud.size(), 5u);
     EXPECT_FALSE(scan.cloud.has_normals());
-    EXPECT_EQ(scan.cloud.positions[4], Eigen::Vector3d(2.0, 1.0, -1.0));
+    EXPECT_EQ(scan.cloud.positions[4], Eigen::Vector3f(2.0f, 1.0f, -1.0f));
 }
 
-TEST_P(PcdFormats, OrganisedCloudKeepsItsHoles) {
+TEST_P(PcdFormats, OrganisedCloudDropsAndCountsItsHoles) {
     TempDir dir;
     pcl::PointCloud<pcl::PointXYZ> written(4, 3);
     for (std::size_t i = 0; i < written.size(); ++i) {
@@ -209,19 +221,23 @@ TEST_P(PcdFormats, OrganisedCloudKeepsItsHoles) {
     const std::string path = dir.path("organised.pcd");
     save_pcd(path, written, GetParam());
     const Scan scan = load_scan(path);
-    EXPECT_TRUE(scan.cloud.organised());
-    EXPECT_EQ(scan.cloud.width, 4u);
-    EXPECT_EQ(scan.cloud.height, 3u);
-    ASSERT_EQ(scan.cloud.size(), 12u);
+    // The file's organisation is reported; the cloud holds only the 9 valid points.
+    EXPECT_EQ(scan.width, 4u);
+    EXPECT_EQ(scan.height, 3u);
     EXPECT_EQ(scan.holes, 3u);
     EXPECT_EQ(scan.dropped_non_finite, 0u);
+    ASSERT_EQ(scan.cloud.size(), 12u - 3u);
+    // The valid points in file (row-major) order: the holes 1, 6 and 11 are absent.
+    std::size_t j = 0;
     for (std::size_t i = 0; i < 12; ++i) {
         const bool hole = i == 1 || i == 6 || i == 11;
-        EXPECT_EQ(std::isnan(scan.cloud.positions[i].x()), hole) << i;
-        if (!hole) {
-            EXPECT_EQ(scan.cloud.positions[i], Eigen::Vector3d(0.25 * i, 0.5, 1.0));
-        }
+        if (hole) continue;
+        ASSERT_LT(j, scan.cloud.size());
+        EXPECT_TRUE(scan.cloud.positions[j].allFinite()) << i;
+        EXPECT_EQ(scan.cloud.positions[j], Eigen::Vector3f(0.25f * i, 0.5f, 1.0f)) << i;
+        ++j;
     }
+    EXPECT_EQ(j, scan.cloud.size());
 }
 
 TEST_P(PcdFormats, UnorganisedNonFinitePointsAreDroppedAndCounted) {
@@ -236,9 +252,11 @@ TEST_P(PcdFormats, UnorganisedNonFinitePointsAreDroppedAndCounted) {
     EXPECT_EQ(scan.dropped_non_finite, 2u);
     EXPECT_EQ(scan.holes, 0u);
     ASSERT_EQ(scan.cloud.size(), 4u);
-    EXPECT_EQ(scan.cloud.width, 4u);
+    // Scan::width/height are the file's (6 x 1); the cloud has the 4 valid points.
+    EXPECT_EQ(scan.width, 6u);
+    EXPECT_EQ(scan.height, 1u);
     EXPECT_EQ(scan.cloud.normals.size(), 4u);
-    EXPECT_EQ(scan.cloud.positions[2], Eigen::Vector3d(0.75, -1.5, 1.375));
+    EXPECT_EQ(scan.cloud.positions[2], Eigen::Vector3f(0.75f, -1.5f, 1.375f));
 }
 
 INSTANTIATE_TEST_SUITE_P(AllDataKinds, PcdFormats,
@@ -252,18 +270,30 @@ TEST(LoadScan, ScaleConvertsUnitsBeforeThePose) {
     ScanParams params;
     params.scale = 0.001;
     const Scan mm = load_scan(path, params);
-    EXPECT_LT((mm.cloud.positions[4] - Eigen::Vector3d(0.001, -0.002, 0.0015)).norm(), 1e-18);
+    // Positions are float32 now: tolerances are float-sized (about 1e-7 relative to the
+    // coordinates, ~2e-10 m here and ~4e-7 m for the posed points near (1, 2, 3) m), where
+    // double allowed 1e-18 and 1e-15.
+    EXPECT_LT(
+        (mm.cloud.positions[4].cast<double>() - Eigen::Vector3d(0.001, -0.002, 0.0015)).norm(),
+        1e-9);
 
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
     T.translation() = Eigen::Vector3d(1.0, 2.0, 3.0);
     params.T_world_scan = T;
     const Scan posed = load_scan(path, params);
-    EXPECT_LT((posed.cloud.positions[4] - T * Eigen::Vector3d(0.001, -0.002, 0.0015)).norm(),
-              1e-15);
-    EXPECT_LT((posed.cloud.normals[4] - Eigen::Vector3d(0, -1, 0)).norm(), 1e-15);
-    ASSERT_TRUE(posed.cloud.has_sensor_origins());
-    EXPECT_EQ(posed.cloud.sensor_origins[0], T.translation());
+    EXPECT_LT((posed.cloud.positions[4].cast<double>() - T * Eigen::Vector3d(0.001, -0.002, 0.0015))
+                  .norm(),
+              1e-6);
+    EXPECT_LT((posed.cloud.normals[4].cast<double>() - Eigen::Vector3d(0, -1, 0)).norm(), 1e-6);
+    // The pose is the scan's one sensor (position only, no optical axis).
+    ASSERT_EQ(posed.cloud.sensors.size(), 1u);
+    EXPECT_TRUE(posed.cloud.sensor_ids.empty());
+    EXPECT_EQ(posed.cloud.sensors[0].origin(), T.translation());
+    EXPECT_FALSE(posed.cloud.sensors[0].has_axis);
+    EXPECT_FALSE(posed.cloud.has_sensor_axes());
+    // Without a pose or VIEWPOINT, no sensor.
+    EXPECT_FALSE(mm.cloud.has_sensors());
 }
 
 TEST(LoadScan, NonDefaultViewpointGivesTheSensorOrigin) {
@@ -278,13 +308,20 @@ TEST(LoadScan, NonDefaultViewpointGivesTheSensorOrigin) {
     params.scale = 0.5;
     const Scan scan = load_scan(path, params);
     EXPECT_TRUE(scan.had_viewpoint);
-    ASSERT_EQ(scan.cloud.sensor_origins.size(), 2u);
-    EXPECT_EQ(scan.cloud.sensor_origins[1], Eigen::Vector3d(5.0, 10.0, 15.0));
+    ASSERT_EQ(scan.cloud.size(), 2u);
+    // One sensor, every point's, at the scaled VIEWPOINT.
+    ASSERT_EQ(scan.cloud.sensors.size(), 1u);
+    EXPECT_TRUE(scan.cloud.sensor_ids.empty());
+    EXPECT_EQ(scan.cloud.sensors[0].origin(), Eigen::Vector3d(5.0, 10.0, 15.0));
+    EXPECT_EQ(scan.cloud.sensor_of(1).origin(), Eigen::Vector3d(5.0, 10.0, 15.0));
+    EXPECT_FALSE(scan.cloud.sensors[0].has_axis);
 
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.translation() = Eigen::Vector3d(1.0, 1.0, 1.0);
     params.T_world_scan = T;
-    EXPECT_EQ(load_scan(path, params).cloud.sensor_origins[0], Eigen::Vector3d(6.0, 11.0, 16.0));
+    const Cloud posed = load_scan(path, params).cloud;
+    ASSERT_EQ(posed.sensors.size(), 1u);
+    EXPECT_EQ(posed.sensors[0].origin(), Eigen::Vector3d(6.0, 11.0, 16.0));
 }
 
 TEST(LoadScan, ReadsDoubleFieldsAndIgnoresOthers) {
@@ -296,7 +333,8 @@ TEST(LoadScan, ReadsDoubleFieldsAndIgnoresOthers) {
                                        "DATA ascii\n0.5 0.1 0.2 0.3 7\n0.5 -1e-3 nan 2 8\n");
     const Scan scan = load_scan(path);
     ASSERT_EQ(scan.cloud.size(), 1u);
-    EXPECT_EQ(scan.cloud.positions[0], Eigen::Vector3d(0.1, 0.2, 0.3));
+    // Float64 fields are read as double, then stored as the nearest float32.
+    EXPECT_EQ(scan.cloud.positions[0], Eigen::Vector3d(0.1, 0.2, 0.3).cast<float>());
     EXPECT_EQ(scan.dropped_non_finite, 1u);
 }
 
@@ -396,8 +434,8 @@ TEST(LoadScan, ReadsAsciiPlyWithNormalsAndSkipsTheRangeGrid) {
     EXPECT_EQ(scan.dropped_non_finite, 1u);
     ASSERT_EQ(scan.cloud.size(), 2u);
     // Declared float: the values are the float32 nearest to the text, as a binary file holds.
-    EXPECT_EQ(scan.cloud.positions[0], Eigen::Vector3d(-0.06325f, 0.0359793f, 0.0420873f));
-    EXPECT_EQ(scan.cloud.normals[1], Eigen::Vector3d(0, -1, 0));
+    EXPECT_EQ(scan.cloud.positions[0], Eigen::Vector3f(-0.06325f, 0.0359793f, 0.0420873f));
+    EXPECT_EQ(scan.cloud.normals[1], Eigen::Vector3f(0, -1, 0));
     EXPECT_FALSE(scan.had_viewpoint);
 }
 
@@ -415,8 +453,9 @@ TEST(LoadScan, ReadsBinaryPly) {
     const std::string path = dir.write("binary.ply", bytes);
     const Scan scan = load_scan(path);
     ASSERT_EQ(scan.cloud.size(), 2u);
-    EXPECT_EQ(scan.cloud.positions[0], Eigen::Vector3d(0.1, 0.2, 0.25));
-    EXPECT_EQ(scan.cloud.positions[1], Eigen::Vector3d(-1.0, -2.0, -3.0));
+    // Double properties are stored as the nearest float32.
+    EXPECT_EQ(scan.cloud.positions[0], Eigen::Vector3d(0.1, 0.2, 0.25).cast<float>());
+    EXPECT_EQ(scan.cloud.positions[1], Eigen::Vector3f(-1.0f, -2.0f, -3.0f));
     EXPECT_FALSE(scan.cloud.has_normals());
 
     const std::string truncated = dir.write("truncated.ply", bytes.substr(0, bytes.size() - 4));
@@ -440,32 +479,142 @@ TEST(LoadScan, RefusesAPlyMesh) {
 // ---------------------------------------------------------------------------------------------
 // Fusion
 
+// Holes no longer reach a cloud (the source drops them), so the organised scan here is loaded
+// from a PCD with a hole: its fused points are the valid ones.
 TEST(FuseScans, DropsOrganisationHolesAndFieldsNotEveryScanHas) {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    Cloud organised;
-    organised.positions = {{0, 0, 1}, {nan, nan, nan}, {1, 0, 1}, {1, 1, 1}};
-    organised.normals.assign(4, Eigen::Vector3d(0, 0, -1));
-    organised.sensor_origins.assign(4, Eigen::Vector3d::Zero());
-    organised.width = 2, organised.height = 2;
+    TempDir dir;
+    pcl::PointCloud<pcl::PointNormal> grid(2, 2);
+    const float xyz[4][3] = {{0, 0, 1}, {kNaNf, kNaNf, kNaNf}, {1, 0, 1}, {1, 1, 1}};
+    for (std::size_t i = 0; i < 4; ++i) {
+        grid[i].x = xyz[i][0], grid[i].y = xyz[i][1], grid[i].z = xyz[i][2];
+        grid[i].normal_x = 0.0f, grid[i].normal_y = 0.0f, grid[i].normal_z = -1.0f;
+        grid[i].curvature = 0.0f;
+    }
+    grid.is_dense = false;
+    const std::string path = dir.path("organised.pcd");
+    save_pcd(path, grid, PcdFormat::kBinary);
+    ScanParams at_origin;
+    at_origin.T_world_scan = Eigen::Isometry3d::Identity();
+    const Scan scan = load_scan(path, at_origin);
+    EXPECT_EQ(scan.holes, 1u);
+    const Cloud& organised = scan.cloud;
+    ASSERT_EQ(organised.size(), 3u);
+    ASSERT_TRUE(organised.has_normals());
+    ASSERT_EQ(organised.sensors.size(), 1u);
+
     Cloud plain;
     plain.positions = {{5, 5, 5}};
-    plain.sensor_origins = {{9, 9, 9}};
-    plain.width = 1;
+    Sensor far;
+    far.T_world_sensor.translation() = Eigen::Vector3d(9, 9, 9);
+    plain.sensors = {far};
 
     const Cloud fused = fuse_scans({organised, plain});
     ASSERT_EQ(fused.size(), 4u);
-    EXPECT_EQ(fused.width, 4u);
-    EXPECT_EQ(fused.height, 1u);
+    for (const Eigen::Vector3f& p : fused.positions) EXPECT_TRUE(p.allFinite());
     EXPECT_FALSE(fused.has_normals());
-    ASSERT_TRUE(fused.has_sensor_origins());
-    EXPECT_EQ(fused.positions[1], Eigen::Vector3d(1, 0, 1));
-    EXPECT_EQ(fused.positions[3], Eigen::Vector3d(5, 5, 5));
-    EXPECT_EQ(fused.sensor_origins[3], Eigen::Vector3d(9, 9, 9));
+    // One sensor per input; each point's id says which.
+    ASSERT_TRUE(fused.has_sensors());
+    ASSERT_EQ(fused.sensors.size(), 2u);
+    EXPECT_EQ(fused.sensors[0].origin(), Eigen::Vector3d::Zero());
+    EXPECT_EQ(fused.sensors[1].origin(), Eigen::Vector3d(9, 9, 9));
+    EXPECT_EQ(fused.sensor_ids, (std::vector<std::uint16_t>{0, 0, 0, 1}));
+    EXPECT_EQ(fused.positions[1], Eigen::Vector3f(1, 0, 1));
+    EXPECT_EQ(fused.positions[3], Eigen::Vector3f(5, 5, 5));
+    EXPECT_EQ(fused.sensor_of(3).origin(), Eigen::Vector3d(9, 9, 9));
+    EXPECT_EQ(fused.sensor_of(2).origin(), Eigen::Vector3d::Zero());
 
     const Cloud with_normals = fuse_scans({organised, organised});
     EXPECT_EQ(with_normals.size(), 6u);
     EXPECT_EQ(with_normals.normals.size(), 6u);
+    EXPECT_EQ(with_normals.sensors.size(), 2u);
+    // Sensors, too, are kept only when every scan has them.
+    Cloud unknown;
+    unknown.positions = {{7, 7, 7}};
+    const Cloud partly = fuse_scans({organised, unknown});
+    EXPECT_EQ(partly.size(), 4u);
+    EXPECT_FALSE(partly.has_sensors());
+    EXPECT_TRUE(partly.sensor_ids.empty());
     EXPECT_EQ(fuse_scans({}).size(), 0u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// read_scan_header
+
+TEST(ReadScanHeader, ReportsNormalsViewpointAndOrganisation) {
+    TempDir dir;
+    const std::string normals = dir.path("normals.pcd");
+    save_pcd(normals, small_cloud_with_normals(), PcdFormat::kBinaryCompressed);
+    ScanHeader h = read_scan_header(normals);
+    EXPECT_TRUE(h.normals);
+    EXPECT_FALSE(h.viewpoint);  // PCL writes VIEWPOINT 0 0 0 1 0 0 0
+    EXPECT_EQ(h.width, 6u);
+    EXPECT_EQ(h.height, 1u);
+    EXPECT_EQ(h.points, 6u);
+
+    pcl::PointCloud<pcl::PointXYZ> xyz;
+    xyz.push_back(pcl::PointXYZ(1.0f, 0.0f, 0.0f));
+    xyz.sensor_origin_ = Eigen::Vector4f(10.0f, 20.0f, 30.0f, 0.0f);
+    const std::string viewpoint = dir.path("viewpoint.pcd");
+    save_pcd(viewpoint, xyz, PcdFormat::kAscii);
+    h = read_scan_header(viewpoint);
+    EXPECT_FALSE(h.normals);
+    EXPECT_TRUE(h.viewpoint);
+    EXPECT_EQ(h.viewpoint, load_scan(viewpoint).had_viewpoint);
+
+    const std::string body = "DATA ascii\n1 2 3\n";
+    const std::string fields =
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n";
+    const std::string identity =
+        dir.write("identity.pcd", fields + "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\n" + body);
+    EXPECT_FALSE(read_scan_header(identity).viewpoint);
+    EXPECT_FALSE(load_scan(identity).had_viewpoint);
+    const std::string rotated =
+        dir.write("rotated.pcd", fields + "VIEWPOINT 0 0 0 0 1 0 0\nPOINTS 1\n" + body);
+    EXPECT_TRUE(read_scan_header(rotated).viewpoint);
+    EXPECT_TRUE(load_scan(rotated).had_viewpoint);
+    const std::string none = dir.write("none.pcd", fields + "POINTS 1\n" + body);
+    EXPECT_FALSE(read_scan_header(none).viewpoint);
+
+    pcl::PointCloud<pcl::PointXYZ> grid(4, 3);
+    for (std::size_t i = 0; i < grid.size(); ++i) grid[i] = pcl::PointXYZ(1.0f * i, 0.0f, 1.0f);
+    const std::string organised = dir.path("organised.pcd");
+    save_pcd(organised, grid, PcdFormat::kBinary);
+    h = read_scan_header(organised);
+    EXPECT_EQ(h.width, 4u);
+    EXPECT_EQ(h.height, 3u);
+    EXPECT_EQ(h.points, 12u);
+}
+
+TEST(ReadScanHeader, ReadsPlyHeadersWithCrlfLineEnds) {
+    TempDir dir;
+    const std::string crlf = dir.write("crlf.ply",
+                                       "ply\r\nformat ascii 1.0\r\ncomment made on Windows\r\n"
+                                       "element vertex 2\r\nproperty float x\r\n"
+                                       "property float y\r\nproperty float z\r\n"
+                                       "property float nx\r\nproperty float ny\r\n"
+                                       "property float nz\r\nend_header\r\n"
+                                       "0 0 1 0 0 1\r\n1 0 1 0 0 -1\r\n");
+    const ScanHeader h = read_scan_header(crlf);
+    EXPECT_TRUE(h.normals);
+    EXPECT_FALSE(h.viewpoint);
+    EXPECT_EQ(h.points, 2u);
+    EXPECT_EQ(h.width, 2u);
+    EXPECT_EQ(h.height, 1u);
+    // The loader accepts the same file.
+    const Scan scan = load_scan(crlf);
+    ASSERT_EQ(scan.cloud.size(), 2u);
+    ASSERT_TRUE(scan.cloud.has_normals());
+    EXPECT_EQ(scan.cloud.positions[1], Eigen::Vector3f(1, 0, 1));
+    EXPECT_EQ(scan.cloud.normals[1], Eigen::Vector3f(0, 0, -1));
+
+    const std::string xyz = dir.write("xyz.ply",
+                                      "ply\nformat ascii 1.0\nelement vertex 1\n"
+                                      "property float x\nproperty float y\nproperty float z\n"
+                                      "property float nx\nend_header\n1 2 3 4\n");
+    EXPECT_FALSE(read_scan_header(xyz).normals);  // a partial triple is not normals
+    const std::string other = dir.write("scan.xyz", "1 2 3\n");
+    EXPECT_EQ(error_of([&] { read_scan_header(other); }),
+              other + ": unknown scan extension '.xyz'; expected .pcd or .ply");
 }
 
 }  // namespace

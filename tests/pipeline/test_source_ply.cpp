@@ -91,12 +91,12 @@ void expect_inward_box_points(const Cloud& cloud, std::size_t count) {
     ASSERT_TRUE(cloud.has_normals());
     EXPECT_TRUE(cloud.normals_inward);
     for (std::size_t i = 0; i < cloud.size(); ++i) {
-        const Eigen::Vector3d& p = cloud.positions[i];
-        const Eigen::Vector3d& n = cloud.normals[i];
+        const Eigen::Vector3d p = cloud.positions[i].cast<double>();
+        const Eigen::Vector3d n = cloud.normals[i].cast<double>();
         ASSERT_TRUE(in_box(p)) << p.transpose();
         const double to_surface = std::min({p.x(), 2 - p.x(), p.y(), 1 - p.y(), p.z(), 1 - p.z()});
         ASSERT_NEAR(to_surface, 0.0, 1e-6) << p.transpose();
-        ASSERT_NEAR(n.norm(), 1.0, 1e-12);
+        ASSERT_NEAR(n.norm(), 1.0, 1e-6);  // a float32 normal
         EXPECT_TRUE(in_box(p + 0.01 * n)) << p.transpose() << " normal " << n.transpose();
         EXPECT_FALSE(in_box(p - 0.01 * n)) << p.transpose() << " normal " << n.transpose();
     }
@@ -137,8 +137,9 @@ TEST(SourcePly, DuckPlyIsTheSameAsTheMeshSource) {
     EXPECT_EQ(a.normals, b.normals);
     // And the same as sampling the loaded mesh directly.
     const SurfacePoints direct = sample_mesh_surface(load_mesh(kDuck, 0.001), {400, 9});
-    EXPECT_EQ(a.positions, direct.positions);
-    EXPECT_EQ(a.normals, direct.normals);
+    // The cloud holds the sample's float32 values.
+    EXPECT_EQ(a.positions, to_float(direct.positions));
+    EXPECT_EQ(a.normals, to_float(direct.normals));
 }
 
 TEST(SourcePly, PlyWithoutFacesIsAScan) {
@@ -149,13 +150,13 @@ TEST(SourcePly, PlyWithoutFacesIsAScan) {
     const SourceResult r = load_source(source);
     ASSERT_EQ(r.cloud.size(), 3u);
     EXPECT_FALSE(r.cloud.has_normals());
-    EXPECT_EQ(r.cloud.positions[0], Eigen::Vector3d(0.5, 0.0, 0.0));
-    EXPECT_EQ(r.cloud.positions[1], Eigen::Vector3d(0.0, 0.25, 0.0));
-    EXPECT_EQ(r.cloud.positions[2], Eigen::Vector3d(0.0, 0.0, 2.0));
+    EXPECT_EQ(r.cloud.positions[0], Eigen::Vector3f(0.5f, 0.0f, 0.0f));
+    EXPECT_EQ(r.cloud.positions[1], Eigen::Vector3f(0.0f, 0.25f, 0.0f));
+    EXPECT_EQ(r.cloud.positions[2], Eigen::Vector3f(0.0f, 0.0f, 2.0f));
     // A scan keeps the scan keys (here a pose), which a mesh would refuse.
     const SourceResult posed =
         load_source(source_of("{type: ply, path: '" + path + "', pose: [1, 0, 0, 0, 0, 0, 1]}"));
-    EXPECT_EQ(posed.cloud.positions[0], Eigen::Vector3d(1.5, 0.0, 0.0));
+    EXPECT_EQ(posed.cloud.positions[0], Eigen::Vector3f(1.5f, 0.0f, 0.0f));
 }
 
 TEST(SourcePly, ScanKeysOnAMeshPlyAreRefusedByName) {
