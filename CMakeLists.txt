@@ -41,6 +41,7 @@ find_package(Qhull REQUIRED)
 
 add_subdirectory(grasp)
 add_subdirectory(filters)
+add_subdirectory(report)
 add_subdirectory(pipeline)
 add_subdirectory(apps)
 

@@ -3,7 +3,7 @@ find_package(nlohmann_json 3 REQUIRED)
 # The commands as a library, so tests can use the grasp file reader and writer.
 add_library(apps cmd_grasp.cpp cmd_verify.cpp cmd_bench.cpp cmd_sample.cpp cmd_run.cpp cmd_render.cpp
     cmd_report.cpp)
-target_link_libraries(apps PUBLIC grasp pipeline CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(apps PUBLIC grasp report pipeline CLI11::CLI11 nlohmann_json::nlohmann_json
                       PRIVATE TBB::tbb)
 fcgrasp_set_warnings(apps)
 add_executable(fcgrasp main.cpp)

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
-#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -18,6 +17,7 @@
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
 #include "pipeline/config.hpp"
+#include "pipeline/io/atomic_file.hpp"
 #include "pipeline/source.hpp"
 #include "pipeline/sources/torus.hpp"
 
@@ -90,13 +90,7 @@ void write_section(const std::string& path, const std::string& name, const std::
         text.replace(b, e + end.size() - b, section);
     else
         text += (text.empty() || text.back() == '\n' ? "" : "\n") + section + "\n";
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream out(tmp);
-        if (!out) throw InputError(path, "cannot write the benchmark file");
-        out << text;
-    }
-    std::filesystem::rename(tmp, path);
+    write_file_atomically(path, text);
 }
 
 struct Options {

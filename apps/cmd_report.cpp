@@ -10,7 +10,8 @@
 #include "pipeline/io/grasp_json.hpp"
 #include "pipeline/io/grasps_ply.hpp"
 #include "pipeline/io/pcd.hpp"
-#include "pipeline/io/report.hpp"
+#include "report/grasps_document.hpp"
+#include "report/report.hpp"
 
 namespace fcgrasp {
 

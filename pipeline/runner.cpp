@@ -16,9 +16,10 @@
 #include "pipeline/io/cloud_pcd.hpp"
 #include "pipeline/io/grasp_json.hpp"
 #include "pipeline/io/grasps_ply.hpp"
-#include "pipeline/io/report.hpp"
+#include "pipeline/optional_output.hpp"
 #include "pipeline/provenance.hpp"
 #include "pipeline/source.hpp"
+#include "report/report.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -222,12 +223,32 @@ RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) 
         if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
         doc["run_id"] = run_id;
         doc["provenance"] = provenance(config);
-        write_json_atomically((tmp / "grasps.json").string(), doc);
+        // The PLY and the picture are best effort: a failure is a warning in grasps.json, which
+        // is therefore written last.
+        std::vector<std::string> warnings;
+        std::string written = "grasps.json";
         if (points.size() > 0) {
-            write_grasps_ply((tmp / "grasps.ply").string(), points.positions, points.normals, doc);
-            write_report_png((tmp / "report.png").string(), points.positions, points.normals, doc);
+            if (write_optional_output(
+                    "grasps.ply",
+                    [&] {
+                        write_grasps_ply((tmp / "grasps.ply").string(), points.positions,
+                                         points.normals, doc);
+                    },
+                    warnings))
+                written += ", grasps.ply";
+            if (write_optional_output(
+                    "report.png",
+                    [&] {
+                        write_report_png((tmp / "report.png").string(), points.positions,
+                                         points.normals, doc);
+                    },
+                    warnings))
+                written += ", report.png";
         }
-        say("outputs", points.size(), "outputs: grasps.json, grasps.ply, report.png");
+        doc["warnings"] = warnings;
+        write_json_atomically((tmp / "grasps.json").string(), doc);
+        for (const std::string& w : warnings) say("outputs", points.size(), "warning: " + w);
+        say("outputs", points.size(), "outputs: " + written);
     }
     if (options.cancel && options.cancel->load()) throw InputError("interrupted", "stopped");
     r.total_seconds = seconds_since(start);

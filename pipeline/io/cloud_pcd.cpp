@@ -1,14 +1,13 @@
 #include "pipeline/io/cloud_pcd.hpp"
 
-#include <fstream>
+#include <sstream>
 
-#include "grasp/error.hpp"
+#include "pipeline/io/atomic_file.hpp"
 
 namespace fcgrasp {
 
 void write_cloud_pcd(const std::string& path, const Cloud& cloud, const std::string& comment) {
-    std::ofstream out(path, std::ios::binary);
-    if (!out) throw InputError(path, "cannot write the file (does its folder exist?)");
+    std::ostringstream out(std::ios::binary);
     const bool normals = cloud.has_normals();
     const std::size_t n = cloud.size();
     const std::size_t width = cloud.organised() ? cloud.width : n;
@@ -28,7 +27,7 @@ void write_cloud_pcd(const std::string& path, const Cloud& cloud, const std::str
             for (int a = 0; a < 3; ++a) v[3 + a] = static_cast<float>(cloud.normals[i][a]);
         out.write(reinterpret_cast<const char*>(v), (normals ? 6 : 3) * sizeof(float));
     }
-    if (!out.flush()) throw InputError(path, "writing the file failed");
+    write_file_atomically(path, out.str());
 }
 
 }  // namespace fcgrasp

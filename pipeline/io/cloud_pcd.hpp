@@ -7,8 +7,8 @@
 
 namespace fcgrasp {
 
-/// `comment`, when not empty, is written as a `# ` line of the header (e.g. the run id). Throws
-/// InputError(path, ...) if the file cannot be written.
+/// `comment`, when not empty, is written as a `# ` line of the header (e.g. the run id). Written
+/// with write_file_atomically(); throws InputError(path, ...) if the file cannot be written.
 void write_cloud_pcd(const std::string& path, const Cloud& cloud, const std::string& comment = "");
 
 }  // namespace fcgrasp

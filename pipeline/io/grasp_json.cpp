@@ -1,13 +1,11 @@
 #include "pipeline/io/grasp_json.hpp"
 
-#include <unistd.h>
-
 #include <Eigen/Eigenvalues>
 #include <cmath>
-#include <filesystem>
 #include <fstream>
 
 #include "grasp/error.hpp"
+#include "pipeline/io/atomic_file.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -197,22 +195,7 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
 }
 
 void write_json_atomically(const std::string& path, const nlohmann::json& doc) {
-    const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-    {
-        std::ofstream out(tmp);
-        if (!out) throw InputError(path, "cannot write the output file (does its folder exist?)");
-        out << doc.dump(1) << '\n';
-        if (!out.flush()) {
-            std::filesystem::remove(tmp);
-            throw InputError(path, "writing the output file failed");
-        }
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, path, ec);
-    if (ec) {
-        std::filesystem::remove(tmp);
-        throw InputError(path, "cannot move the output into place: " + ec.message());
-    }
+    write_file_atomically(path, doc.dump(1) + "\n");
 }
 
 nlohmann::json read_json(const std::string& path) {

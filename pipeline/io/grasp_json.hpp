@@ -12,8 +12,8 @@ namespace fcgrasp {
 nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& params,
                                const PlanResult& result);
 
-/// Writes `doc` to `path` via a temporary file and a rename, so no half-written file is left.
-/// Throws InputError(path, ...) if it cannot be written.
+/// Writes `doc` (indented by 1, with a final newline) to `path` with write_file_atomically(), so
+/// no half-written file is left. Throws InputError(path, ...) if it cannot be written.
 void write_json_atomically(const std::string& path, const nlohmann::json& doc);
 
 /// Reads a JSON file; throws InputError(path, ...) if it is missing or not JSON.

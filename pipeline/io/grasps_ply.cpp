@@ -7,7 +7,9 @@
 #include <sstream>
 
 #include "grasp/error.hpp"
-#include "pipeline/io/report.hpp"
+#include "pipeline/io/atomic_file.hpp"
+#include "report/colours.hpp"
+#include "report/grasps_document.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -24,10 +26,6 @@ struct Edge {
     std::size_t a, b;
     Rgb colour;
 };
-
-Eigen::Vector3d to_vector(const nlohmann::json& v) {
-    return {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
-}
 
 std::string number(double value) {
     char buffer[32];
@@ -52,18 +50,16 @@ void write_grasps_ply(const std::string& path, const std::vector<Eigen::Vector3d
     std::vector<Edge> edges;
     for (std::size_t i = 0; i < points.size(); ++i)
         vertices.push_back({points[i], normals[i], {{150, 150, 150}}});
-    const nlohmann::json& grasps = grasps_doc["grasps"];
+    const std::vector<DocGrasp> grasps = read_grasps(grasps_doc);
     const std::size_t shown = std::min(grasps.size(), static_cast<std::size_t>(best));
     for (std::size_t i = 0; i < shown; ++i) {
-        const nlohmann::json& g = grasps[i];
+        const DocGrasp& g = grasps[i];
         const std::size_t first = vertices.size();
         for (int k = 0; k < 4; ++k)
-            vertices.push_back({to_vector(g["positions"][k]),
-                                to_vector(g["normals"][k]).normalized(), finger_colour_rgb(k)});
-        if (g.contains("concurrency_point") && !g["concurrency_point"].is_null()) {
+            vertices.push_back({g.positions[k], g.normals[k], finger_colour_rgb(k)});
+        if (g.concurrency) {
             const std::size_t centre = vertices.size();
-            vertices.push_back(
-                {to_vector(g["concurrency_point"]), Eigen::Vector3d::Zero(), {{0, 0, 0}}});
+            vertices.push_back({*g.concurrency, Eigen::Vector3d::Zero(), {{0, 0, 0}}});
             for (int k = 0; k < 4; ++k) edges.push_back({first + k, centre, finger_colour_rgb(k)});
         }
     }

@@ -15,7 +15,7 @@
 
 namespace fcgrasp {
 
-/// Writes the PLY to `path` via `path` + ".tmp" and a rename. `normals` point into the object and
+/// Writes the PLY to `path` with write_file_atomically(). `normals` point into the object and
 /// have the size of `points`; `best` >= 0 grasps are drawn (fewer if the document has fewer).
 /// Throws InputError("grasps_ply", ...) for differing sizes or best < 0, as
 /// check_grasps_document() and check_grasps_points() with subject "grasps_ply", and

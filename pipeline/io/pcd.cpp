@@ -6,7 +6,6 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -23,6 +22,7 @@
 #include <vector>
 
 #include "grasp/error.hpp"
+#include "pipeline/io/atomic_file.hpp"
 #include "pipeline/io/pcd_header.hpp"
 
 namespace fcgrasp {
@@ -222,29 +222,17 @@ void write_surface_points_pcd(const std::string& path, const SurfacePoints& poin
         q.curvature = 0.0f;
     }
 
-    const std::string temporary = path + ".tmp-" + std::to_string(::getpid());
-    int result = -1;
-    std::string detail;
-    {
-        QuietPcl quiet;
-        try {
-            result = pcl::io::savePCDFileBinary(temporary, cloud);
-        } catch (const std::exception& e) {
-            detail = std::string(": ") + e.what();
-        }
-    }
-    if (result != 0) {
-        std::filesystem::remove(temporary, ec);
-        throw InputError(path,
-                         "cannot be written (PCL failed to write " + temporary + detail + ")");
-    }
-    std::filesystem::rename(temporary, path, ec);
-    if (ec) {
-        const std::string reason = ec.message();
-        std::filesystem::remove(temporary, ec);
-        throw InputError(path,
-                         "cannot be written: renaming " + temporary + " failed (" + reason + ")");
-    }
+    // The bytes pcl::io::savePCDFileBinary writes (PCDWriter::writeBinary: PCL's header, then
+    // each point's fields packed without padding), made in memory so that the file goes through
+    // the one atomic writer.
+    std::string bytes = pcl::PCDWriter::generateHeader(cloud) + "DATA binary\n";
+    const std::vector<pcl::PCLPointField> fields = pcl::getFields<pcl::PointNormal>();
+    for (const pcl::PointNormal& q : cloud)
+        for (const pcl::PCLPointField& f : fields)
+            if (f.name != "_")
+                bytes.append(reinterpret_cast<const char*>(&q) + f.offset,
+                             f.count * pcl::getFieldSize(f.datatype));
+    write_file_atomically(path, bytes);
 }
 
 }  // namespace fcgrasp

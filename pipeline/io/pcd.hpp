@@ -13,8 +13,9 @@ namespace fcgrasp {
 /// ("point 17 has a non-finite normal"), a normal of length < 1e-6, or fewer than 4 points.
 SurfacePoints read_surface_points_pcd(const std::string& path);
 
-/// Writes points and normals as a binary PCD (lossless float32). Throws InputError(path, ...) if
-/// the file cannot be written. Written to a temporary name and renamed, so no half-written file.
+/// Writes points and normals as a binary PCD (lossless float32; the bytes PCL's
+/// savePCDFileBinary writes for PointNormal, curvature 0) with write_file_atomically(), so no
+/// half-written file. Throws InputError(path, ...) if the file cannot be written.
 void write_surface_points_pcd(const std::string& path, const SurfacePoints& points);
 
 }  // namespace fcgrasp

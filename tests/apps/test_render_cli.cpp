@@ -10,8 +10,8 @@
 
 #include "pipeline/io/grasp_json.hpp"
 #include "pipeline/io/pcd.hpp"
-#include "pipeline/io/report.hpp"
 #include "pipeline/sources/torus.hpp"
+#include "report/report.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -56,6 +56,12 @@ class RenderCli : public ::testing::Test {
     }
     std::string path(const std::string& name) const { return (dir_ / name).string(); }
     static std::string grasps() { return (run_dir_ / "grasps.json").string(); }
+    /// Whether the test folder holds no temporary of the atomic writer (NAME.tmp-PID).
+    bool no_temporaries() const {
+        for (const auto& e : fs::directory_iterator(dir_))
+            if (e.path().filename().string().find(".tmp") != std::string::npos) return false;
+        return true;
+    }
 
     /// The command fails with exit 2, an error line naming `subject`, and writes no picture.
     void expect_rejected(const std::string& args, const std::string& subject) {
@@ -63,7 +69,7 @@ class RenderCli : public ::testing::Test {
         EXPECT_EQ(run("render " + args + " -o " + out), 2) << last_line_;
         EXPECT_EQ(last_line_.rfind("fcgrasp: error: " + subject + ": ", 0), 0u) << last_line_;
         EXPECT_FALSE(fs::exists(out));
-        EXPECT_FALSE(fs::exists(out + ".tmp"));
+        EXPECT_TRUE(no_temporaries());
     }
 
     static inline fs::path run_dir_;
@@ -79,7 +85,7 @@ TEST_F(RenderCli, DrawsTheRunsGraspsAndPly) {
     ASSERT_FALSE(image.empty());
     EXPECT_EQ(image.cols, kReportWidth);
     EXPECT_EQ(image.rows, kReportHeight);
-    EXPECT_FALSE(fs::exists(path("fig.png.tmp")));
+    EXPECT_TRUE(no_temporaries());
     std::ifstream ply(path("g.ply"));
     std::string first;
     std::getline(ply, first);

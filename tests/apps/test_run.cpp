@@ -14,8 +14,8 @@
 #include "grasp/planner.hpp"
 #include "pipeline/io/grasp_json.hpp"
 #include "pipeline/io/pcd.hpp"
-#include "pipeline/io/report.hpp"
 #include "pipeline/provenance.hpp"
+#include "report/report.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -65,6 +65,8 @@ class RunTest : public ::testing::Test {
         EXPECT_TRUE(stages["source"]["points"].get<int>() > 0);
         const auto grasps = read_json((out / "grasps.json").string());
         EXPECT_EQ(grasps["format"], "fcgrasp.grasps/1");
+        // The picture and the PLY were written, so nothing to warn about (always an array).
+        EXPECT_EQ(grasps["warnings"], nlohmann::json::array());
         EXPECT_EQ(grasps["run_id"], stages["run_id"]);
         const std::string run_id = grasps["run_id"].get<std::string>();
         EXPECT_FALSE(run_id.empty());

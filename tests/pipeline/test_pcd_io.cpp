@@ -316,6 +316,20 @@ TEST(PcdIoErrors, MalformedHeaders) {
               std::string::npos);
 }
 
+TEST(PcdIo, WrittenBytesAreThoseOfPcl) {
+    // The writer builds PCL's binary layout in memory; PCL itself is the oracle.
+    TempDir tmp;
+    const SurfacePoints points = random_points(57, 5);
+    write_surface_points_pcd(tmp.path("ours.pcd"), points);
+    ASSERT_EQ(pcl::io::savePCDFileBinary(tmp.path("pcl.pcd"), to_cloud(points)), 0);
+    auto bytes = [&](const std::string& name) {
+        std::ifstream in(tmp.path(name), std::ios::binary);
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    EXPECT_GT(bytes("ours.pcd").size(), 57u * 7 * 4);
+    EXPECT_EQ(bytes("ours.pcd"), bytes("pcl.pcd"));
+}
+
 TEST(PcdIoErrors, WriteFailuresNameThePath) {
     TempDir tmp;
     const std::string path = tmp.path("no_such_dir/out.pcd");
