@@ -1,15 +1,14 @@
 #include "pipeline/io/cloud_pcd.hpp"
 
-#include <fstream>
+#include <sstream>
 #include <vector>
 
-#include "grasp/error.hpp"
+#include "pipeline/io/atomic_file.hpp"
 
 namespace fcgrasp {
 
 void write_cloud_pcd(const std::string& path, const Cloud& cloud, const std::string& comment) {
-    std::ofstream out(path, std::ios::binary);
-    if (!out) throw InputError(path, "cannot write the file (does its folder exist?)");
+    std::ostringstream out(std::ios::binary);
     const bool normals = cloud.has_normals();
     const std::size_t n = cloud.size();
     std::string names = "x y z";
@@ -43,7 +42,7 @@ void write_cloud_pcd(const std::string& path, const Cloud& cloud, const std::str
         out.write(reinterpret_cast<const char*>(row.data()),
                   static_cast<std::streamsize>(columns * sizeof(float)));
     }
-    if (!out.flush()) throw InputError(path, "writing the file failed");
+    write_file_atomically(path, out.str());
 }
 
 }  // namespace fcgrasp
