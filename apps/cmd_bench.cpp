@@ -20,11 +20,8 @@
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
 #include "pipeline/config.hpp"
-<<<<<<< HEAD
-#include "pipeline/runner.hpp"
-=======
 #include "pipeline/io/atomic_file.hpp"
->>>>>>> report-split
+#include "pipeline/runner.hpp"
 #include "pipeline/source.hpp"
 #include "pipeline/sources/torus.hpp"
 

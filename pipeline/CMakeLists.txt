@@ -27,11 +27,8 @@ add_library(pipeline
     config.cpp
     source.cpp
     runner.cpp
-<<<<<<< HEAD
     output_folder.cpp
-=======
     optional_output.cpp
->>>>>>> report-split
     provenance.cpp
     default_config.cpp
 )
