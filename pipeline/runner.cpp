@@ -16,10 +16,11 @@
 #include "pipeline/io/cloud_pcd.hpp"
 #include "pipeline/io/grasp_json.hpp"
 #include "pipeline/io/grasps_ply.hpp"
-#include "pipeline/io/report.hpp"
+#include "pipeline/optional_output.hpp"
 #include "pipeline/output_folder.hpp"
 #include "pipeline/provenance.hpp"
 #include "pipeline/source.hpp"
+#include "report/report.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -149,15 +150,29 @@ class Run {
         nlohmann::json doc = points.size() >= 4 ? search(points) : empty_document(points);
         check_cancel();
         doc["run_id"] = run_id_;
-        doc["provenance"] = provenance(config_);
+        // The provenance, the PLY and the picture are best effort: a failure is a warning in
+        // grasps.json, which is therefore written last, and never costs the grasps.
+        std::vector<std::string> warnings;
+        doc["provenance"] = nullptr;
+        write_optional_output(
+            "provenance", [&] { doc["provenance"] = provenance(config_); }, warnings);
+        std::string written = "grasps.json";
         if (points.size() > 0) {
-            write_grasps_ply((staging() / "grasps.ply").string(), points.positions, points.normals,
-                             doc);
-            write_report_png((staging() / "report.png").string(), points.positions, points.normals,
-                             doc);
+            const auto ply = [&] {
+                write_grasps_ply((staging() / "grasps.ply").string(), points.positions,
+                                 points.normals, doc);
+            };
+            if (write_optional_output("grasps.ply", ply, warnings)) written += ", grasps.ply";
+            const auto picture = [&] {
+                write_report_png((staging() / "report.png").string(), points.positions,
+                                 points.normals, doc);
+            };
+            if (write_optional_output("report.png", picture, warnings)) written += ", report.png";
         }
+        doc["warnings"] = warnings;
         write_json_atomically((staging() / "grasps.json").string(), doc);
-        say("outputs", points.size(), "outputs: grasps.json, grasps.ply, report.png");
+        for (const std::string& w : warnings) say("outputs", points.size(), "warning: " + w);
+        say("outputs", points.size(), "outputs: " + written);
     }
 
     /// points.pcd, config.resolved.yaml and stages.json, then the folder swap.
