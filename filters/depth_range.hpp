@@ -9,6 +9,13 @@ struct DepthRangeParams {
     double max = 2.0;  ///< farthest kept depth, metres, > min
     /// Throws InputError("depth_range", ...) unless 0 <= min < max and both are finite.
     void validate() const;
+    /// The YAML keys in order, as v(key, member, doc): the registry reads, writes and
+    /// documents the parameters through this (no YAML here).
+    template <class V>
+    void visit(V& v) {
+        v("min", min, "nearest kept depth, metres, >= 0");
+        v("max", max, "farthest kept depth, metres, > min");
+    }
 };
 
 /// The depth of a point is z along its sensor's optical axis, (p - origin)·axis, when every
@@ -20,6 +27,9 @@ class DepthRange : public Stage<DepthRange> {
   public:
     using Params = DepthRangeParams;
     static constexpr const char* kName = "depth_range";
+    static constexpr const char* kDoc =
+        "keep the points whose depth along their camera's optical axis (z) lies in [min, max]; the "
+        "straight-line range from the sensor when only its position is known (PCD VIEWPOINT)";
     /// Needs sensors; selects.
     StageContract contract() const;
     explicit DepthRange(const Params& p);

@@ -9,12 +9,21 @@ struct EstimateNormalsParams {
     double radius = 0.0;  ///< neighbourhood radius, metres, >= 0; 0 = use the k nearest instead
     /// Throws InputError("estimate_normals", ...) unless k >= 3 and radius is finite and >= 0.
     void validate() const;
+    /// The YAML keys in order, as v(key, member, doc): the registry reads, writes and
+    /// documents the parameters through this (no YAML here).
+    template <class V>
+    void visit(V& v) {
+        v("k", k, "neighbours per point, >= 3 (when radius = 0)");
+        v("radius", radius, "neighbourhood radius, metres; 0 = use k");
+    }
 };
 
 class EstimateNormals : public Stage<EstimateNormals> {
   public:
     using Params = EstimateNormalsParams;
     static constexpr const char* kName = "estimate_normals";
+    static constexpr const char* kDoc =
+        "PCA normals over the k nearest neighbours or a radius (not oriented)";
     /// Needs nothing; makes normals (not inward); selects (drops the points without a normal).
     StageContract contract() const;
     explicit EstimateNormals(const Params& p);

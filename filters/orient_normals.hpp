@@ -41,6 +41,18 @@ struct OrientNormalsParams {
     /// Throws InputError("orient_normals", ...) naming the parameter, e.g.
     /// "rays = 4 must be odd and >= 1".
     void validate() const;
+    /// The YAML keys in order, as v(key, member, doc): the registry reads, writes and
+    /// documents the parameters through this (no YAML here).
+    template <class V>
+    void visit(V& v) {
+        v("method", method, "raycast | viewpoint | mesh");
+        v("rays", rays, "raycast: rays per side, odd, >= 1");
+        v("jitter_deg", jitter_deg, "raycast: ray jitter cone, degrees");
+        v("disc_radius_scale", disc_radius_scale, "raycast: disc radius / local point spacing");
+        v("mesh", mesh, "mesh: path to the mesh (PLY/OBJ/STL)");
+        v("mesh_units", mesh_units, "mesh: m | mm");
+        v("seed", seed, "raycast: seed of the ray jitter");
+    }
 };
 
 /// Contract: needs normals (and sensors for method viewpoint); makes inward normals
@@ -53,6 +65,8 @@ class OrientNormals : public Stage<OrientNormals> {
   public:
     using Params = OrientNormalsParams;
     static constexpr const char* kName = "orient_normals";
+    static constexpr const char* kDoc =
+        "turn the normals to point into the object: raycast | viewpoint | mesh";
     /// From the parameters: method viewpoint also needs sensors.
     StageContract contract() const;
     /// Validates the parameters and, for method mesh, loads the mesh (throws InputError naming

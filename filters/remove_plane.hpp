@@ -15,12 +15,23 @@ struct RemovePlaneParams {
     /// Throws InputError("remove_plane", ...) unless distance > 0 (finite), max_iterations >= 1
     /// and min_inliers >= 3.
     void validate() const;
+    /// The YAML keys in order, as v(key, member, doc): the registry reads, writes and
+    /// documents the parameters through this (no YAML here).
+    template <class V>
+    void visit(V& v) {
+        v("distance", distance, "inlier distance to the plane, metres, > 0");
+        v("max_iterations", max_iterations, "RANSAC hypotheses, >= 1");
+        v("seed", seed, "seed of the hypothesis sampler");
+        v("min_inliers", min_inliers, "smallest plane that counts as found, points, >= 3");
+    }
 };
 
 class RemovePlane : public Stage<RemovePlane> {
   public:
     using Params = RemovePlaneParams;
     static constexpr const char* kName = "remove_plane";
+    static constexpr const char* kDoc =
+        "remove the largest plane (RANSAC), e.g. the table; keeps it for later use";
     /// Needs nothing; adds the support plane to the context (only when one is found, see
     /// compute); selects.
     StageContract contract() const;

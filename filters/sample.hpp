@@ -25,12 +25,23 @@ struct SampleParams {
     std::uint64_t seed = 1;                       ///< seed for method = random (std::mt19937_64)
     /// Throws InputError("sample", ...) unless count >= 1 and method is a known value.
     void validate() const;
+    /// The YAML keys in order, as v(key, member, doc): the registry reads, writes and
+    /// documents the parameters through this (no YAML here).
+    template <class V>
+    void visit(V& v) {
+        v("count", count, "points in the output, >= 1");
+        v.choice("method", method, sample_method_from_name, sample_method_name,
+                 "random | farthest");
+        v("seed", seed, "seed for method = random");
+    }
 };
 
 class Sample : public Stage<Sample> {
   public:
     using Params = SampleParams;
     static constexpr const char* kName = "sample";
+    static constexpr const char* kDoc =
+        "exactly N points, uniformly at random or by farthest-point sampling";
     /// Needs nothing; method random selects, farthest makes new data (its own order).
     StageContract contract() const;
     explicit Sample(const Params& p);

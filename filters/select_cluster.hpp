@@ -27,12 +27,23 @@ struct SelectClusterParams {
     /// Throws InputError("select_cluster", ...) unless tolerance > 0 (finite), min_size >= 1,
     /// pick is a known value and point is finite.
     void validate() const;
+    /// The YAML keys in order, as v(key, member, doc): the registry reads, writes and
+    /// documents the parameters through this (no YAML here).
+    template <class V>
+    void visit(V& v) {
+        v("tolerance", tolerance, "link distance, metres, > 0");
+        v.choice("pick", pick, cluster_pick_from_name, cluster_pick_name, "largest | nearest");
+        v("point", point, "world point for pick = nearest, metres");
+        v("min_size", min_size, "smallest cluster considered, >= 1");
+    }
 };
 
 class SelectCluster : public Stage<SelectCluster> {
   public:
     using Params = SelectClusterParams;
     static constexpr const char* kName = "select_cluster";
+    static constexpr const char* kDoc =
+        "Euclidean clustering; keep the largest cluster or the one nearest a point";
     /// Needs nothing; selects.
     StageContract contract() const;
     explicit SelectCluster(const Params& p);

@@ -11,12 +11,21 @@ struct StatisticalOutlierRemovalParams {
     /// Throws InputError("statistical_outlier_removal", ...) unless k >= 1 and std_mul is finite
     /// and >= 0.
     void validate() const;
+    /// The YAML keys in order, as v(key, member, doc): the registry reads, writes and
+    /// documents the parameters through this (no YAML here).
+    template <class V>
+    void visit(V& v) {
+        v("k", k, "neighbours per point, >= 1");
+        v("std_mul", std_mul, "threshold = mean + std_mul x stddev of the mean distances, >= 0");
+    }
 };
 
 class StatisticalOutlierRemoval : public Stage<StatisticalOutlierRemoval> {
   public:
     using Params = StatisticalOutlierRemovalParams;
     static constexpr const char* kName = "statistical_outlier_removal";
+    static constexpr const char* kDoc =
+        "drop points whose mean distance to their k neighbours is unusually large";
     /// Needs nothing; selects.
     StageContract contract() const;
     explicit StatisticalOutlierRemoval(const Params& p);

@@ -9,12 +9,19 @@ struct VoxelDownsampleParams {
     /// Throws InputError("voxel_downsample", "leaf_size = ... must be > 0") unless leaf_size is
     /// finite and > 0.
     void validate() const;
+    /// The YAML keys in order, as v(key, member, doc): the registry reads, writes and
+    /// documents the parameters through this (no YAML here).
+    template <class V>
+    void visit(V& v) {
+        v("leaf_size", leaf_size, "voxel edge, metres, > 0");
+    }
 };
 
 class VoxelDownsample : public Stage<VoxelDownsample> {
   public:
     using Params = VoxelDownsampleParams;
     static constexpr const char* kName = "voxel_downsample";
+    static constexpr const char* kDoc = "one point per occupied voxel (the centroid)";
     /// Needs nothing; makes new points; adds the dense points to the context.
     StageContract contract() const;
     explicit VoxelDownsample(const Params& p);

@@ -1,7 +1,9 @@
 #include "pipeline/registry.hpp"
 
-#include <functional>
+#include <array>
 #include <sstream>
+#include <string>
+#include <type_traits>
 
 #include "filters/crop_box.hpp"
 #include "filters/depth_range.hpp"
@@ -19,82 +21,123 @@
 namespace fcgrasp {
 namespace {
 
-/// One YAML key of a stage's Params: how to read it, write it back, and document it.
-template <class P>
-struct Field {
-    std::string name, type, doc;
-    std::function<void(P&, const YAML::Node&, const std::string& where)> read;
-    std::function<YAML::Node(const P&)> write;
+// Visitors over a stage's Params::visit(v): each key is (name, member, doc); enumerations come
+// through v.choice(name, member, parse, print, doc).
+
+template <class T>
+constexpr const char* type_name() {
+    if constexpr (std::is_same_v<T, std::string>) return "string";
+    if constexpr (std::is_same_v<T, std::array<double, 3>>) return "[x, y, z]";
+    if constexpr (std::is_integral_v<T>) return "integer";
+    return "number";
+}
+
+template <class T>
+YAML::Node to_yaml(const T& value) {
+    if constexpr (std::is_same_v<T, std::array<double, 3>>) {
+        YAML::Node n;
+        for (double v : value) n.push_back(yaml_number(v));
+        n.SetStyle(YAML::EmitterStyle::Flow);
+        return n;
+    } else if constexpr (std::is_floating_point_v<T>) {
+        return yaml_number(value);
+    } else {
+        return YAML::Node(value);
+    }
+}
+
+template <class T>
+void from_yaml(const YAML::Node& n, const std::string& where, T& value) {
+    if constexpr (std::is_same_v<T, std::array<double, 3>>) {
+        if (!n.IsSequence() || n.size() != 3)
+            throw InputError(
+                yaml_subject(n, where),
+                "expected [x, y, z], got " +
+                    (n.IsSequence() ? "a list of " + std::to_string(n.size()) : yaml_shown(n)));
+        for (int i = 0; i < 3; ++i)
+            value[i] = yaml_scalar<double>(n[i], where + "[" + std::to_string(i) + "]", "a number");
+    } else if constexpr (std::is_same_v<T, std::string>) {
+        value = yaml_scalar<std::string>(n, where, "a string");
+    } else {
+        value = yaml_scalar<T>(n, where, type_name<T>());
+    }
+}
+
+/// Lists the keys with their type, default and doc.
+struct DocVisitor {
+    std::vector<ParamDoc> params;
+    template <class T>
+    void operator()(const char* name, T& value, const char* doc) {
+        YAML::Emitter out;
+        out << YAML::Flow << to_yaml(value);
+        params.push_back({name, type_name<T>(), out.c_str(), doc});
+    }
+    template <class E>
+    void choice(const char* name, E& value, E (*)(const std::string&), const char* (*print)(E),
+                const char* doc) {
+        params.push_back({name, "string", print(value), doc});
+    }
 };
 
-template <class P, class T>
-Field<P> number(const char* name, T P::*member, const char* doc) {
-    const char* type = std::is_integral_v<T> ? "integer" : "number";
-    return {name, type, doc,
-            [member, type](P& p, const YAML::Node& n, const std::string& where) {
-                p.*member = yaml_scalar<T>(n, where, type);
-            },
-            [member](const P& p) {
-                if constexpr (std::is_floating_point_v<T>)
-                    return yaml_number(p.*member);
-                else
-                    return YAML::Node(p.*member);
-            }};
-}
+/// Reads one key (`key`, `node`) into the member of that name; `found` says whether one had it.
+struct ReadVisitor {
+    const std::string& key;
+    const YAML::Node& node;
+    const std::string& where;
+    bool found = false;
+    template <class T>
+    void operator()(const char* name, T& value, const char*) {
+        if (key != name) return;
+        from_yaml(node, where, value);
+        found = true;
+    }
+    template <class E>
+    void choice(const char* name, E& value, E (*parse)(const std::string&), const char* (*)(E),
+                const char*) {
+        if (key != name) return;
+        value = parse(yaml_scalar<std::string>(node, where, "a string"));
+        found = true;
+    }
+};
+
+/// Writes every key (config.resolved.yaml).
+struct WriteVisitor {
+    YAML::Node map{YAML::NodeType::Map};
+    template <class T>
+    void operator()(const char* name, T& value, const char*) {
+        map[name] = to_yaml(value);
+    }
+    template <class E>
+    void choice(const char* name, E& value, E (*)(const std::string&), const char* (*print)(E),
+                const char*) {
+        map[name] = std::string(print(value));
+    }
+};
 
 template <class P>
-Field<P> text(const char* name, std::string P::*member, const char* doc) {
-    return {name, "string", doc,
-            [member](P& p, const YAML::Node& n, const std::string& where) {
-                p.*member = yaml_scalar<std::string>(n, where, "a string");
-            },
-            [member](const P& p) { return YAML::Node(p.*member); }};
+std::string known_keys() {
+    P defaults{};
+    DocVisitor d;
+    defaults.visit(d);
+    std::string known;
+    for (const ParamDoc& p : d.params) known += (known.empty() ? "" : ", ") + p.name;
+    return known;
 }
 
-template <class P>
-Field<P> point3(const char* name, std::array<double, 3> P::*member, const char* doc) {
-    return {name, "[x, y, z]", doc,
-            [member](P& p, const YAML::Node& n, const std::string& where) {
-                if (!n.IsSequence() || n.size() != 3)
-                    throw InputError(yaml_subject(n, where),
-                                     "expected [x, y, z], got " +
-                                         (n.IsSequence() ? "a list of " + std::to_string(n.size())
-                                                         : yaml_shown(n)));
-                for (int i = 0; i < 3; ++i)
-                    (p.*member)[i] = yaml_scalar<double>(
-                        n[i], where + "[" + std::to_string(i) + "]", "a number");
-            },
-            [member](const P& p) {
-                YAML::Node n;
-                for (double v : p.*member) n.push_back(yaml_number(v));
-                n.SetStyle(YAML::EmitterStyle::Flow);
-                return n;
-            }};
-}
-
-template <class P, class E>
-Field<P> choice(const char* name, E P::*member, E (*parse)(const std::string&),
-                const char* (*print)(E), const char* doc) {
-    return {name, "string", doc,
-            [member, parse](P& p, const YAML::Node& n, const std::string& where) {
-                p.*member = parse(yaml_scalar<std::string>(n, where, "a string"));
-            },
-            [member, print](const P& p) { return YAML::Node(std::string(print(p.*member))); }};
-}
-
-/// A stage type S (with S::Params, S::kName, S::contract(), S(params), S::run) behind the
-/// type-erased interface.
+/// A stage type S (Stage<S> with S::Params, S::kName, S::kDoc) behind the type-erased
+/// interface.
 template <class S>
 class Erased : public PipelineStage {
   public:
-    Erased(typename S::Params params, std::vector<Field<typename S::Params>> fields)
-        : name_(S::kName), params_(params), fields_(std::move(fields)), stage_(params_) {}
+    explicit Erased(typename S::Params params)
+        : name_(S::kName), params_(params), stage_(params_) {}
     const std::string& name() const override { return name_; }
     StageContract contract() const override { return stage_.contract(); }
     YAML::Node resolved() const override {
-        YAML::Node n(YAML::NodeType::Map);
-        for (const auto& f : fields_) n[f.name] = f.write(params_);
-        return n;
+        typename S::Params copy = params_;
+        WriteVisitor w;
+        copy.visit(w);
+        return w.map;
     }
     void run(Cloud& cloud, PipelineContext& context, StageReport& report) const override {
         stage_.run_in_place(cloud, context, report);
@@ -103,126 +146,65 @@ class Erased : public PipelineStage {
   private:
     std::string name_;
     typename S::Params params_;
-    std::vector<Field<typename S::Params>> fields_;
     S stage_;
 };
 
+template <class S>
+std::unique_ptr<PipelineStage> make(const YAML::Node& node) {
+    using P = typename S::Params;
+    const std::string stage = S::kName;
+    P params{};
+    if (node && !node.IsNull()) {
+        if (!node.IsMap())
+            throw InputError(stage,
+                             "parameters must be a map of key: value, got " + yaml_shown(node));
+        for (const auto& kv : node) {
+            const std::string key = yaml_key(kv.first, stage, "a parameter name (string)");
+            const std::string where = stage + "." + key;
+            ReadVisitor r{key, kv.second, where};
+            params.visit(r);
+            if (!r.found)
+                throw InputError(stage,
+                                 "unknown key '" + key + "'; known keys: " + known_keys<P>());
+        }
+    }
+    params.validate();
+    return std::make_unique<Erased<S>>(params);
+}
+
 struct Entry {
     StageDoc doc;
-    std::function<std::unique_ptr<PipelineStage>(const YAML::Node&)> make;
+    std::unique_ptr<PipelineStage> (*make)(const YAML::Node&);
 };
 
 template <class S>
-Entry entry(const char* doc, std::vector<Field<typename S::Params>> fields) {
-    using P = typename S::Params;
+Entry entry() {
     Entry e;
     e.doc.name = S::kName;
-    e.doc.doc = doc;
-    e.doc.contract = S(typename S::Params{}).contract();
-    const P defaults{};
-    for (const auto& f : fields) {
-        YAML::Emitter out;
-        out << YAML::Flow << f.write(defaults);
-        e.doc.params.push_back({f.name, f.type, out.c_str(), f.doc});
-    }
-    e.make = [fields](const YAML::Node& node) -> std::unique_ptr<PipelineStage> {
-        const std::string stage = S::kName;
-        P params{};
-        if (node && !node.IsNull()) {
-            if (!node.IsMap())
-                throw InputError(stage,
-                                 "parameters must be a map of key: value, got " + yaml_shown(node));
-            for (const auto& kv : node) {
-                const std::string key = yaml_key(kv.first, stage, "a parameter name (string)");
-                const Field<P>* field = nullptr;
-                for (const auto& f : fields)
-                    if (f.name == key) field = &f;
-                if (!field) {
-                    std::string known;
-                    for (const auto& f : fields) known += (known.empty() ? "" : ", ") + f.name;
-                    throw InputError(stage, "unknown key '" + key + "'; known keys: " + known);
-                }
-                field->read(params, kv.second, stage + "." + key);
-            }
-        }
-        params.validate();
-        return std::make_unique<Erased<S>>(params, fields);
-    };
+    e.doc.doc = S::kDoc;
+    typename S::Params defaults{};
+    e.doc.contract = S(defaults).contract();
+    DocVisitor d;
+    defaults.visit(d);
+    e.doc.params = std::move(d.params);
+    e.make = &make<S>;
     return e;
 }
 
+/// Every stage, in the order of the documentation: adding a stage is one line here.
 const std::vector<Entry>& registry() {
-    static const std::vector<Entry> entries = [] {
-        std::vector<Entry> r;
-        using CB = CropBoxParams;
-        r.push_back(
-            entry<CropBox>("keep the points inside an axis-aligned box (world frame)",
-                           {point3<CB>("min", &CB::min, "box corner, metres"),
-                            point3<CB>("max", &CB::max, "opposite box corner, metres, > min")}));
-        using DR = DepthRangeParams;
-        r.push_back(entry<DepthRange>(
-            "keep the points whose depth along their camera's optical axis (z) lies "
-            "in [min, max]; the straight-line range from the sensor when only its "
-            "position is known (PCD VIEWPOINT)",
-            {number<DR>("min", &DR::min, "nearest kept depth, metres, >= 0"),
-             number<DR>("max", &DR::max, "farthest kept depth, metres, > min")}));
-        using SOR = StatisticalOutlierRemovalParams;
-        r.push_back(entry<StatisticalOutlierRemoval>(
-            "drop points whose mean distance to their k neighbours is unusually large",
-            {number<SOR>("k", &SOR::k, "neighbours per point, >= 1"),
-             number<SOR>("std_mul", &SOR::std_mul,
-                         "threshold = mean + std_mul x stddev of the mean distances, >= 0")}));
-        using ROR = RadiusOutlierRemovalParams;
-        r.push_back(entry<RadiusOutlierRemoval>(
-            "drop points with too few neighbours within a radius",
-            {number<ROR>("radius", &ROR::radius, "neighbourhood radius, metres, > 0"),
-             number<ROR>("min_neighbors", &ROR::min_neighbors,
-                         "other points needed within radius, >= 1")}));
-        using RP = RemovePlaneParams;
-        r.push_back(entry<RemovePlane>(
-            "remove the largest plane (RANSAC), e.g. the table; keeps it for later use",
-            {number<RP>("distance", &RP::distance, "inlier distance to the plane, metres, > 0"),
-             number<RP>("max_iterations", &RP::max_iterations, "RANSAC hypotheses, >= 1"),
-             number<RP>("seed", &RP::seed, "seed of the hypothesis sampler"),
-             number<RP>("min_inliers", &RP::min_inliers,
-                        "smallest plane that counts as found, points, >= 3")}));
-        using SC = SelectClusterParams;
-        r.push_back(entry<SelectCluster>(
-            "Euclidean clustering; keep the largest cluster or the one nearest a point",
-            {number<SC>("tolerance", &SC::tolerance, "link distance, metres, > 0"),
-             choice<SC, ClusterPick>("pick", &SC::pick, cluster_pick_from_name, cluster_pick_name,
-                                     "largest | nearest"),
-             point3<SC>("point", &SC::point, "world point for pick = nearest, metres"),
-             number<SC>("min_size", &SC::min_size, "smallest cluster considered, >= 1")}));
-        using VD = VoxelDownsampleParams;
-        r.push_back(entry<VoxelDownsample>(
-            "one point per occupied voxel (the centroid)",
-            {number<VD>("leaf_size", &VD::leaf_size, "voxel edge, metres, > 0")}));
-        using SA = SampleParams;
-        r.push_back(
-            entry<Sample>("exactly N points, uniformly at random or by farthest-point sampling",
-                          {number<SA>("count", &SA::count, "points in the output, >= 1"),
-                           choice<SA, SampleMethod>("method", &SA::method, sample_method_from_name,
-                                                    sample_method_name, "random | farthest"),
-                           number<SA>("seed", &SA::seed, "seed for method = random")}));
-        using EN = EstimateNormalsParams;
-        r.push_back(entry<EstimateNormals>(
-            "PCA normals over the k nearest neighbours or a radius (not oriented)",
-            {number<EN>("k", &EN::k, "neighbours per point, >= 3 (when radius = 0)"),
-             number<EN>("radius", &EN::radius, "neighbourhood radius, metres; 0 = use k")}));
-        using ON = OrientNormalsParams;
-        r.push_back(entry<OrientNormals>(
-            "turn the normals to point into the object: raycast | viewpoint | mesh",
-            {text<ON>("method", &ON::method, "raycast | viewpoint | mesh"),
-             number<ON>("rays", &ON::rays, "raycast: rays per side, odd, >= 1"),
-             number<ON>("jitter_deg", &ON::jitter_deg, "raycast: ray jitter cone, degrees"),
-             number<ON>("disc_radius_scale", &ON::disc_radius_scale,
-                        "raycast: disc radius / local point spacing"),
-             text<ON>("mesh", &ON::mesh, "mesh: path to the mesh (PLY/OBJ/STL)"),
-             text<ON>("mesh_units", &ON::mesh_units, "mesh: m | mm"),
-             number<ON>("seed", &ON::seed, "raycast: seed of the ray jitter")}));
-        return r;
-    }();
+    static const std::vector<Entry> entries = {
+        entry<CropBox>(),
+        entry<DepthRange>(),
+        entry<StatisticalOutlierRemoval>(),
+        entry<RadiusOutlierRemoval>(),
+        entry<RemovePlane>(),
+        entry<SelectCluster>(),
+        entry<VoxelDownsample>(),
+        entry<Sample>(),
+        entry<EstimateNormals>(),
+        entry<OrientNormals>(),
+    };
     return entries;
 }
 

@@ -180,5 +180,58 @@ TEST(ConfigErrors, ValuesOfTheWrongKindNameTheFullKey) {
               "c.yaml: --set source.type.x: source.type is 'torus', not a map");
 }
 
+TEST(Contracts, AreCheckedWhenThePipelineIsBuiltFromTheParameters) {
+    // viewpoint orientation needs sensors: a torus (no sensor) is refused before any data is read,
+    // a depth image (a camera) is not; raycast needs none.
+    const std::string torus = "source: {type: torus, count: 200}\n";
+    EXPECT_EQ(config_error(torus + "stages:\n  - orient_normals: {method: viewpoint}\n"),
+              "c.yaml: stages[0] orient_normals: needs sensor positions (a depth image, a pose or "
+              "a PCD VIEWPOINT), which neither the source nor an earlier stage makes");
+    EXPECT_EQ(config_error(torus + "stages:\n  - orient_normals: {method: raycast}\n"), "no error");
+    // Normals come from estimate_normals: a scan without them cannot be oriented first.
+    EXPECT_NE(config_error("source: {type: depth, depth: d.png, intrinsics: {fx: 1, fy: 1, cx: 0, "
+                           "cy: 0}}\nstages:\n  - orient_normals: {method: viewpoint}\n")
+                  .find("stages[0] orient_normals: needs normals"),
+              std::string::npos);
+    EXPECT_EQ(config_error("source: {type: depth, depth: d.png, intrinsics: {fx: 1, fy: 1, cx: 0, "
+                           "cy: 0}}\nstages:\n  - estimate_normals: {k: 10}\n"
+                           "  - orient_normals: {method: viewpoint}\n"),
+              "no error");
+    // depth_range measures from the sensor.
+    EXPECT_NE(config_error(torus + "stages:\n  - depth_range: {min: 0.1, max: 1}\n")
+                  .find("stages[0] depth_range: needs sensor positions"),
+              std::string::npos);
+    // A mesh for orientation is loaded when the stage is built.
+    EXPECT_NE(config_error(torus + "stages:\n  - orient_normals: {method: mesh, mesh: none.ply}\n")
+                  .find("none.ply"),
+              std::string::npos);
+}
+
+TEST(Contracts, ContextItemsMustBeAddedBeforeTheyAreRead) {
+    std::uint32_t fields = kFieldNormals, context = 0;
+    StageContract reads_plane;
+    reads_plane.reads = kContextSupportPlane;
+    try {
+        check_contract(reads_plane, "stages[0] uses_table", fields, context);
+        FAIL() << "expected InputError";
+    } catch (const InputError& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  "stages[0] uses_table: reads a removed support plane (remove_plane), which "
+                  "neither the source nor an earlier stage adds");
+    }
+    StageContract adds_plane;
+    adds_plane.adds = kContextSupportPlane;
+    adds_plane.makes = kFieldInwardNormals;
+    check_contract(adds_plane, "stages[0] remove_plane", fields, context);
+    EXPECT_EQ(context, static_cast<std::uint32_t>(kContextSupportPlane));
+    EXPECT_EQ(fields, static_cast<std::uint32_t>(kFieldNormals | kFieldInwardNormals));
+    EXPECT_NO_THROW(check_contract(reads_plane, "stages[1] uses_table", fields, context));
+    // Removed fields are gone for later stages.
+    StageContract removes;
+    removes.removes = kFieldInwardNormals;
+    check_contract(removes, "stages[2] estimate_normals", fields, context);
+    EXPECT_EQ(fields, static_cast<std::uint32_t>(kFieldNormals));
+}
+
 }  // namespace
 }  // namespace fcgrasp
