@@ -87,18 +87,19 @@ PlaneFit fit_plane(const Moments& m, const Eigen::Vector3d& reference) {
     return fit;
 }
 
-std::size_t count_inliers(const std::vector<Eigen::Vector3f>& positions, const PlaneFit& plane,
-                          double distance) {
+/// Splits the points into the plane's inliers (copied) and the indices of the others.
+void classify(const std::vector<Eigen::Vector3f>& positions, const PlaneFit& plane, double distance,
+              std::vector<Eigen::Vector3f>& inliers, std::vector<std::uint32_t>& others) {
     const PlaneTest holds(plane, distance);
-    return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, positions.size(), kGrain), std::size_t{0},
-        [&](const tbb::blocked_range<std::size_t>& range, std::size_t count) {
-            for (std::size_t j = range.begin(); j != range.end(); ++j) {
-                if (holds(positions[j])) ++count;
-            }
-            return count;
-        },
-        [](std::size_t a, std::size_t b) { return a + b; });
+    inliers.clear();
+    others.clear();
+    for (std::uint32_t i = 0; i < positions.size(); ++i) {
+        if (holds(positions[i])) {
+            inliers.push_back(positions[i]);
+        } else {
+            others.push_back(i);
+        }
+    }
 }
 
 }  // namespace
@@ -186,17 +187,24 @@ StageOutput RemovePlane::compute(const Cloud& in, PipelineContext& context,
         }
     }
     std::size_t best_count = 0;
+    std::vector<Eigen::Vector3f> inliers;
+    std::vector<std::uint32_t> keep;
     if (best_score >= 3) {
         // Refit on every inlier of the winner; keep the refit unless it holds fewer points.
         const Moments moments = inlier_moments(positions, best, distance, best_point);
         best_count = moments.count;
         if (best_count >= 3) {
             const PlaneFit refined = fit_plane(moments, best_point);
-            const std::size_t refined_count = count_inliers(positions, refined, distance);
-            if (refined_count >= best_count) {
+            // One pass both counts the refit's inliers and splits the points.
+            classify(positions, refined, distance, inliers, keep);
+            if (inliers.size() >= best_count) {
                 best = refined;
-                best_count = refined_count;
+                best_count = inliers.size();
+            } else {
+                classify(positions, best, distance, inliers, keep);
             }
+        } else {
+            classify(positions, best, distance, inliers, keep);
         }
     }
     report.add("ransac_iterations", iterations);
@@ -233,17 +241,7 @@ StageOutput RemovePlane::compute(const Cloud& in, PipelineContext& context,
     Plane plane;
     plane.normal = best.normal;
     plane.offset = best.offset;
-    plane.inliers.reserve(best_count);
-    std::vector<std::uint32_t> keep;
-    keep.reserve(n - std::min(n, best_count));
-    const PlaneTest holds(best, distance);
-    for (std::uint32_t i = 0; i < n; ++i) {
-        if (holds(positions[i])) {
-            plane.inliers.push_back(positions[i]);
-        } else {
-            keep.push_back(i);
-        }
-    }
+    plane.inliers = std::move(inliers);
     require_points_left(kName, keep.size(), in.size(),
                         "every point is within distance = " + number_text(distance) +
                             " m of the plane; lower distance");

@@ -100,6 +100,66 @@ std::uint32_t CellIndex::insert(const CellKey& key) {
 
 std::uint32_t CellIndex::find(const CellKey& key) const { return slots_[slot_of(key)]; }
 
+std::optional<PackedGrid> PackedGrid::make(const std::vector<Eigen::Vector3f>& points,
+                                           double cell_size) {
+    if (points.empty()) return std::nullopt;
+    Eigen::Vector3f lo = points[0], hi = lo;
+    for (const Eigen::Vector3f& p : points) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    CellKey a, b;
+    if (!cell_of(lo, cell_size, a) || !cell_of(hi, cell_size, b)) return std::nullopt;
+    for (int i = 0; i < 3; ++i)
+        if (b[i] - a[i] >= (std::int64_t{1} << 21)) return std::nullopt;
+    PackedGrid g;
+    g.cell_size_ = cell_size;
+    g.corner_ = a;
+    return g;
+}
+
+namespace {
+std::size_t packed_slot(std::uint64_t key, std::size_t mask) {
+    std::uint64_t h = key * 0x9e3779b97f4a7c15ull;
+    h ^= h >> 32;
+    return static_cast<std::size_t>(h) & mask;
+}
+}  // namespace
+
+PackedIndex::PackedIndex(std::size_t expected) {
+    std::size_t size = 16;
+    while (size < 2 * expected) size *= 2;
+    slots_.assign(size, CellIndex::kNone);
+    mask_ = size - 1;
+    keys_.reserve(expected);
+}
+
+void PackedIndex::grow() {
+    slots_.assign(2 * slots_.size(), CellIndex::kNone);
+    mask_ = slots_.size() - 1;
+    for (std::uint32_t id = 0; id < keys_.size(); ++id) {
+        std::size_t slot = packed_slot(keys_[id], mask_);
+        while (slots_[slot] != CellIndex::kNone) slot = (slot + 1) & mask_;
+        slots_[slot] = id;
+    }
+}
+
+std::uint32_t PackedIndex::insert(std::uint64_t key) {
+    std::size_t slot = packed_slot(key, mask_);
+    while (slots_[slot] != CellIndex::kNone) {
+        if (keys_[slots_[slot]] == key) return slots_[slot];
+        slot = (slot + 1) & mask_;
+    }
+    const auto id = static_cast<std::uint32_t>(keys_.size());
+    keys_.push_back(key);
+    if (2 * keys_.size() > slots_.size()) {
+        grow();
+    } else {
+        slots_[slot] = id;
+    }
+    return id;
+}
+
 std::uint64_t uniform_below(std::mt19937_64& rng, std::uint64_t bound) {
     // Reject the lowest 2^64 mod bound values so every residue is equally likely.
     const std::uint64_t threshold = (0 - bound) % bound;

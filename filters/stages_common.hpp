@@ -5,7 +5,9 @@
 #include <pcl/point_types.h>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -48,6 +50,43 @@ class CellIndex {
     void grow();
     std::vector<std::uint32_t> slots_;
     std::vector<CellKey> keys_;
+    std::size_t mask_ = 0;
+};
+
+/// Cells of a grid packed into one 64-bit key, 21 bits per axis relative to a corner cell, for
+/// clouds whose extent fits (2^21 cells per axis): one integer compare per probe, and the key
+/// order is the (z, y, x) cell order. make() returns nothing when the extent does not fit.
+class PackedGrid {
+  public:
+    static std::optional<PackedGrid> make(const std::vector<Eigen::Vector3f>& points,
+                                          double cell_size);
+    /// The packed key of `p`, one of the points make() saw.
+    std::uint64_t key(const Eigen::Vector3f& p) const {
+        std::uint64_t k = 0;
+        for (int a = 2; a >= 0; --a) {
+            const auto c = static_cast<std::int64_t>(std::floor(p[a] / cell_size_)) - corner_[a];
+            k = (k << 21) | static_cast<std::uint64_t>(c);
+        }
+        return k;
+    }
+
+  private:
+    double cell_size_ = 1.0;
+    CellKey corner_{};
+};
+
+/// A hash map from 64-bit keys to dense ids 0, 1, ... in first-insertion order.
+class PackedIndex {
+  public:
+    explicit PackedIndex(std::size_t expected = 0);
+    /// The id of `key`, added as the next id when new.
+    std::uint32_t insert(std::uint64_t key);
+    const std::vector<std::uint64_t>& keys() const { return keys_; }
+
+  private:
+    void grow();
+    std::vector<std::uint32_t> slots_;
+    std::vector<std::uint64_t> keys_;
     std::size_t mask_ = 0;
 };
 

@@ -33,27 +33,42 @@ StageOutput VoxelDownsample::compute(const Cloud& in, PipelineContext& context,
 
     // Unlike pcl::VoxelGrid (which warns and returns the input when the grid overflows int32),
     // 64-bit keys make any grid fit; only keys beyond 2^62 are refused.
-    CellIndex voxels(n / 4);
     std::vector<std::uint32_t> voxel_of(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        CellKey key;
-        if (!cell_of(in.positions[i], params_.leaf_size, key)) {
-            throw InputError(kName, "leaf_size = " + number_text(params_.leaf_size) +
-                                        " is too small for point " + vector_text(in.positions[i]) +
-                                        "; the voxel index exceeds 2^62");
+    std::vector<std::uint32_t> order;
+    std::size_t num_voxels = 0;
+    if (const std::optional<PackedGrid> grid = PackedGrid::make(in.positions, params_.leaf_size)) {
+        // The common case: one 64-bit key per voxel, whose order is the (z, y, x) order.
+        PackedIndex voxels(n / 4);
+        for (std::size_t i = 0; i < n; ++i) voxel_of[i] = voxels.insert(grid->key(in.positions[i]));
+        const std::vector<std::uint64_t>& keys = voxels.keys();
+        num_voxels = keys.size();
+        order.resize(num_voxels);
+        std::iota(order.begin(), order.end(), 0u);
+        std::sort(order.begin(), order.end(),
+                  [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+    } else {
+        CellIndex voxels(n / 4);
+        for (std::size_t i = 0; i < n; ++i) {
+            CellKey key;
+            if (!cell_of(in.positions[i], params_.leaf_size, key)) {
+                throw InputError(kName, "leaf_size = " + number_text(params_.leaf_size) +
+                                            " is too small for point " +
+                                            vector_text(in.positions[i]) +
+                                            "; the voxel index exceeds 2^62");
+            }
+            voxel_of[i] = voxels.insert(key);
         }
-        voxel_of[i] = voxels.insert(key);
+        const std::vector<CellKey>& keys = voxels.keys();
+        num_voxels = keys.size();
+        order.resize(num_voxels);
+        std::iota(order.begin(), order.end(), 0u);
+        std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+            const CellKey& ka = keys[a];
+            const CellKey& kb = keys[b];
+            return std::tie(ka[2], ka[1], ka[0]) < std::tie(kb[2], kb[1], kb[0]);
+        });
     }
     // Output slots in (z, y, x) voxel order, as pcl::VoxelGrid.
-    const std::vector<CellKey>& keys = voxels.keys();
-    const std::size_t num_voxels = keys.size();
-    std::vector<std::uint32_t> order(num_voxels);
-    std::iota(order.begin(), order.end(), 0u);
-    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-        const CellKey& ka = keys[a];
-        const CellKey& kb = keys[b];
-        return std::tie(ka[2], ka[1], ka[0]) < std::tie(kb[2], kb[1], kb[0]);
-    });
     std::vector<std::uint32_t> slot(num_voxels);
     for (std::uint32_t r = 0; r < num_voxels; ++r) slot[order[r]] = r;
 
