@@ -31,6 +31,7 @@ Command add_run_command(CLI::App& app) {
     struct Options {
         std::string input, output, intrinsics, units;
         int count = 1200;
+        double depth_scale = 0.0;
         std::vector<std::string> overrides;
         std::string until;
         bool dump_stages = false, quiet = false, json_progress = false, no_grasp = false;
@@ -53,6 +54,11 @@ Command add_run_command(CLI::App& app) {
     cmd->add_option("--intrinsics", o->intrinsics,
                     "default pipeline of a depth image: the intrinsics file (ROS CameraInfo YAML "
                     "or JSON with fx, fy, cx, cy)");
+    cmd->add_option("--depth-scale", o->depth_scale,
+                    "default pipeline of a depth image: depth units per metre (1000 for "
+                    "millimetres, 5000 for TUM-style depth); default: the intrinsics file's "
+                    "depth scale (BOP camera.json, PCL grabber XML), else millimetres")
+        ->check(CLI::PositiveNumber);
     cmd->add_option("--units", o->units,
                     "default pipeline: the file's units, m or mm (default: mm when the bounding "
                     "box is over 5 units across)");
@@ -70,12 +76,15 @@ Command add_run_command(CLI::App& app) {
             d.intrinsics = o->intrinsics;
             d.units = o->units;
             d.count = o->count;
+            d.depth_units_per_m = o->depth_scale;
             const DefaultPipeline p = default_pipeline(o->input, d);
             if (!o->quiet && !o->json_progress)
                 std::cerr << "fcgrasp run: no config given; " << o->input << " is " << p.note
                           << " (the pipeline is written to config.resolved.yaml)" << std::endl;
             config = parse_pipeline_config(p.yaml, std::filesystem::current_path().string(),
                                            o->overrides, o->input);
+            config.note = "fcgrasp run " + std::filesystem::path(o->input).filename().string() +
+                          " (no config): " + p.note;
         }
         RunOptions options;
         options.output_dir = o->output;

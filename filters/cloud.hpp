@@ -31,6 +31,11 @@ struct Sensor {
     /// True for a camera whose optical axis is known (depth images); false when only the
     /// position is (a PCD VIEWPOINT, a scan's pose).
     bool has_axis = false;
+    /// True when the position is the real sensor's (a depth camera, a PCD VIEWPOINT, a source's
+    /// `viewpoint:`); false when it is only assumed (a scan's pose puts it at the scan frame's
+    /// origin, which for e.g. the Stanford scans is not where the scanner was). Only a known
+    /// position may overrule an orientation (a seen surface faces its sensor).
+    bool position_known = true;
     /// The camera's intrinsics and image size (pixels), when it was a depth image.
     std::optional<Intrinsics> intrinsics;
     std::uint32_t image_width = 0, image_height = 0;

@@ -369,6 +369,25 @@ StageOutput OrientNormals::compute(const Cloud& in, PipelineContext&, StageRepor
     } else {
         orient_mesh(*mesh_, in, normals, report);
     }
+    // Whatever the method, a surface a sensor saw faces that sensor, so the inward normal of an
+    // observed point points away from it; a method that says otherwise is overruled.
+    if (params_.method != "viewpoint") {
+        std::size_t turned = 0;
+        if (in.has_sensors()) {
+            const std::vector<Eigen::Vector3f> origins = sensor_origins(in);
+            const std::vector<float>* observed = in.field("observed");
+            for (std::size_t i = 0; i < in.size(); ++i) {
+                if (observed && (*observed)[i] < 0.5f) continue;
+                if (!in.sensor_of(i).position_known) continue;
+                const Eigen::Vector3f& o = origins[in.sensor_ids.empty() ? 0 : in.sensor_ids[i]];
+                if (faces_sensor(normals[i], in.positions[i], o)) {
+                    normals[i] = -normals[i];
+                    ++turned;
+                }
+            }
+        }
+        report.add("turned_away_from_sensor", static_cast<double>(turned));
+    }
     return StageOutput::new_normals(std::move(normals), true);
 }
 

@@ -55,6 +55,11 @@ struct OrientNormalsParams {
     }
 };
 
+/// Every method: where a point's sensor is known and the point was observed (no "observed" field,
+/// or observed = 1), its inward normal ends up pointing away from that sensor (a seen surface
+/// faces its sensor); raycast and mesh count the normals this overrules
+/// ("turned_away_from_sensor").
+///
 /// Contract: needs normals (and sensors for method viewpoint); makes inward normals
 /// (normals_inward = true); positions and every other field unchanged. Report: "flipped" (all
 /// methods); raycast adds "undecided", "resolved_from_neighbours", "resolved_from_viewpoint" and

@@ -88,8 +88,10 @@ StageContract Sample::contract() const {
 
 Sample::Sample(const Params& p) : params_(p) { params_.validate(); }
 
-StageOutput Sample::compute(const Cloud& in, PipelineContext&, StageReport&) const {
-    const std::size_t count = static_cast<std::size_t>(params_.count);
+StageOutput Sample::compute(const Cloud& in, PipelineContext&, StageReport& report) const {
+    std::size_t count = static_cast<std::size_t>(params_.count);
+    report.add("kept_all", in.size() <= count ? 1.0 : 0.0);
+    if (in.size() < count && params_.allow_fewer) count = in.size();
     if (in.size() < count) {
         throw InputError(kName, "count = " + std::to_string(count) + " but only " +
                                     std::to_string(in.size()) +

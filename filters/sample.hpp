@@ -23,6 +23,9 @@ struct SampleParams {
     int count = 1200;                             ///< points in the output, >= 1
     SampleMethod method = SampleMethod::kRandom;  ///< YAML: random | farthest
     std::uint64_t seed = 1;                       ///< seed for method = random (std::mt19937_64)
+    /// With fewer than `count` points, keep them all (counter "kept_all") instead of an error;
+    /// the default pipelines of `fcgrasp run FILE` set it, a user's config says what it wants.
+    bool allow_fewer = false;
     /// Throws InputError("sample", ...) unless count >= 1 and method is a known value.
     void validate() const;
     /// The YAML keys in order, as v(key, member, doc): the registry reads, writes and
@@ -33,6 +36,7 @@ struct SampleParams {
         v.choice("method", method, sample_method_from_name, sample_method_name,
                  "random | farthest");
         v("seed", seed, "seed for method = random");
+        v("allow_fewer", allow_fewer, "keep every point when there are fewer than count");
     }
 };
 
@@ -49,8 +53,8 @@ class Sample : public Stage<Sample> {
     /// partial Fisher–Yates shuffle with a portable bounded integer (same result on every
     /// platform for a seed), output in input order. farthest: starts at the point nearest the
     /// centroid, then repeatedly adds the point farthest from those chosen (ties: lowest index),
-    /// output in selection order (every prefix is itself well spread). Throws InputError if
-    /// fewer than `count` points are available.
+    /// output in selection order (every prefix is itself well spread). With fewer than `count`
+    /// points: all of them when allow_fewer (counter "kept_all" = 1), else InputError.
     StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
 
   private:

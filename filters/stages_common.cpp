@@ -26,7 +26,8 @@ void check_stage_input(const char* stage, const Cloud& in) {
 void require_points_left(const char* stage, std::size_t kept, std::size_t in,
                          const std::string& hint) {
     if (kept == 0) {
-        throw InputError(stage, "removed every point (" + std::to_string(in) + " in): " + hint);
+        throw EmptyResultError(stage,
+                               "removed every point (" + std::to_string(in) + " in): " + hint);
     }
 }
 

@@ -17,7 +17,7 @@
 
 namespace fcgrasp {
 
-/// Throws InputError(stage, "removed every point (N in): <hint>") when `kept` is 0.
+/// Throws EmptyResultError(stage, "removed every point (N in): <hint>") when `kept` is 0.
 void require_points_left(const char* stage, std::size_t kept, std::size_t in,
                          const std::string& hint);
 

@@ -22,4 +22,11 @@ class InputError : public std::runtime_error {
     std::string message_;
 };
 
+/// A stage removed every point: bad input in a user's config (exit 2), but in a default pipeline
+/// of `fcgrasp run FILE` a result (no grasp, this message as the reason).
+class EmptyResultError : public InputError {
+  public:
+    using InputError::InputError;
+};
+
 }  // namespace fcgrasp

@@ -158,8 +158,13 @@ void PlanParams::validate() const {
 }
 
 PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
-                       const std::vector<std::uint8_t>& reachable) {
+                       const std::vector<std::uint8_t>& reachable,
+                       const std::vector<std::uint8_t>& facing_sensor) {
     params.validate();
+    if (!facing_sensor.empty() && facing_sensor.size() != points.size())
+        throw InputError("facing_sensor", "has " + std::to_string(facing_sensor.size()) +
+                                              " entries for " + std::to_string(points.size()) +
+                                              " points; expected one per point");
     if (!reachable.empty() && reachable.size() != points.size())
         throw InputError("reachable", "has " + std::to_string(reachable.size()) + " entries for " +
                                           std::to_string(points.size()) + " points");
@@ -240,6 +245,12 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
         std::size_t write = 0;  // compacted in place: no second copy of millions of grasps
         for (std::size_t read = 0; read < candidates.size(); ++read) {
             PlannedGrasp& g = candidates[read];
+            if (!facing_sensor.empty() &&
+                (facing_sensor[g.indices[0]] || facing_sensor[g.indices[1]] ||
+                 facing_sensor[g.indices[2]] || facing_sensor[g.indices[3]])) {
+                ++stats.removed_facing_sensor;
+                continue;
+            }
             const auto x = gather(points.positions, g.indices);
             double closest = std::numeric_limits<double>::infinity(), farthest = 0.0;
             for (int a = 0; a < 4; ++a)

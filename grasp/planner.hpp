@@ -62,6 +62,9 @@ struct PlanStats {
     /// Grasps each hand filter removed (a grasp is counted by the first filter it fails, in this
     /// order), and the certified grasps left for ranking.
     std::uint64_t removed_min_contact_separation = 0, removed_max_span = 0, removed_unreachable = 0;
+    /// Grasps with an observed contact whose inward normal faces the sensor that saw it: a
+    /// surface the sensor saw faces it, so such a normal points out of the object (always on).
+    std::uint64_t removed_facing_sensor = 0;
     std::uint64_t removed_diversity = 0;  ///< ranked grasps skipped as too close to a better one
     std::uint64_t num_output_candidates = 0;
     double diversity_distance = 0.0, finger_length = 0.0;  ///< the values used (auto resolved)
@@ -95,8 +98,11 @@ struct PlanResult {
 /// `reachable`, when not empty, holds for each point whether a finger can approach it (see
 /// filters/reachability.hpp); it is reported per finger and, with hand.require_reachable,
 /// filters. Throws InputError("grasp.require_reachable", ...) if that is set without it.
+/// `facing_sensor`, when not empty, marks (1) each observed point whose inward normal faces its
+/// sensor; grasps on such a point are removed first (stats.removed_facing_sensor).
 PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
-                       const std::vector<std::uint8_t>& reachable = {});
+                       const std::vector<std::uint8_t>& reachable = {},
+                       const std::vector<std::uint8_t>& facing_sensor = {});
 
 /// The diagonal of the points' axis-aligned bounding box (metres), 0 for no points: the scale the
 /// hand filters' automatic distances are relative to.

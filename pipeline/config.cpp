@@ -391,11 +391,19 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
         yaml_require_map(out, "output", "a map like {dir: out}");
         for (const auto& kv : out) {
             const std::string key = yaml_key(kv.first, "output");
-            if (key != "dir")
+            if (key != "dir" && key != "empty_result")
                 throw InputError(yaml_subject(kv.first, "output." + key),
-                                 "unknown key; known keys: dir");
+                                 "unknown key; known keys: dir, empty_result");
         }
         if (out["dir"]) c.output_dir = resolve(base, yaml_path(out["dir"], "output.dir"));
+        if (out["empty_result"]) {
+            const std::string v = yaml_scalar<std::string>(
+                out["empty_result"], "output.empty_result", "error or reason");
+            if (v != "error" && v != "reason")
+                throw InputError(yaml_subject(out["empty_result"], "output.empty_result"),
+                                 "'" + v + "' must be error or reason");
+            c.empty_result_is_reason = v == "reason";
+        }
     } else {
         c.output_dir = resolve(base, "out");
     }
@@ -403,6 +411,7 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
     c.resolved["stages"] = resolved_stages;
     c.resolved["grasp"] = resolved_grasp(c.grasp);
     c.resolved["output"]["dir"] = c.output_dir;
+    c.resolved["output"]["empty_result"] = c.empty_result_is_reason ? "reason" : "error";
     return c;
 }
 
@@ -461,7 +470,8 @@ std::uint32_t source_fields(const YAML::Node& source) {
             yaml_scalar<std::string>(source["normals"], "source.normals", "inward or unoriented") ==
                 "inward")
             f |= kFieldInwardNormals;
-        if (all_posed || viewpoint || (source["pose"] && source["path"])) f |= kFieldSensors;
+        if (all_posed || viewpoint || (source["pose"] && source["path"]) || source["viewpoint"])
+            f |= kFieldSensors;
         return f;
     }
     throw InputError("source.type", "'" + type +

@@ -21,6 +21,13 @@ struct PipelineConfig {
     std::vector<std::unique_ptr<PipelineStage>> stages;  ///< built and validated, in order
     PlanParams grasp;                                    ///< from `grasp:` (defaults when absent)
     std::string output_dir = "out";
+    /// `output.empty_result`: when a stage removes every point, "error" (exit 2 naming the stage)
+    /// or "reason" (exit 0, no grasp, the stage's message as the reason; what the default
+    /// pipelines of `fcgrasp run FILE` use, since their parameters were guessed).
+    bool empty_result_is_reason = false;
+    /// One line on where the config came from (a default pipeline's kind and why), written as a
+    /// comment at the top of config.resolved.yaml; "" for a user's config.
+    std::string note;
     /// The whole configuration with every default filled in (config.resolved.yaml).
     YAML::Node resolved;
 };

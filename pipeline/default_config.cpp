@@ -4,13 +4,18 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <unordered_map>
 
+#include "filters/knn_tree.hpp"
 #include "filters/mesh.hpp"
 #include "grasp/error.hpp"
 #include "pipeline/source.hpp"
+#include "pipeline/sources/depth.hpp"
+#include "pipeline/sources/scan.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -65,6 +70,60 @@ std::string choose_units(const std::string& option, double diagonal_as_metres, s
     return "m";
 }
 
+/// The share of `points` that are visible from `viewpoint`: each is the nearest in its bin of a
+/// cube-map z-buffer around the viewpoint, to a tolerance (the depth-image view of the scan). A
+/// single view is visible all over; a scan of an object from all sides hides about half of its
+/// points behind the other half.
+double fraction_visible(const std::vector<Eigen::Vector3f>& points,
+                        const Eigen::Vector3d& viewpoint) {
+    if (points.size() < 10) return 1.0;
+    // Angular spacing of the points seen from the viewpoint: median neighbour distance over range.
+    const KnnTree tree(points);
+    std::vector<double> spacing, range;
+    std::vector<KnnTree::Neighbour> nn;
+    const std::size_t stride = std::max<std::size_t>(1, points.size() / 2000);
+    for (std::size_t i = 0; i < points.size(); i += stride) {
+        tree.nearest_sorted(points[i], 2, nn);
+        if (nn.size() == 2) spacing.push_back(std::sqrt(static_cast<double>(nn[1].first)));
+        range.push_back((points[i].cast<double>() - viewpoint).norm());
+    }
+    std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
+    std::nth_element(range.begin(), range.begin() + range.size() / 2, range.end());
+    const double gap = spacing[spacing.size() / 2], median_range = range[range.size() / 2];
+    if (!(gap > 0.0) || !(median_range > 0.0)) return 1.0;
+    const double bin = 3.0 * gap / median_range;  // radians, a few points per bin
+    const auto key_of = [&](const Eigen::Vector3d& d) {
+        int axis = 0;
+        d.cwiseAbs().maxCoeff(&axis);
+        const int face = 2 * axis + (d[axis] < 0.0 ? 1 : 0);
+        const double u = d[(axis + 1) % 3] / std::abs(d[axis]);
+        const double v = d[(axis + 2) % 3] / std::abs(d[axis]);
+        const auto iu = static_cast<std::int64_t>(std::floor(std::atan(u) / bin));
+        const auto iv = static_cast<std::int64_t>(std::floor(std::atan(v) / bin));
+        return (static_cast<std::uint64_t>(face) << 60) ^
+               (static_cast<std::uint64_t>(iu + (1 << 28)) << 30) ^
+               static_cast<std::uint64_t>(iv + (1 << 28));
+    };
+    std::unordered_map<std::uint64_t, double> nearest;
+    std::vector<std::uint64_t> keys(points.size());
+    std::vector<double> ranges(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const Eigen::Vector3d d = points[i].cast<double>() - viewpoint;
+        ranges[i] = d.norm();
+        if (!(ranges[i] > 0.0)) continue;
+        keys[i] = key_of(d);
+        auto [it, added] = nearest.emplace(keys[i], ranges[i]);
+        if (!added) it->second = std::min(it->second, ranges[i]);
+    }
+    std::size_t visible = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        if (!(ranges[i] > 0.0)) continue;
+        const double tolerance = std::max(5.0 * gap, 0.02 * ranges[i]);
+        if (ranges[i] <= nearest[keys[i]] + tolerance) ++visible;
+    }
+    return static_cast<double>(visible) / static_cast<double>(points.size());
+}
+
 std::string number(double v) {
     std::ostringstream s;
     s.precision(4);
@@ -104,26 +163,66 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
           << fs::path(scan_path).filename().string() << ").\nsource: { type: mesh, path: " << qpath
           << ", units: " << units << ", count: " << options.count << ", seed: 1 }\n";
     } else if (ext == ".pcd" || ext == ".ply") {
-        d.kind = "scan";
         YAML::Node src;
         src["type"] = ext == ".pcd" ? "pcd" : "ply";
         src["path"] = path;
-        const double diag_file = diagonal(load_source(src).cloud.positions);
-        const std::string units = choose_units(options.units, diag_file, d.note);
+        const ScanHeader header = read_scan_header(path);
+        const Cloud cloud = load_source(src).cloud;  // finite points only
+        const double diag_file = diagonal(cloud.positions);
+        if (cloud.empty()) throw InputError(scan_path, "has no point with finite coordinates");
+        std::string units_note;
+        const std::string units = choose_units(options.units, diag_file, units_note);
         const double diag = units == "mm" ? diag_file * 0.001 : diag_file;
         if (!(diag > 0.0)) throw InputError(scan_path, "all points are at one place");
-        d.note = "a scan: a voxel grid of " + number(diag / 100) +
-                 " m (1/100 of its bounding box), normals oriented by ray casting" + d.note;
-        y << "# Default pipeline for a scan (fcgrasp run "
-          << fs::path(scan_path).filename().string()
-          << "): sizes are 1/100 of the bounding-box diagonal (" << number(diag) << " m).\n"
-          << "source: { type: " << (ext == ".pcd" ? "pcd" : "ply") << ", path: " << qpath
-          << ", units: " << units << " }\nstages:\n"
-          << "  - voxel_downsample: { leaf_size: " << number(diag / 100) << " }\n"
-          << "  - statistical_outlier_removal: { k: 16, std_mul: 2.0 }\n"
-          << "  - estimate_normals: { k: 16 }\n"
-          << "  - orient_normals: { method: raycast, rays: 5 }\n"
-          << "  - sample: { count: " << options.count << ", method: random, seed: 1 }\n";
+        // One view or many: an organised scan is one camera frame; otherwise look from the
+        // scan's VIEWPOINT (the origin when it has none).
+        const Eigen::Vector3d viewpoint =
+            cloud.has_sensors() ? cloud.sensors[0].origin() : Eigen::Vector3d::Zero();
+        std::string why;
+        if (header.height > 1) {
+            why = "organised " + std::to_string(header.width) + " x " +
+                  std::to_string(header.height) + ": one camera frame";
+        } else {
+            const double visible = fraction_visible(cloud.positions, viewpoint);
+            if (visible >= 0.9)
+                why = number(100.0 * visible) + "% of its points are visible from " +
+                      (cloud.has_sensors() ? "its VIEWPOINT" : "the origin, its sensor");
+        }
+        if (!why.empty()) {
+            d.kind = "single view";
+            d.note = "a single view (" + why +
+                     "): treated like a depth image: up to 3 m from the sensor, table removed, "
+                     "the largest object kept, normals oriented away from the sensor" +
+                     units_note;
+            y << "# Default pipeline for a single-view scan (fcgrasp run "
+              << fs::path(scan_path).filename().string() << "): " << why << ".\n"
+              << "source: { type: " << (ext == ".pcd" ? "pcd" : "ply") << ", path: " << qpath
+              << ", units: " << units << (cloud.has_sensors() ? "" : ", viewpoint: [0, 0, 0]")
+              << " }\nstages:\n"
+              << "  - depth_range: { min: 0.0, max: 3.0 }\n"
+              << "  - remove_plane: { distance: 0.01 }\n"
+              << "  - voxel_downsample: { leaf_size: 0.004 }\n"
+              << "  - select_cluster: { tolerance: 0.02, pick: largest }\n"
+              << "  - estimate_normals: { k: 20 }\n"
+              << "  - orient_normals: { method: viewpoint }\n"
+              << "  - sample: { count: " << options.count
+              << ", method: random, seed: 1, allow_fewer: true }\n";
+        } else {
+            d.kind = "scan";
+            d.note = "a scan from several views: a voxel grid of " + number(diag / 100) +
+                     " m (1/100 of its bounding box), normals oriented by ray casting" + units_note;
+            y << "# Default pipeline for a scan (fcgrasp run "
+              << fs::path(scan_path).filename().string()
+              << "): sizes are 1/100 of the bounding-box diagonal (" << number(diag) << " m).\n"
+              << "source: { type: " << (ext == ".pcd" ? "pcd" : "ply") << ", path: " << qpath
+              << ", units: " << units << " }\nstages:\n"
+              << "  - voxel_downsample: { leaf_size: " << number(diag / 100) << " }\n"
+              << "  - statistical_outlier_removal: { k: 16, std_mul: 2.0 }\n"
+              << "  - estimate_normals: { k: 16 }\n"
+              << "  - orient_normals: { method: raycast, rays: 5 }\n"
+              << "  - sample: { count: " << options.count
+              << ", method: random, seed: 1, allow_fewer: true }\n";
+        }
     } else if (ext == ".png" || ext == ".tif" || ext == ".tiff") {
         d.kind = "depth";
         if (options.intrinsics.empty())
@@ -132,27 +231,41 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
                              "(a ROS CameraInfo YAML or a JSON with fx, fy, cx, cy)");
         YAML::Emitter qi;
         qi << YAML::DoubleQuoted << fs::absolute(options.intrinsics).lexically_normal().string();
+        // Depth units: --depth-scale (units per metre), else the intrinsics file's, else mm.
+        double metres_per_unit = 0.001;
+        std::string scale_note = "millimetres";
+        if (options.depth_units_per_m > 0) {
+            metres_per_unit = 1.0 / options.depth_units_per_m;
+            scale_note = "1/" + number(options.depth_units_per_m) + " m (--depth-scale)";
+        } else if (const auto file = read_intrinsics_file(options.intrinsics).depth_scale_m) {
+            metres_per_unit = *file;
+            scale_note = number(*file) + " m per unit (from the intrinsics file)";
+        }
+        d.kind = "single view";
         d.note =
-            "a depth image: 0.2 to 3 m, table removed, the largest object kept, normals "
-            "oriented away from the camera";
+            "a depth image (a single view; depth in " + scale_note +
+            "): 0.2 to 3 m, table removed, the largest object kept, normals oriented away from "
+            "the camera";
         y << "# Default pipeline for a depth image (fcgrasp run "
           << fs::path(scan_path).filename().string() << " --intrinsics ...).\n"
           << "source: { type: depth, depth: " << qpath << ", intrinsics: " << qi.c_str()
-          << ", depth_scale: 0.001 }\nstages:\n"
+          << ", depth_scale: " << number(metres_per_unit) << " }\nstages:\n"
           << "  - depth_range: { min: 0.2, max: 3.0 }\n"
           << "  - remove_plane: { distance: 0.01 }\n"
           << "  - voxel_downsample: { leaf_size: 0.004 }\n"
           << "  - select_cluster: { tolerance: 0.02, pick: largest }\n"
           << "  - estimate_normals: { k: 20 }\n"
           << "  - orient_normals: { method: viewpoint }\n"
-          << "  - sample: { count: " << options.count << ", method: random, seed: 1 }\n";
+          << "  - sample: { count: " << options.count
+          << ", method: random, seed: 1, allow_fewer: true }\n";
     } else {
         throw InputError(scan_path,
                          "'" + ext +
                              "' is not a known input; give a PCD or PLY scan, an "
                              "OBJ/STL/PLY mesh, a PNG/TIFF depth image or a YAML config");
     }
-    y << grasp << "output: { dir: " << out << " }\n";
+    // Its parameters were guessed: a stage that removes every point ends with a reason.
+    y << grasp << "output: { dir: " << out << ", empty_result: reason }\n";
     d.yaml = y.str();
     return d;
 }

@@ -8,13 +8,16 @@ namespace fcgrasp {
 struct DefaultPipelineOptions {
     std::string intrinsics;  ///< depth images: the intrinsics file (ROS CameraInfo YAML or JSON)
     std::string units;       ///< m | mm | "" (auto: a bounding box over 5 m means millimetres)
-    int count = 1200;        ///< points given to the search
+    int count = 1200;        ///< points given to the search (at most: fewer when fewer exist)
+    /// Depth images: depth units per metre (1000 = millimetres, 5000 = TUM); 0 = from the
+    /// intrinsics file (BOP camera.json depth_scale, PCL grabber XML), else millimetres.
+    double depth_units_per_m = 0.0;
     std::string output_dir;  ///< output.dir of the config ("" = out/<file stem>)
 };
 
 struct DefaultPipeline {
     std::string yaml;  ///< the configuration, as a user would write it
-    std::string kind;  ///< "mesh", "scan" or "depth"
+    std::string kind;  ///< "mesh", "scan" (several views) or "single view" (a depth image, too)
     std::string note;  ///< one line for the user: what was chosen and why
 };
 

@@ -27,6 +27,7 @@ namespace {
 template <class T>
 constexpr const char* type_name() {
     if constexpr (std::is_same_v<T, std::string>) return "string";
+    if constexpr (std::is_same_v<T, bool>) return "boolean";
     if constexpr (std::is_same_v<T, std::array<double, 3>>) return "[x, y, z]";
     if constexpr (std::is_integral_v<T>) return "integer";
     return "number";
@@ -58,6 +59,8 @@ void from_yaml(const YAML::Node& n, const std::string& where, T& value) {
             value[i] = yaml_scalar<double>(n[i], where + "[" + std::to_string(i) + "]", "a number");
     } else if constexpr (std::is_same_v<T, std::string>) {
         value = yaml_scalar<std::string>(n, where, "a string");
+    } else if constexpr (std::is_same_v<T, bool>) {
+        value = yaml_scalar<bool>(n, where, "true or false");
     } else {
         value = yaml_scalar<T>(n, where, type_name<T>());
     }

@@ -117,12 +117,21 @@ class Run {
             rec.name = stage.name();
             rec.points_in = i == 0 ? result_.source_points : cloud_.size();
             const auto t = Clock::now();
-            if (empty_source_) {
-                rec.report.add("skipped_empty_input", 1);
-            } else if (i == 0 && fuse_depth_range_) {
-                record_fused_depth_range(rec);
-            } else {
-                stage.run(cloud_, context_, rec.report);
+            try {
+                if (empty_source_ || !empty_reason_.empty()) {
+                    rec.report.add("skipped_empty_input", 1);
+                } else if (i == 0 && fuse_depth_range_) {
+                    record_fused_depth_range(rec);
+                } else {
+                    stage.run(cloud_, context_, rec.report);
+                }
+            } catch (const EmptyResultError& e) {
+                // A default pipeline guessed its parameters: an empty result is a result.
+                if (!config_.empty_result_is_reason) throw;
+                empty_reason_ = e.what() + hint_for(stage.name());
+                cloud_ = Cloud{};
+                rec.report.add("removed_every_point", 1);
+                say(rec.name, 0, "warning: " + empty_reason_);
             }
             rec.seconds = seconds_since(t);
             rec.points_out = cloud_.size();
@@ -138,7 +147,8 @@ class Run {
 
     /// The grasp search on the final points, and grasps.json, grasps.ply and report.png.
     void search_and_write_grasps() {
-        if (!empty_source_ && (!cloud_.has_normals() || !cloud_.normals_inward))
+        if (!empty_source_ && empty_reason_.empty() &&
+            (!cloud_.has_normals() || !cloud_.normals_inward))
             throw InputError(config_.path.empty() ? "grasp" : config_.path,
                              "the search needs inward normals and the source has none; end the "
                              "stages with estimate_normals and orient_normals");
@@ -182,7 +192,9 @@ class Run {
         write_cloud_pcd((staging() / "points.pcd").string(), cloud_, "fcgrasp run_id " + run_id_);
         {
             std::ofstream yaml(staging() / "config.resolved.yaml");
-            yaml << "# fcgrasp run_id " << run_id_ << "\n" << config_.resolved << "\n";
+            yaml << "# fcgrasp run_id " << run_id_ << "\n";
+            if (!config_.note.empty()) yaml << "# " << config_.note << "\n";
+            yaml << config_.resolved << "\n";
         }
         std::ofstream(staging() / "stages.json") << stages_document().dump(1) << "\n";
         output_.commit();
@@ -216,10 +228,11 @@ class Run {
         rec.report.add("along_optical_axis", 1);
         rec.report.add("done_in_source", 1);
         if (cloud_.empty()) {
-            throw InputError("depth_range",
-                             "removed every point (" + std::to_string(rec.points_in) + " in): " +
-                                 std::to_string(near) + " nearer than min, " + std::to_string(far) +
-                                 " farther than max (metres along the optical axis)");
+            throw EmptyResultError("depth_range",
+                                   "removed every point (" + std::to_string(rec.points_in) +
+                                       " in): " + std::to_string(near) + " nearer than min, " +
+                                       std::to_string(far) +
+                                       " farther than max (metres along the optical axis)");
         }
     }
 
@@ -257,13 +270,29 @@ class Run {
                 points.positions, points.normals,
                 context_.dense_positions.empty() ? cloud_.positions : context_.dense_positions,
                 context_.support_plane, reach);
-        result_.grasps = plan_grasps(points, plan, reachable);
+        result_.grasps = plan_grasps(points, plan, reachable, facing_sensor());
         const PlanStats& st = result_.grasps->stats;
         say("grasp", points.size(),
             "grasp: " + std::to_string(st.num_grasps) + " grasps found, " +
                 std::to_string(result_.grasps->grasps.size()) + " in the output" +
                 stopped_note(plan, st));
         return grasps_document(points, plan, *result_.grasps);
+    }
+
+    /// Per point, 1 when it was observed (no "observed" field, or observed = 1) by a sensor whose
+    /// position is known and its inward normal faces that sensor: impossible for a seen surface.
+    std::vector<std::uint8_t> facing_sensor() const {
+        std::vector<std::uint8_t> facing;
+        if (!cloud_.has_sensors() || !cloud_.has_normals()) return facing;
+        const std::vector<float>* observed = cloud_.field("observed");
+        facing.assign(cloud_.size(), 0);
+        for (std::size_t i = 0; i < cloud_.size(); ++i) {
+            if (observed && (*observed)[i] < 0.5f) continue;
+            if (!cloud_.sensor_of(i).position_known) continue;
+            const Eigen::Vector3f o = cloud_.sensor_of(i).origin().cast<float>();
+            facing[i] = cloud_.normals[i].dot(cloud_.positions[i] - o) < 0.0f;
+        }
+        return facing;
     }
 
     static std::string stopped_note(const PlanParams& plan, const PlanStats& st) {
@@ -279,9 +308,22 @@ class Run {
         return "";
     }
 
+    /// What to change when a default pipeline's stage removed every point.
+    std::string hint_for(const std::string& stage) const {
+        if (stage == "depth_range")
+            return "; if the depth image is not in millimetres give its scale (--depth-scale "
+                   "5000 for TUM-style depth, 1000 for millimetres), or widen the range "
+                   "(--set stages.depth_range.max=...)";
+        if (stage == "remove_plane")
+            return "; the scene may be one plane, or the depth decoded wrongly (check "
+                   "--depth-scale)";
+        return "; loosen this stage in config.resolved.yaml and run that";
+    }
+
     nlohmann::json empty_document(const SurfacePoints& points) const {
         const std::string why =
-            !source_.empty_reason.empty()
+            !empty_reason_.empty() ? empty_reason_
+            : !source_.empty_reason.empty()
                 ? source_.empty_reason
                 : "only " + std::to_string(points.size()) +
                       " points reached the search; it needs at least 4: loosen the stages' "
@@ -322,6 +364,7 @@ class Run {
     OutputFolder output_;
     std::size_t last_stage_ = 0;
     bool search_ = true, fuse_depth_range_ = false, empty_source_ = false;
+    std::string empty_reason_;  ///< a default pipeline's stage removed every point
     SourceResult source_;
     Cloud cloud_;
     PipelineContext context_;

@@ -94,7 +94,17 @@ SourceResult mesh(const YAML::Node& s, double scale, const std::string& type) {
 }
 
 SourceResult scans(const YAML::Node& s, double scale) {
-    check_keys(s, "source", {"path", "pose", "scans", "conf", "units", "normals"});
+    check_keys(s, "source", {"path", "pose", "scans", "conf", "units", "normals", "viewpoint"});
+    std::optional<Eigen::Vector3d> viewpoint;
+    if (s["viewpoint"]) {
+        const std::vector<double> v = yaml_numbers(s["viewpoint"], "source.viewpoint", "[x, y, z]");
+        if (v.size() != 3)
+            throw InputError("source.viewpoint",
+                             "expected [x, y, z] (the sensor's position in "
+                             "the scan's frame), got " +
+                                 std::to_string(v.size()) + " numbers");
+        viewpoint = Eigen::Vector3d(v[0], v[1], v[2]);
+    }
     std::vector<std::pair<std::string, std::optional<Eigen::Isometry3d>>> inputs;
     if (s["path"]) {
         std::optional<Eigen::Isometry3d> pose;
@@ -131,6 +141,7 @@ SourceResult scans(const YAML::Node& s, double scale) {
         ScanParams params;
         params.scale = scale;
         params.T_world_scan = pose;
+        params.viewpoint = viewpoint;
         Scan scan = load_scan(path, params);
         r.dropped_non_finite += scan.dropped_non_finite;
         r.holes += scan.holes;
@@ -154,8 +165,12 @@ SourceResult depth(const YAML::Node& s, double scale_units, const SourceOptions&
         throw InputError("source.intrinsics",
                          "missing: give {fx, fy, cx, cy} or a CameraInfo YAML / JSON file");
     Intrinsics k;
+    std::optional<double> file_depth_scale;
     if (s["intrinsics"].IsScalar()) {
-        k = read_intrinsics(yaml_path(s["intrinsics"], "source.intrinsics"));
+        const IntrinsicsFile file =
+            read_intrinsics_file(yaml_path(s["intrinsics"], "source.intrinsics"));
+        k = file.intrinsics;
+        file_depth_scale = file.depth_scale_m;
     } else {
         yaml_require_map(s["intrinsics"], "source.intrinsics", kIntrinsicsKinds);
         for (const char* key : {"fx", "fy", "cx", "cy"})
@@ -167,9 +182,10 @@ SourceResult depth(const YAML::Node& s, double scale_units, const SourceOptions&
         k.cy = yaml_scalar<double>(s["intrinsics"]["cy"], "source.intrinsics.cy", "a number");
         k.validate();
     }
+    // The config's depth_scale wins, then the intrinsics file's, then millimetres.
     double depth_scale =
         s["depth_scale"] ? yaml_scalar<double>(s["depth_scale"], "source.depth_scale", "a number")
-                         : 0.001;
+                         : file_depth_scale.value_or(0.001);
     depth_scale *= scale_units;
     SourceResult r;
     std::optional<DepthCut> cut;
@@ -254,6 +270,8 @@ void check_source_values(const YAML::Node& source) {
             yaml_scalar<std::string>(v, where, kNormalsKinds);
         } else if (key == "pose") {
             yaml_numbers(v, where, kPoseKinds);
+        } else if (key == "viewpoint") {
+            yaml_numbers(v, where, "[x, y, z]");
         } else if (key == "count") {
             yaml_scalar<int>(v, where, "an integer");
         } else if (key == "seed") {

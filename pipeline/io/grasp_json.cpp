@@ -61,6 +61,14 @@ std::string describe_empty(const SurfacePoints& points, const PlanResult& r,
             name = "require_reachable";
             advice = "shorten finger_length or turn the filter off";
         }
+        if (st.removed_facing_sensor > most) {
+            return "all " + std::to_string(st.num_grasps) +
+                   " force-closure grasps found rest a contact on a normal that faces the sensor "
+                   "that saw it (" +
+                   std::to_string(st.removed_facing_sensor) +
+                   "), which a seen surface cannot have: orient the normals with orient_normals "
+                   "(any method turns observed normals away from their sensor)";
+        }
         return "all " + std::to_string(st.num_grasps) +
                " force-closure grasps found were removed by the hand filters (" +
                std::to_string(st.removed_min_contact_separation) + " by min_contact_separation, " +
@@ -129,7 +137,8 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         {"ranking_exact", st.ranking_exact},
         {"num_output_candidates", st.num_output_candidates},
         {"filters",
-         {{"min_contact_separation",
+         {{"facing_sensor", {{"value", true}, {"removed", st.removed_facing_sensor}}},
+          {"min_contact_separation",
            {{"value", params.hand.min_contact_separation},
             {"removed", st.removed_min_contact_separation}}},
           {"max_span", {{"value", params.hand.max_span}, {"removed", st.removed_max_span}}},

@@ -205,34 +205,101 @@ Intrinsics intrinsics_from(const std::string& path, const nlohmann::json& root) 
 
 }  // namespace
 
-Intrinsics read_intrinsics(const std::string& path) {
-    check_regular_file(path, "camera intrinsics (ROS CameraInfo YAML or JSON)");
+namespace {
+
+/// The number between <tag> and </tag> inside `section` of a PCL grabber XML file, or NaN.
+double xml_number(const std::string& text, const std::string& section, const std::string& tag) {
+    const std::size_t start = text.find("<" + section + ">");
+    const std::size_t end = text.find("</" + section + ">", start);
+    if (start == std::string::npos || end == std::string::npos) return std::nan("");
+    const std::string body = text.substr(start, end - start);
+    const std::size_t open = body.find("<" + tag + ">");
+    if (open == std::string::npos) return std::nan("");
+    const std::size_t from = open + tag.size() + 2;
+    const std::size_t close = body.find("</" + tag + ">", from);
+    if (close == std::string::npos) return std::nan("");
+    double value = std::nan("");
+    const std::string number = body.substr(from, close - from);
+    const char* first = number.data();
+    while (first < number.data() + number.size() &&
+           std::isspace(static_cast<unsigned char>(*first)))
+        ++first;
+    std::from_chars(first, number.data() + number.size(), value);
+    return value;
+}
+
+/// PCL's OpenNI grabber intrinsics (<depth><focal_length_x>...</depth>, with
+/// z_multiplication_factor in metres per unit).
+IntrinsicsFile read_pcl_xml(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, "cannot be opened for reading");
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    IntrinsicsFile out;
+    const char* tags[] = {"focal_length_x", "focal_length_y", "principal_point_x",
+                          "principal_point_y"};
+    double* values[] = {&out.intrinsics.fx, &out.intrinsics.fy, &out.intrinsics.cx,
+                        &out.intrinsics.cy};
+    for (int i = 0; i < 4; ++i) {
+        *values[i] = xml_number(text, "depth", tags[i]);
+        if (std::isnan(*values[i]))
+            throw InputError(path, std::string("has no <depth><") + tags[i] +
+                                       "> (expected PCL's grabber XML: <depth> with "
+                                       "focal_length_x/y, principal_point_x/y)");
+    }
+    const double z = xml_number(text, "depth", "z_multiplication_factor");
+    if (!std::isnan(z)) out.depth_scale_m = z;
+    return out;
+}
+
+}  // namespace
+
+IntrinsicsFile read_intrinsics_file(const std::string& path) {
+    check_regular_file(path, "camera intrinsics (ROS CameraInfo YAML, JSON or PCL grabber XML)");
     std::string ext = std::filesystem::path(path).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(),
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    nlohmann::json root;
-    if (ext == ".json") {
-        std::ifstream in(path);
-        if (!in) throw InputError(path, "cannot be opened for reading");
-        try {
-            root = nlohmann::json::parse(in);
-        } catch (const nlohmann::json::exception& e) {
-            throw InputError(path, std::string("is not valid JSON: ") + e.what());
-        }
+    IntrinsicsFile out;
+    if (ext == ".xml") {
+        out = read_pcl_xml(path);
     } else {
-        try {
-            root = yaml_to_json(YAML::LoadFile(path));
-        } catch (const YAML::Exception& e) {
-            throw InputError(path, std::string("is not valid YAML: ") + e.what());
+        nlohmann::json root;
+        if (ext == ".json") {
+            std::ifstream in(path);
+            if (!in) throw InputError(path, "cannot be opened for reading");
+            try {
+                root = nlohmann::json::parse(in);
+            } catch (const nlohmann::json::exception& e) {
+                throw InputError(path, std::string("is not valid JSON: ") + e.what());
+            }
+        } else {
+            try {
+                root = yaml_to_json(YAML::LoadFile(path));
+            } catch (const YAML::Exception& e) {
+                throw InputError(path, std::string("is not valid YAML: ") + e.what());
+            }
+        }
+        out.intrinsics = intrinsics_from(path, root);
+        // BOP / LineMOD camera.json: depth_scale multiplies the image to millimetres.
+        if (root.is_object() && root.contains("depth_scale")) {
+            const double mm = number_at(path, root["depth_scale"], "depth_scale");
+            if (!std::isfinite(mm) || !(mm > 0.0))
+                throw InputError(path, "depth_scale = " + dumped(root["depth_scale"]) +
+                                           " must be > 0 (millimetres per depth unit)");
+            out.depth_scale_m = 0.001 * mm;
         }
     }
-    const Intrinsics intrinsics = intrinsics_from(path, root);
     try {
-        intrinsics.validate();
+        out.intrinsics.validate();
     } catch (const InputError& e) {
         throw InputError(path, e.subject() + " " + e.message());
     }
-    return intrinsics;
+    if (out.depth_scale_m && !(*out.depth_scale_m > 0.0 && std::isfinite(*out.depth_scale_m)))
+        throw InputError(path, "the depth scale must be > 0");
+    return out;
+}
+
+Intrinsics read_intrinsics(const std::string& path) {
+    return read_intrinsics_file(path).intrinsics;
 }
 
 Cloud depth_to_cloud(const std::string& path, const Intrinsics& intrinsics, double depth_scale,

@@ -21,6 +21,18 @@ namespace fcgrasp {
 /// is not 9 numbers of the form above (non-zero skew, last row not 0 0 1), or invalid values.
 Intrinsics read_intrinsics(const std::string& path);
 
+/// An intrinsics file with the depth scale it may carry.
+struct IntrinsicsFile {
+    Intrinsics intrinsics;
+    /// Metres per depth unit, when the file says: a BOP/LineMOD camera.json's `depth_scale`
+    /// (millimetres per unit, so 1.0 gives 0.001) or a PCL grabber XML's z_multiplication_factor.
+    std::optional<double> depth_scale_m;
+};
+
+/// read_intrinsics, also accepting PCL's OpenNI grabber XML (`.xml`: <depth> with
+/// focal_length_x/y and principal_point_x/y), and the depth scale where the file has one.
+IntrinsicsFile read_intrinsics_file(const std::string& path);
+
 /// A depth range along the optical axis applied during back-projection (the depth_range stage
 /// done at the pixel), with what it dropped.
 struct DepthCut {

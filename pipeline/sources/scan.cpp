@@ -625,9 +625,15 @@ Scan load_scan(const std::string& path, const ScanParams& params) {
         cloud.positions.push_back(world.cast<float>());
         if (with_normals) cloud.normals.push_back((T.linear() * n).normalized().cast<float>());
     }
-    if (params.T_world_scan || raw.had_viewpoint) {
+    if (params.viewpoint) {
+        Sensor sensor;
+        sensor.T_world_sensor = T * Eigen::Translation3d(params.scale * *params.viewpoint);
+        cloud.sensors.push_back(sensor);
+    } else if (params.T_world_scan || raw.had_viewpoint) {
         Sensor sensor;
         sensor.T_world_sensor = T * Eigen::Translation3d(params.scale * raw.viewpoint);
+        // A pose alone only assumes the sensor at the scan frame's origin.
+        sensor.position_known = raw.had_viewpoint;
         cloud.sensors.push_back(sensor);
     }
     return scan;

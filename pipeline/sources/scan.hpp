@@ -17,6 +17,9 @@ struct ScanParams {
     /// Pose of the scan's frame in the world (world = T·(scale·p), metres). Identity when unset.
     /// A given pose is also taken as the sensor's pose (see load_scan for the sensor origins).
     std::optional<Eigen::Isometry3d> T_world_scan;
+    /// The sensor's position in the scan's frame (file units), overriding the file's VIEWPOINT:
+    /// a sensor whose position is known.
+    std::optional<Eigen::Vector3d> viewpoint;
     /// Throws InputError("scale", ...) unless scale is finite and > 0, and
     /// InputError("T_world_scan", ...) unless the pose is finite.
     void validate() const;

@@ -281,12 +281,17 @@ TEST_F(RunTest, DefaultPipelineForAMeshInMillimetres) {
 }
 
 TEST_F(RunTest, DefaultPipelineForAScan) {
-    ASSERT_EQ(run("run " + std::string(FCGRASP_SOURCE_DIR) + "/samples/pcl_scans/milk.pcd -o " +
-                  out_.string() + " --count 300" + kSmall),
-              0)
+    // A scan of several views (points hidden behind others seen from the origin): sizes from its
+    // bounding box and ray-cast orientation.
+    ASSERT_EQ(
+        run("run " + std::string(FCGRASP_SOURCE_DIR) + "/tests/data/bunny_scans/bun045.pcd -o " +
+            out_.string() + " --count 300" + kSmall),
+        0)
         << last_line_;
     const auto doc = check_outputs(out_);
     EXPECT_FALSE(doc.contains("reason") && doc["grasps"].size() > 0);
+    const std::string text = read_text(out_ / "config.resolved.yaml", 1 << 20);
+    EXPECT_NE(text.find("a scan from several views"), std::string::npos) << text;
     const YAML::Node resolved = YAML::LoadFile((out_ / "config.resolved.yaml").string());
     EXPECT_EQ(resolved["stages"][0]["voxel_downsample"]["leaf_size"].as<double>() > 0.0, true);
 }
@@ -384,6 +389,156 @@ TEST_F(RunTest, UntilTheLastStageStillSkipsTheSearch) {
         << last_line_;
     EXPECT_FALSE(fs::exists(out_ / "grasps.json"));
     EXPECT_TRUE(fs::exists(out_ / "points.pcd"));
+}
+
+/// The written grasps of a single-view run with the camera at the origin that rest a contact
+/// on an inward normal facing the camera (impossible for a surface the camera saw).
+int grasps_facing_the_camera(const nlohmann::json& doc) {
+    int facing = 0;
+    for (const auto& g : doc["grasps"]) {
+        bool any = false;
+        for (int f = 0; f < 4; ++f) {
+            double dot = 0.0;
+            for (int a = 0; a < 3; ++a)
+                dot += g["positions"][f][a].get<double>() * g["normals"][f][a].get<double>();
+            any = any || dot < 0.0;
+        }
+        facing += any;
+    }
+    return facing;
+}
+
+/// `fcgrasp run FILE` with no config (intrinsics for depth images, nothing else) on every sample
+/// and test-data file: exit 0 with grasps or a reason, and no single view's grasp on a normal
+/// facing the camera. The search is kept small (D = 2, 200 points) for the test's time.
+struct DefaultRun {
+    std::string file, intrinsics;
+};
+class DefaultPipelineOnRealFiles : public RunTest,
+                                   public ::testing::WithParamInterface<DefaultRun> {};
+
+TEST_P(DefaultPipelineOnRealFiles, ExitsZeroWithGraspsOrAReason) {
+    const std::string root = std::string(FCGRASP_SOURCE_DIR) + "/";
+    std::string args = "run " + root + GetParam().file + " -o " + out_.string() +
+                       " --count 200 --set grasp.depth=2 -q";
+    if (!GetParam().intrinsics.empty()) args += " --intrinsics " + root + GetParam().intrinsics;
+    ASSERT_EQ(run(args), 0) << last_line_;
+    const auto doc = read_json((out_ / "grasps.json").string());
+    EXPECT_TRUE(!doc["grasps"].empty() || doc.contains("reason")) << doc["stats"];
+    const std::string resolved = read_text(out_ / "config.resolved.yaml", 1 << 20);
+    if (resolved.find("single view") != std::string::npos)
+        EXPECT_EQ(grasps_facing_the_camera(doc), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Files, DefaultPipelineOnRealFiles,
+    ::testing::Values(DefaultRun{"samples/duck.ply", ""},
+                      DefaultRun{"samples/pcl_scans/milk.pcd", ""},
+                      DefaultRun{"samples/pcl_scans/table_scene_mug_stereo_textured.pcd", ""},
+                      DefaultRun{"samples/duck_depth_views/depth_00.png",
+                                 "samples/duck_depth_views/intrinsics.json"},
+                      DefaultRun{"tests/data/ycb_banana.obj", ""},
+                      DefaultRun{"tests/data/bunny_scans/bun000.pcd", ""},
+                      DefaultRun{"tests/data/bunny_scans/bun045.pcd", ""},
+                      DefaultRun{"tests/data/bunny_scans/bun090.pcd", ""},
+                      DefaultRun{"tests/data/bunny_scans/bun180.pcd", ""},
+                      DefaultRun{"tests/data/bunny_scans/bun270.pcd", ""},
+                      DefaultRun{"tests/data/bunny_scans/bun315.pcd", ""},
+                      DefaultRun{"tests/data/bunny_scans/chin.pcd", ""},
+                      DefaultRun{"tests/data/bunny_scans/ear_back.pcd", ""},
+                      DefaultRun{"tests/data/bunny_scans/top2.pcd", ""},
+                      DefaultRun{"tests/data/bunny_scans/top3.pcd", ""},
+                      DefaultRun{"tests/data/bunny_scans/bun_zipper_res2.ply", ""},
+                      DefaultRun{"tests/data/kinect_depth/frame_20121214T142255.814212_xyz.pcd",
+                                 ""},
+                      DefaultRun{"tests/data/kinect_depth/frame_20121214T142255.814212_depth.tiff",
+                                 "tests/data/kinect_depth/frame_20121214T142255.814212.xml"},
+                      DefaultRun{"tests/data/pcl_scans/bun01.pcd", ""},
+                      DefaultRun{"tests/data/open3d_rgbd/TUM_depth.png",
+                                 "tests/data/open3d_rgbd/camera_primesense.json"}));
+
+TEST_F(RunTest, OrganisedPcdIsASingleViewOrientedFromItsSensor) {
+    // A real organised Kinect cloud with NaN holes: no false error, recognised as one camera
+    // frame and oriented away from the camera, so no grasp rests on a normal facing it.
+    ASSERT_EQ(run("run " + std::string(FCGRASP_SOURCE_DIR) +
+                  "/tests/data/kinect_depth/frame_20121214T142255.814212_xyz.pcd -o " +
+                  out_.string() + " --count 300 --set grasp.depth=2 -q"),
+              0)
+        << last_line_;
+    const std::string resolved = read_text(out_ / "config.resolved.yaml", 1 << 20);
+    EXPECT_NE(resolved.find("single view (organised 640 x 480"), std::string::npos) << resolved;
+    EXPECT_NE(resolved.find("method: viewpoint"), std::string::npos);
+    const auto stages = read_json((out_ / "stages.json").string());
+    EXPECT_GT(stages["source"]["holes"].get<int>(), 0);
+    EXPECT_EQ(grasps_facing_the_camera(read_json((out_ / "grasps.json").string())), 0);
+}
+
+TEST_F(RunTest, UnorganisedSingleViewIsRecognisedByVisibility) {
+    ASSERT_EQ(run("run " + sample("pcl_scans/milk.pcd") + " -o " + out_.string() +
+                  " --count 300 --set grasp.depth=2 -q"),
+              0)
+        << last_line_;
+    const std::string resolved = read_text(out_ / "config.resolved.yaml", 1 << 20);
+    EXPECT_NE(resolved.find("of its points are visible from"), std::string::npos) << resolved;
+    const auto doc = read_json((out_ / "grasps.json").string());
+    EXPECT_EQ(grasps_facing_the_camera(doc), 0);
+    // The one visible side cannot be grasped: the reason says so.
+    EXPECT_TRUE(doc["grasps"].empty());
+    EXPECT_NE(doc["reason"].get<std::string>().find("half-space"), std::string::npos) << doc;
+}
+
+TEST_F(RunTest, SmallScanKeepsEveryPointAndSaysSo) {
+    ASSERT_EQ(run("run " + std::string(FCGRASP_SOURCE_DIR) + "/tests/data/pcl_scans/bun01.pcd -o " +
+                  out_.string() + " --set grasp.depth=2 -q"),
+              0)
+        << last_line_;
+    const auto stages = read_json((out_ / "stages.json").string());
+    const auto& last = stages["stages"].back();
+    EXPECT_EQ(last["name"], "sample");
+    EXPECT_EQ(last["kept_all"], 1.0);
+    EXPECT_LT(last["points_out"].get<int>(), 1200);
+    // A user's config keeps the rule: too few points for the count is an error.
+    const std::string config =
+        write_config("source: {type: pcd, path: " + std::string(FCGRASP_SOURCE_DIR) +
+                     "/tests/data/pcl_scans/bun01.pcd}\nstages:\n  - estimate_normals: {k: 10}\n"
+                     "  - orient_normals: {method: raycast}\n  - sample: {count: 1200}\n");
+    EXPECT_EQ(run("run " + config + " -o " + (dir_ / "user").string() + " -q"), 2);
+    EXPECT_NE(last_line_.find("sample: count = 1200 but only"), std::string::npos) << last_line_;
+}
+
+TEST_F(RunTest, DepthNotInMillimetresGivesAReasonAndItsScaleFixesIt) {
+    const std::string root = std::string(FCGRASP_SOURCE_DIR) + "/tests/data/open3d_rgbd/";
+    const std::string args = "run " + root + "TUM_depth.png --intrinsics " + root +
+                             "camera_primesense.json --count 200 --set grasp.depth=2 -q -o ";
+    ASSERT_EQ(run(args + out_.string()), 0) << last_line_;
+    const auto doc = read_json((out_ / "grasps.json").string());
+    EXPECT_TRUE(doc["grasps"].empty());
+    EXPECT_NE(doc["reason"].get<std::string>().find("--depth-scale 5000"), std::string::npos)
+        << doc["reason"];
+    // In 1/5000 m the frame is 1.5 to 9 m deep: the range keeps its near part.
+    ASSERT_EQ(run(args + out_.string() + " --depth-scale 5000 --no-grasp"), 0) << last_line_;
+    const auto stages = read_json((out_ / "stages.json").string());
+    EXPECT_EQ(stages["stages"][0]["name"], "depth_range");
+    EXPECT_GT(stages["stages"][0]["points_out"].get<int>(), 10000);
+    const std::string resolved = read_text(out_ / "config.resolved.yaml", 1 << 20);
+    EXPECT_NE(resolved.find("depth_scale: 0.0002"), std::string::npos) << resolved;
+}
+
+TEST_F(RunTest, EmptyStageIsAnErrorInAUsersConfig) {
+    const std::string config = write_config(
+        "source: {type: torus, count: 300}\nstages:\n"
+        "  - crop_box: {min: [5, 5, 5], max: [6, 6, 6]}\n");
+    EXPECT_EQ(run("run " + config + " -o " + out_.string() + " -q"), 2);
+    EXPECT_NE(last_line_.find("crop_box: removed every point"), std::string::npos) << last_line_;
+    // The same config asking for a reason ends with exit 0 and says why.
+    const std::string reason = write_config(
+        "source: {type: torus, count: 300}\nstages:\n"
+        "  - crop_box: {min: [5, 5, 5], max: [6, 6, 6]}\n"
+        "output: {empty_result: reason}\n");
+    ASSERT_EQ(run("run " + reason + " -o " + out_.string() + " -q"), 0) << last_line_;
+    const auto doc = read_json((out_ / "grasps.json").string());
+    EXPECT_NE(doc["reason"].get<std::string>().find("crop_box: removed every point"),
+              std::string::npos);
 }
 
 struct BadConfig {

@@ -216,6 +216,37 @@ TEST(OrientNormalsRaycast, UndecidedPointsUseTheViewpointWhenOriginsExist) {
     EXPECT_EQ(counter(report, "resolved_from_neighbours"), 0.0);
 }
 
+TEST(OrientNormalsRaycast, ObservedNormalsEndUpFacingAwayFromTheirSensor) {
+    // An open cap seen from above: ray votes alone are a coin toss on one open view; with the
+    // sensor known, every observed normal ends up pointing away from it.
+    const SurfacePoints sphere = sample_sphere(0.05, 21);
+    const Eigen::Vector3d sensor(0.0, 0.0, 0.5);
+    SurfacePoints visible;
+    for (std::size_t i = 0; i < sphere.size(); ++i) {
+        if ((sensor - sphere.positions[i]).dot(-sphere.normals[i]) <= 0.0) continue;
+        visible.positions.push_back(sphere.positions[i]);
+        visible.normals.push_back(sphere.normals[i]);
+    }
+    Cloud in = make_noisy_cloud(visible, 0.0, 0.0, 22);
+    in.sensors.resize(1);
+    in.sensors[0].T_world_sensor.translation() = sensor;
+    // A point marked unobserved (inferred, e.g. by completion) keeps what the votes gave it.
+    std::vector<float> observed(in.size(), 1.0f);
+    observed[0] = 0.0f;
+    in.fields.push_back({"observed", observed});
+    StageReport report;
+    const Cloud out = OrientNormals(OrientNormalsParams{}).run(in, report);
+    for (std::size_t i = 1; i < out.size(); ++i)
+        EXPECT_GE(out.normals[i].dot(out.positions[i] - sensor.cast<float>()), 0.0f) << i;
+    EXPECT_GE(counter(report, "turned_away_from_sensor"), 0.0);
+    // A sensor whose position is only assumed (a scan's pose) overrules nothing.
+    in.sensors[0].position_known = false;
+    StageReport assumed_report;
+    const Cloud assumed = OrientNormals(OrientNormalsParams{}).run(in, assumed_report);
+    EXPECT_EQ(counter(assumed_report, "turned_away_from_sensor"), 0.0);
+    (void)assumed;
+}
+
 TEST(OrientNormalsViewpoint, SphereSeenFromOutsideGetsInwardNormals) {
     const SurfacePoints sphere = sample_sphere(0.05, 11);
     const Eigen::Vector3d sensor(0.3, -0.2, 0.4);

@@ -62,6 +62,35 @@ TEST(SearchProperty, EveryReturnedGraspPassesTheExactTestOnRandomEllipsoids) {
     }
 }
 
+TEST(SearchProperty, GraspsOnNormalsFacingTheirSensorAreRemoved) {
+    const SurfacePoints points = random_ellipsoid(1, 100);
+    PlanParams plan;
+    plan.hand.diversity = false;
+    plan.search.depth = 2;
+    plan.search.samples_per_cell = 4;
+    plan.search.seed = 1;
+    plan.search.max_grasps = 300;
+    plan.output_grasps = 0;
+    const PlanResult all = plan_grasps(points, plan);
+    ASSERT_GT(all.stats.num_grasps, 10u);
+    // Mark every third point as observed with a normal facing its sensor.
+    std::vector<std::uint8_t> facing(points.size(), 0);
+    for (std::size_t i = 0; i < facing.size(); i += 3) facing[i] = 1;
+    const PlanResult kept = plan_grasps(points, plan, {}, facing);
+    std::uint64_t expected_removed = 0;
+    for (const PlannedGrasp& g : all.grasps) {
+        bool on_marked = false;
+        for (int f = 0; f < 4; ++f) on_marked = on_marked || facing[g.indices[f]];
+        expected_removed += on_marked;
+    }
+    EXPECT_GT(kept.stats.removed_facing_sensor, 0u);
+    EXPECT_EQ(kept.stats.num_output_candidates,
+              all.stats.num_output_candidates - kept.stats.removed_facing_sensor);
+    for (const PlannedGrasp& g : kept.grasps)
+        for (int f = 0; f < 4; ++f) EXPECT_EQ(facing[g.indices[f]], 0);
+    EXPECT_EQ(kept.grasps.size() + expected_removed, all.grasps.size());
+}
+
 TEST(SearchProperty, RankingOfTheTopFewIsTheExactTopByEpsilon) {
     const SurfacePoints points = random_ellipsoid(7, 100);
     PlanParams all;

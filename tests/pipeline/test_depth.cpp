@@ -403,6 +403,27 @@ TEST(ReadIntrinsics, ReadsJson) {
     EXPECT_EQ(c.cy, 239.5);
 }
 
+TEST(ReadIntrinsics, ReadsPclGrabberXmlAndBopDepthScales) {
+    const std::string data = std::string(FCGRASP_SOURCE_DIR) + "/tests/data/";
+    const IntrinsicsFile xml =
+        read_intrinsics_file(data + "kinect_depth/frame_20121214T142255.814212.xml");
+    EXPECT_EQ(xml.intrinsics.fx, 525.0);
+    EXPECT_EQ(xml.intrinsics.fy, 525.0);
+    EXPECT_EQ(xml.intrinsics.cx, 320.0);
+    EXPECT_EQ(xml.intrinsics.cy, 240.0);
+    ASSERT_TRUE(xml.depth_scale_m.has_value());
+    EXPECT_EQ(*xml.depth_scale_m, 0.001);
+    // BOP camera.json: depth_scale is millimetres per unit.
+    const IntrinsicsFile bop = read_intrinsics_file(data + "linemod/camera.json");
+    EXPECT_EQ(bop.intrinsics.fx, 572.4114);
+    ASSERT_TRUE(bop.depth_scale_m.has_value());
+    EXPECT_DOUBLE_EQ(*bop.depth_scale_m, 0.001);
+    // Open3D's camera JSON (column-major) has no depth scale.
+    const IntrinsicsFile o3d = read_intrinsics_file(data + "open3d_rgbd/camera_primesense.json");
+    EXPECT_EQ(o3d.intrinsics.cx, 319.5);
+    EXPECT_FALSE(o3d.depth_scale_m.has_value());
+}
+
 TEST(ReadIntrinsics, RejectsBadFiles) {
     TempDir dir;
     const std::string none = dir.write("none.yaml", "width: 640\n");
@@ -430,7 +451,7 @@ TEST(ReadIntrinsics, RejectsBadFiles) {
               0u);
     EXPECT_EQ(error_of([] { read_intrinsics("/nonexistent/camera.yaml"); }),
               "/nonexistent/camera.yaml: file not found; expected camera intrinsics (ROS "
-              "CameraInfo YAML or JSON)");
+              "CameraInfo YAML, JSON or PCL grabber XML)");
 }
 
 }  // namespace
