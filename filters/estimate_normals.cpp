@@ -10,8 +10,8 @@
 #include <optional>
 #include <utility>
 
-#include "filters/knn_tree.hpp"
 #include "filters/stages_common.hpp"
+#include "geometry/knn_tree.hpp"
 #include "grasp/error.hpp"
 
 namespace fcgrasp {

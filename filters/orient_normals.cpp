@@ -8,10 +8,12 @@
 #include <cmath>
 #include <limits>
 
-#include "filters/knn_tree.hpp"
-#include "filters/mesh.hpp"
-#include "filters/raycast_scene.hpp"
+#include "geometry/knn_tree.hpp"
+#include "geometry/number_text.hpp"
+#include "geometry/raycast_scene.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "io/mesh_file.hpp"
 
 namespace fcgrasp {
 
@@ -24,12 +26,6 @@ constexpr int kSpacingNeighbours = 8;
 constexpr double kOwnSkinRadii = 1.0;
 constexpr double kMergeRadii = 1.0;
 constexpr std::size_t kMaxHitsPerRay = 1000;
-
-std::string format_double(double value) {
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-    return std::string(buffer, result.ptr);
-}
 
 // SplitMix64 (Steele et al., OOPSLA 2014): a portable, seedable stream, so the jitter is the same
 // on every standard library.
@@ -316,12 +312,11 @@ void OrientNormalsParams::validate() const {
         throw InputError(kStage, "rays = " + std::to_string(rays) + " must be odd and >= 1");
     }
     if (!(jitter_deg >= 0.0 && jitter_deg < 90.0)) {
-        throw InputError(kStage,
-                         "jitter_deg = " + format_double(jitter_deg) + " must be in [0, 90)");
+        throw InputError(kStage, "jitter_deg = " + number_text(jitter_deg) + " must be in [0, 90)");
     }
     if (!(disc_radius_scale > 0.0) || !std::isfinite(disc_radius_scale)) {
-        throw InputError(
-            kStage, "disc_radius_scale = " + format_double(disc_radius_scale) + " must be > 0");
+        throw InputError(kStage,
+                         "disc_radius_scale = " + number_text(disc_radius_scale) + " must be > 0");
     }
     if (mesh_units != "m" && mesh_units != "mm") {
         throw InputError(kStage, "mesh_units = \"" + mesh_units + "\" must be m or mm");

@@ -5,8 +5,8 @@
 
 #include <cmath>
 
-#include "filters/knn_tree.hpp"
 #include "filters/stages_common.hpp"
+#include "geometry/knn_tree.hpp"
 #include "grasp/error.hpp"
 
 namespace fcgrasp {

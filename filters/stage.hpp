@@ -8,7 +8,7 @@
 ///   - `StageContract contract() const` (from its parameters),
 ///   - `StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const`,
 ///     which returns a selection of `in`'s points (selecting stages) or new data.
-#include "filters/cloud.hpp"
+#include "geometry/cloud.hpp"
 
 namespace fcgrasp {
 

@@ -109,13 +109,6 @@ std::uint64_t uniform_below(std::mt19937_64& rng, std::uint64_t bound) {
     }
 }
 
-std::string number_text(double value) {
-    char buffer[64];
-    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-    if (result.ec != std::errc()) return std::to_string(value);
-    return std::string(buffer, result.ptr);
-}
-
 std::string vector_text(const Eigen::Vector3f& v) { return vector_text(v.cast<double>().eval()); }
 
 std::string vector_text(const Eigen::Vector3d& v) {

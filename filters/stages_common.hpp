@@ -10,8 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "filters/cloud.hpp"
 #include "filters/stage.hpp"
+#include "geometry/cloud.hpp"
+#include "geometry/number_text.hpp"
 
 namespace fcgrasp {
 
@@ -58,8 +59,5 @@ std::uint64_t uniform_below(std::mt19937_64& rng, std::uint64_t bound);
 /// "[x, y, z]" with shortest round-trip formatting, for error messages.
 std::string vector_text(const Eigen::Vector3d& v);
 std::string vector_text(const Eigen::Vector3f& v);
-
-/// A number with shortest round-trip formatting ("0.004", not "0.004000"), for error messages.
-std::string number_text(double value);
 
 }  // namespace fcgrasp

@@ -1,20 +1,15 @@
-#include "filters/cloud.hpp"
+#include "geometry/cloud.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
 
+#include "geometry/number_text.hpp"
 #include "grasp/error.hpp"
 
 namespace fcgrasp {
 namespace {
-
-std::string shortest(double value) {
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-    return std::string(buffer, result.ptr);
-}
 
 template <class T>
 void compact(std::vector<T>& v, const std::vector<std::uint32_t>& keep) {
@@ -39,14 +34,14 @@ void Intrinsics::validate() const {
     for (const auto& [name, value] : focal) {
         if (!std::isfinite(value) || value <= 0.0) {
             throw InputError(std::string("intrinsics.") + name,
-                             "= " + shortest(value) + " must be finite and > 0 (pixels)");
+                             "= " + number_text(value) + " must be finite and > 0 (pixels)");
         }
     }
     const std::pair<const char*, double> centre[] = {{"cx", cx}, {"cy", cy}};
     for (const auto& [name, value] : centre) {
         if (!std::isfinite(value)) {
             throw InputError(std::string("intrinsics.") + name,
-                             "= " + shortest(value) + " must be finite (pixels)");
+                             "= " + number_text(value) + " must be finite (pixels)");
         }
     }
 }

@@ -6,7 +6,7 @@
 #include <optional>
 #include <vector>
 
-#include "filters/cloud.hpp"
+#include "geometry/cloud.hpp"
 
 namespace fcgrasp {
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-#include "filters/raycast_scene.hpp"
+#include "geometry/raycast_scene.hpp"
 #include "grasp/error.hpp"
 
 namespace fcgrasp {

@@ -4,8 +4,8 @@
 
 #include <random>
 
-#include "filters/raycast_scene.hpp"
-#include "filters/reachability.hpp"
+#include "geometry/raycast_scene.hpp"
+#include "geometry/reachability.hpp"
 #include "grasp/error.hpp"
 #include "pipeline/sources/torus.hpp"
 

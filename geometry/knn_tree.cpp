@@ -1,4 +1,4 @@
-#include "filters/knn_tree.hpp"
+#include "geometry/knn_tree.hpp"
 
 #include <algorithm>
 #include <numeric>

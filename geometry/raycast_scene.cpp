@@ -1,4 +1,4 @@
-#include "filters/raycast_scene.hpp"
+#include "geometry/raycast_scene.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

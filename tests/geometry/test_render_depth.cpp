@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "filters/render_depth.hpp"
+#include "geometry/render_depth.hpp"
 #include "grasp/error.hpp"
 
 namespace fcgrasp {

@@ -17,8 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "filters/mesh.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "io/mesh_file.hpp"
+#include "io/ply.hpp"
 
 namespace fcgrasp {
 namespace {

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "filters/mesh.hpp"
+#include "geometry/triangle_mesh.hpp"
 
 namespace fcgrasp {
 

@@ -1,10 +1,10 @@
-#include "filters/render_depth.hpp"
+#include "geometry/render_depth.hpp"
 
 #include <cmath>
 #include <limits>
 #include <string>
 
-#include "filters/raycast_scene.hpp"
+#include "geometry/raycast_scene.hpp"
 #include "grasp/error.hpp"
 
 namespace fcgrasp {

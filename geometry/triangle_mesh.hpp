@@ -1,7 +1,7 @@
 #pragma once
-/// Triangle meshes (used by the mesh source and by the ray-casting stages): loading (PLY
-/// ASCII/binary, OBJ, STL), orienting faces outward (signed volume for closed parts, ray casting
-/// for open ones) and uniform area sampling with inward normals.
+/// Triangle meshes (used by the mesh source and by the ray-casting stages): the indexed mesh,
+/// orienting faces outward (signed volume for closed parts, ray casting for open ones) and
+/// uniform area sampling with inward normals. Loading from files is in io/mesh_file.hpp.
 #include <Eigen/Core>
 #include <array>
 #include <cstddef>
@@ -19,16 +19,6 @@ struct TriangleMesh {
     /// Signed volume (divergence theorem); > 0 when the winding makes face normals point outward.
     double signed_volume() const;
 };
-
-/// Loads a mesh; `scale` converts the file's units to metres (0.001 for millimetres). Stored vertex
-/// normals are ignored. Throws InputError(path, ...) for a missing/unreadable file, a malformed
-/// header or body, faces indexing past the vertex list, non-finite vertices or no faces.
-TriangleMesh load_mesh(const std::string& path, double scale = 1.0);
-
-/// Number of faces a PLY file's header declares (`element face N`), 0 when it declares no face
-/// element; reads the header only. Throws InputError(path, ...) for a missing or unreadable file,
-/// a file that does not start with `ply`, or a header without end_header in its first 1 MiB.
-std::uint64_t ply_face_count(const std::string& path);
 
 struct MeshOrientParams {
     /// Rays cast from a voting face's centroid into each side (cosine-distributed around +n and

@@ -1,11 +1,11 @@
-#include "filters/reachability.hpp"
+#include "geometry/reachability.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "filters/knn_tree.hpp"
-#include "filters/raycast_scene.hpp"
+#include "geometry/knn_tree.hpp"
+#include "geometry/raycast_scene.hpp"
 #include "grasp/error.hpp"
 
 namespace fcgrasp {
