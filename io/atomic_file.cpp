@@ -1,4 +1,4 @@
-#include "pipeline/io/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 
 #include <unistd.h>
 

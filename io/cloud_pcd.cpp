@@ -1,9 +1,9 @@
-#include "pipeline/io/cloud_pcd.hpp"
+#include "io/cloud_pcd.hpp"
 
 #include <sstream>
 #include <vector>
 
-#include "pipeline/io/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 
 namespace fcgrasp {
 

@@ -3,7 +3,7 @@
 /// present, and one float column per named field (e.g. orientation_confidence).
 #include <string>
 
-#include "filters/cloud.hpp"
+#include "geometry/cloud.hpp"
 
 namespace fcgrasp {
 

@@ -1,11 +1,11 @@
-#include "pipeline/io/grasp_json.hpp"
+#include "io/grasp_json.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <fstream>
 
 #include "grasp/error.hpp"
-#include "pipeline/io/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 
 namespace fcgrasp {
 namespace {

@@ -1,4 +1,4 @@
-#include "pipeline/sources/image_check.hpp"
+#include "io/image_check.hpp"
 
 #include "grasp/error.hpp"
 

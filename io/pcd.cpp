@@ -1,7 +1,6 @@
-#include "pipeline/io/pcd.hpp"
+#include "io/pcd.hpp"
 
 #include <pcl/PCLPointCloud2.h>
-#include <pcl/console/print.h>
 #include <pcl/conversions.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
@@ -22,8 +21,9 @@
 #include <vector>
 
 #include "grasp/error.hpp"
-#include "pipeline/io/atomic_file.hpp"
-#include "pipeline/io/pcd_header.hpp"
+#include "io/atomic_file.hpp"
+#include "io/pcd_header.hpp"
+#include "io/quiet_pcl.hpp"
 
 namespace fcgrasp {
 
@@ -36,21 +36,6 @@ constexpr double kMinNormalLength = 1e-6;
 // Metres; beyond this a file is in the wrong units or corrupt, and the search's grid arithmetic
 // (cell indices from coordinates) would overflow.
 constexpr double kMaxAbsCoordinate = 1e6;
-
-// PCL prints its own diagnostics for every failure; ours are more specific, so PCL is silenced
-// while we call it and the caller's level is restored afterwards.
-class QuietPcl {
-  public:
-    QuietPcl() : saved_(pcl::console::getVerbosityLevel()) {
-        pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-    }
-    ~QuietPcl() { pcl::console::setVerbosityLevel(saved_); }
-    QuietPcl(const QuietPcl&) = delete;
-    QuietPcl& operator=(const QuietPcl&) = delete;
-
-  private:
-    pcl::console::VERBOSITY_LEVEL saved_;
-};
 
 std::string join(const std::vector<std::string>& names) {
     std::string out;

@@ -1,4 +1,4 @@
-#include "pipeline/io/pcd_header.hpp"
+#include "io/pcd_header.hpp"
 
 #include <algorithm>
 #include <cerrno>

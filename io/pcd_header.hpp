@@ -2,7 +2,7 @@
 /// Our own checks of a PCD file's header and data size, run before PCL sees the file: PCL's
 /// reader allocates POINTS x point size from the header alone and trusts the header's field
 /// types, so a lying or malformed header must be stopped here. Shared by the strict reader of
-/// `fcgrasp grasp` (pipeline/io/pcd.hpp) and the scan loader (pipeline/sources/scan.hpp).
+/// `fcgrasp grasp` (io/pcd.hpp) and the scan reader (io/scan_file.hpp).
 #include <cstdint>
 #include <istream>
 #include <string>

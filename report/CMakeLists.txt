@@ -1,5 +1,6 @@
-# The report picture of a grasps document (report.hpp): the document's checks, the view, the
-# canvas with depth, the colours and the four panels. OpenCV, Eigen and nlohmann_json.
+# The report of a grasps document: the picture (report.hpp: the document's checks, the view, the
+# canvas with depth, the colours and the four panels) and its 3-D counterpart grasps.ply
+# (grasps_ply.hpp). OpenCV, Eigen, nlohmann_json and io (the atomic file writer).
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc)
 find_package(nlohmann_json 3 REQUIRED)
 add_library(report
@@ -12,12 +13,12 @@ add_library(report
     panels.cpp
     grasp_panel.cpp
     report.cpp
+    grasps_ply.cpp
 )
 target_include_directories(report PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(report SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-# grasp for InputError; atomic_file (pipeline/io, defined in pipeline/CMakeLists.txt) is the one
-# atomic file writer, kept in its own target so report does not depend on the whole pipeline.
+# grasp for InputError; io for the one atomic file writer.
 target_link_libraries(report
     PUBLIC grasp opencv_core opencv_imgproc nlohmann_json::nlohmann_json
-    PRIVATE opencv_imgcodecs atomic_file)
+    PRIVATE opencv_imgcodecs io)
 fcgrasp_set_warnings(report)

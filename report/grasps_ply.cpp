@@ -1,4 +1,4 @@
-#include "pipeline/io/grasps_ply.hpp"
+#include "report/grasps_ply.hpp"
 
 #include <algorithm>
 #include <array>
@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "grasp/error.hpp"
-#include "pipeline/io/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 #include "report/colours.hpp"
 #include "report/grasps_document.hpp"
 

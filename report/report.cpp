@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "grasp/error.hpp"
-#include "pipeline/io/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 #include "report/panels.hpp"
 #include "report/scene.hpp"
 #include "report/text.hpp"

@@ -1,12 +1,14 @@
 #pragma once
-/// Range scans from files (PCD, PLY point sets) into the world frame, and their fusion.
+/// Range scans from files (PCD, PLY point sets; read by io/scan_file.hpp) into the world frame, as
+/// Clouds, and their fusion. read_scan_header (io/scan_file.hpp) reads only a scan's header.
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "filters/cloud.hpp"
+#include "geometry/cloud.hpp"
+#include "io/scan_file.hpp"
 
 namespace fcgrasp {
 
@@ -35,18 +37,6 @@ struct Scan {
     std::uint32_t width = 0, height = 1;
 };
 
-/// What a scan file's header says, read by the loaders' own header parsers.
-struct ScanHeader {
-    bool normals = false;    ///< all three normal fields present
-    bool viewpoint = false;  ///< a PCD VIEWPOINT other than PCL's default 0 0 0 1 0 0 0
-    std::uint32_t width = 0, height = 1;  ///< HEIGHT > 1: organised (PCD only)
-    std::uint64_t points = 0;
-};
-
-/// Reads only the header of a `.pcd` or `.ply` scan. Throws InputError(path, ...) as load_scan
-/// does for a bad header.
-ScanHeader read_scan_header(const std::string& path);
-
 /// Loads a scan, chosen by extension (case-insensitive):
 ///  - `.pcd`: DATA ascii, binary or binary_compressed; any fields, of which x y z (float32 or
 ///    float64, COUNT 1) are read, and normal_x normal_y normal_z when all three are present.
@@ -55,7 +45,7 @@ ScanHeader read_scan_header(const std::string& path);
 ///  - `.ply` (ascii, binary_little_endian, binary_big_endian): a point set, the `vertex` element's
 ///    x y z and, when all three are present, nx ny nz (any scalar type). Other elements without
 ///    faces (e.g. Cyberware `range_grid`) are skipped; the cloud is unorganised. A PLY with faces
-///    is refused (load it with load_mesh).
+///    is refused (load it with load_mesh, io/mesh_file.hpp).
 /// A point is invalid when a coordinate or (with normals) a normal component is not finite. Normals
 /// are rotated with the pose and normalised to unit length (outward/inward unknown:
 /// `normals_inward` is false).

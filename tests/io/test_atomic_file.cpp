@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "grasp/error.hpp"
-#include "pipeline/io/atomic_file.hpp"
+#include "io/atomic_file.hpp"
 
 namespace fcgrasp {
 namespace {

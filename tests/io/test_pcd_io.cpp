@@ -15,7 +15,7 @@
 #include <string>
 
 #include "grasp/error.hpp"
-#include "pipeline/io/pcd.hpp"
+#include "io/pcd.hpp"
 
 namespace fcgrasp {
 namespace {

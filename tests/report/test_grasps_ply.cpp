@@ -8,10 +8,10 @@
 
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
-#include "pipeline/io/grasp_json.hpp"
-#include "pipeline/io/grasps_ply.hpp"
+#include "io/grasp_json.hpp"
 #include "pipeline/sources/torus.hpp"
 #include "report/colours.hpp"
+#include "report/grasps_ply.hpp"
 
 namespace fcgrasp {
 namespace {

@@ -11,7 +11,7 @@
 
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
-#include "pipeline/io/grasp_json.hpp"
+#include "io/grasp_json.hpp"
 #include "pipeline/sources/torus.hpp"
 #include "report/report.hpp"
 
