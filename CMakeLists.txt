@@ -40,6 +40,8 @@ find_package(TBB REQUIRED)
 find_package(Qhull REQUIRED)
 
 add_subdirectory(grasp)
+add_subdirectory(geometry)
+add_subdirectory(io)
 add_subdirectory(filters)
 add_subdirectory(report)
 add_subdirectory(pipeline)

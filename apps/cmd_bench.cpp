@@ -16,11 +16,12 @@
 #include <thread>
 
 #include "apps/commands.hpp"
-#include "filters/mesh.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
+#include "io/atomic_file.hpp"
+#include "io/mesh_file.hpp"
 #include "pipeline/config.hpp"
-#include "pipeline/io/atomic_file.hpp"
 #include "pipeline/runner.hpp"
 #include "pipeline/source.hpp"
 #include "pipeline/sources/torus.hpp"

@@ -6,8 +6,8 @@
 #include "apps/commands.hpp"
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
-#include "pipeline/io/grasp_json.hpp"
-#include "pipeline/io/pcd.hpp"
+#include "io/grasp_json.hpp"
+#include "io/pcd.hpp"
 
 namespace fcgrasp {
 

@@ -20,9 +20,10 @@
 #include <vector>
 
 #include "apps/commands.hpp"
-#include "filters/mesh.hpp"
-#include "filters/render_depth.hpp"
+#include "geometry/render_depth.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "io/mesh_file.hpp"
 
 namespace fcgrasp {
 namespace {

@@ -7,10 +7,10 @@
 
 #include "apps/commands.hpp"
 #include "grasp/error.hpp"
-#include "pipeline/io/grasp_json.hpp"
-#include "pipeline/io/grasps_ply.hpp"
-#include "pipeline/io/pcd.hpp"
+#include "io/grasp_json.hpp"
+#include "io/pcd.hpp"
 #include "report/grasps_document.hpp"
+#include "report/grasps_ply.hpp"
 #include "report/report.hpp"
 
 namespace fcgrasp {

@@ -3,9 +3,10 @@
 #include <memory>
 
 #include "apps/commands.hpp"
-#include "filters/mesh.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
-#include "pipeline/io/pcd.hpp"
+#include "io/mesh_file.hpp"
+#include "io/pcd.hpp"
 #include "pipeline/sources/torus.hpp"
 
 namespace fcgrasp {

@@ -7,7 +7,7 @@
 #include "apps/commands.hpp"
 #include "grasp/error.hpp"
 #include "grasp/force_closure.hpp"
-#include "pipeline/io/grasp_json.hpp"
+#include "io/grasp_json.hpp"
 
 namespace fcgrasp {
 namespace {

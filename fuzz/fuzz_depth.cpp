@@ -6,8 +6,8 @@
 #include <string_view>
 
 #include "fuzz/fuzz_common.hpp"
+#include "io/image_check.hpp"
 #include "pipeline/sources/depth.hpp"
-#include "pipeline/sources/image_check.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace fcgrasp;

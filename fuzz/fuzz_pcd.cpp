@@ -5,8 +5,8 @@
 #include <string_view>
 
 #include "fuzz/fuzz_common.hpp"
-#include "pipeline/io/pcd.hpp"
-#include "pipeline/io/pcd_header.hpp"
+#include "io/pcd.hpp"
+#include "io/pcd_header.hpp"
 #include "pipeline/sources/scan.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "filters/cloud.hpp"
+#include "geometry/cloud.hpp"
 #include "grasp/planner.hpp"
 #include "pipeline/registry.hpp"
 

@@ -8,8 +8,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "filters/mesh.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "io/mesh_file.hpp"
 #include "pipeline/source.hpp"
 
 namespace fcgrasp {

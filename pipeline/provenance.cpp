@@ -10,6 +10,7 @@
 
 #include "grasp/error.hpp"
 #include "pipeline/sources/pose.hpp"
+#include "pipeline/yaml_access.hpp"
 
 #ifndef FCGRASP_VERSION
 #define FCGRASP_VERSION "unknown"
@@ -63,30 +64,6 @@ std::vector<std::string> source_input_files(const YAML::Node& source) {
         for (const NamedPose& scan : read_bunny_conf(source["conf"].as<std::string>()))
             add(YAML::Node(scan.path));
     return files;
-}
-
-nlohmann::json yaml_to_json(const YAML::Node& node) {
-    using nlohmann::json;
-    if (!node || node.IsNull()) return nullptr;
-    if (node.IsMap()) {
-        json o = json::object();
-        for (const auto& kv : node) o[kv.first.as<std::string>()] = yaml_to_json(kv.second);
-        return o;
-    }
-    if (node.IsSequence()) {
-        json a = json::array();
-        for (const auto& item : node) a.push_back(yaml_to_json(item));
-        return a;
-    }
-    const std::string s = node.Scalar();
-    if (node.Tag() == "!") return s;  // quoted in the YAML: a string
-    long long i = 0;
-    double d = 0.0;
-    bool b = false;
-    if (YAML::convert<long long>::decode(node, i)) return i;
-    if (YAML::convert<double>::decode(node, d)) return d;
-    if (YAML::convert<bool>::decode(node, b)) return b;
-    return s;
 }
 
 nlohmann::json provenance(const PipelineConfig& config) {

@@ -17,9 +17,6 @@ std::string sha256_file(const std::string& path);
 /// trajectory and conf files, and the scans a conf file lists. In the order given, no duplicates.
 std::vector<std::string> source_input_files(const YAML::Node& source);
 
-/// YAML → JSON: maps and sequences as such, scalars as integers, numbers, booleans or strings.
-nlohmann::json yaml_to_json(const YAML::Node& node);
-
 /// {"program": "fcgrasp", "version": ..., "config": {"path", "sha256"} (when from a file),
 ///  "inputs": [{"path", "sha256", "bytes"}], "resolved_config": {...}}.
 nlohmann::json provenance(const PipelineConfig& config);

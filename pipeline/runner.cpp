@@ -11,15 +11,15 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "filters/reachability.hpp"
+#include "geometry/reachability.hpp"
 #include "grasp/error.hpp"
-#include "pipeline/io/cloud_pcd.hpp"
-#include "pipeline/io/grasp_json.hpp"
-#include "pipeline/io/grasps_ply.hpp"
+#include "io/cloud_pcd.hpp"
+#include "io/grasp_json.hpp"
 #include "pipeline/optional_output.hpp"
 #include "pipeline/output_folder.hpp"
 #include "pipeline/provenance.hpp"
 #include "pipeline/source.hpp"
+#include "report/grasps_ply.hpp"
 #include "report/report.hpp"
 
 namespace fcgrasp {

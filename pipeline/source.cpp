@@ -5,8 +5,10 @@
 #include <filesystem>
 #include <set>
 
-#include "filters/mesh.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "io/mesh_file.hpp"
+#include "io/ply.hpp"
 #include "pipeline/sources/depth.hpp"
 #include "pipeline/sources/pose.hpp"
 #include "pipeline/sources/scan.hpp"

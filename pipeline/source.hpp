@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "filters/cloud.hpp"
+#include "geometry/cloud.hpp"
 
 namespace fcgrasp {
 

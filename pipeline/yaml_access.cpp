@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 
+#include "geometry/number_text.hpp"
 #include "grasp/error.hpp"
 
 namespace fcgrasp {
@@ -63,11 +64,38 @@ std::vector<double> yaml_numbers(const YAML::Node& node, const std::string& key,
 std::string shortest_number(double value) {
     if (std::isnan(value)) return ".nan";
     if (std::isinf(value)) return value > 0 ? ".inf" : "-.inf";
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-    return std::string(buffer, result.ptr);
+    return number_text(value);
 }
 
 YAML::Node yaml_number(double value) { return YAML::Node(shortest_number(value)); }
+
+nlohmann::json yaml_to_json(const YAML::Node& node) {
+    using nlohmann::json;
+    if (!node || node.IsNull()) return nullptr;
+    if (node.IsMap()) {
+        json o = json::object();
+        for (const auto& kv : node) {
+            if (!kv.first.IsScalar()) {
+                throw YAML::Exception(kv.first.Mark(), "a key is a list or a map, not a name");
+            }
+            o[kv.first.Scalar()] = yaml_to_json(kv.second);
+        }
+        return o;
+    }
+    if (node.IsSequence()) {
+        json a = json::array();
+        for (const auto& item : node) a.push_back(yaml_to_json(item));
+        return a;
+    }
+    const std::string s = node.Scalar();
+    if (node.Tag() == "!") return s;  // quoted in the YAML: a string
+    long long i = 0;
+    double d = 0.0;
+    bool b = false;
+    if (YAML::convert<long long>::decode(node, i)) return i;
+    if (YAML::convert<double>::decode(node, d)) return d;
+    if (YAML::convert<bool>::decode(node, b)) return b;
+    return s;
+}
 
 }  // namespace fcgrasp

@@ -7,6 +7,7 @@
 /// output in their shortest round-trip form.
 #include <yaml-cpp/yaml.h>
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -62,5 +63,10 @@ std::string shortest_number(double value);
 /// A YAML scalar holding shortest_number(value): yaml-cpp's own conversion writes 17 significant
 /// digits (0.10000000000000001) whatever the emitter's precision.
 YAML::Node yaml_number(double value);
+
+/// YAML → JSON, for the provenance block and for intrinsics files: maps and sequences as such,
+/// null as null, scalars as integers, numbers, booleans or strings (a quoted scalar is always a
+/// string). Throws YAML::Exception at the key's mark for a map key that is a list or a map.
+nlohmann::json yaml_to_json(const YAML::Node& node);
 
 }  // namespace fcgrasp

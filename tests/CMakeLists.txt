@@ -6,7 +6,7 @@ file(GLOB_RECURSE FCGRASP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_
 foreach(source ${FCGRASP_TEST_SOURCES})
     get_filename_component(name ${source} NAME_WE)
     add_executable(${name} ${source})
-    target_link_libraries(${name} PRIVATE grasp filters report pipeline apps GTest::gtest_main TBB::tbb)
+    target_link_libraries(${name} PRIVATE grasp geometry io filters report pipeline apps GTest::gtest_main TBB::tbb)
     target_compile_definitions(${name} PRIVATE
         FCGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         FCGRASP_BINARY="$<TARGET_FILE:fcgrasp>")

@@ -18,21 +18,17 @@
 #include <opencv2/imgcodecs.hpp>
 #include <system_error>
 
+#include "geometry/number_text.hpp"
 #include "grasp/error.hpp"
-#include "pipeline/sources/image_check.hpp"
+#include "io/image_check.hpp"
 #include "pipeline/sources/scan.hpp"
+#include "pipeline/yaml_access.hpp"
 
 namespace fcgrasp {
 
 namespace {
 
 constexpr double kMatrixTolerance = 1e-9;
-
-std::string format_double(double value) {
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-    return std::string(buffer, result.ptr);
-}
 
 void check_regular_file(const std::string& path, const char* what) {
     std::error_code ec;
@@ -96,35 +92,6 @@ cv::Mat read_image(const std::string& path, const char* what) {
     return image;
 }
 
-// yaml-cpp parses JSON too, but JSON files go through nlohmann for its exact error positions; YAML
-// is converted to the same JSON value so that one function reads the keys.
-nlohmann::json yaml_to_json(const YAML::Node& node) {
-    switch (node.Type()) {
-        case YAML::NodeType::Map: {
-            nlohmann::json out = nlohmann::json::object();
-            for (const auto& item : node) {
-                if (!item.first.IsScalar())
-                    throw YAML::Exception(item.first.Mark(),
-                                          "a key is a list or a map, not a name");
-                out[item.first.Scalar()] = yaml_to_json(item.second);
-            }
-            return out;
-        }
-        case YAML::NodeType::Sequence: {
-            nlohmann::json out = nlohmann::json::array();
-            for (const auto& item : node) out.push_back(yaml_to_json(item));
-            return out;
-        }
-        case YAML::NodeType::Scalar: {
-            double value = 0.0;
-            if (YAML::convert<double>::decode(node, value)) return value;
-            return node.Scalar();
-        }
-        default:
-            return nullptr;
-    }
-}
-
 // A value for a message; YAML text may hold invalid UTF-8, on which plain dump() throws.
 std::string dumped(const nlohmann::json& value) {
     return value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
@@ -156,7 +123,7 @@ Intrinsics from_row_major(const std::string& path, const std::array<double, 9>& 
                        std::abs(K[6]) <= kMatrixTolerance && std::abs(K[7]) <= kMatrixTolerance;
     if (!zeros || std::abs(K[8] - 1.0) > kMatrixTolerance) {
         std::string shown;
-        for (const double k : K) shown += (shown.empty() ? "" : " ") + format_double(k);
+        for (const double k : K) shown += (shown.empty() ? "" : " ") + number_text(k);
         throw InputError(path, key + " = [" + shown +
                                    "] is not a camera matrix [fx 0 cx; 0 fy cy; 0 0 1] "
                                    "(skew and the last row must be exact)");
@@ -221,6 +188,9 @@ Intrinsics read_intrinsics(const std::string& path) {
         }
     } else {
         try {
+            // yaml-cpp parses JSON too, but JSON files go through nlohmann for its exact error
+            // positions; YAML is converted to the same JSON value so that one function reads the
+            // keys.
             root = yaml_to_json(YAML::LoadFile(path));
         } catch (const YAML::Exception& e) {
             throw InputError(path, std::string("is not valid YAML: ") + e.what());
@@ -241,7 +211,7 @@ Cloud depth_to_cloud(const std::string& path, const Intrinsics& intrinsics, doub
                      DepthImage* image, std::size_t* holes) {
     intrinsics.validate();
     if (!std::isfinite(depth_scale) || depth_scale <= 0.0) {
-        throw InputError("depth_scale", "= " + format_double(depth_scale) +
+        throw InputError("depth_scale", "= " + number_text(depth_scale) +
                                             " must be finite and > 0 (metres per depth unit, "
                                             "e.g. 0.001 for millimetres)");
     }

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "filters/cloud.hpp"
+#include "geometry/cloud.hpp"
 
 namespace fcgrasp {
 

@@ -8,6 +8,7 @@
 #include <string_view>
 #include <system_error>
 
+#include "geometry/number_text.hpp"
 #include "grasp/error.hpp"
 
 namespace fcgrasp {
@@ -17,15 +18,9 @@ namespace {
 constexpr double kMinQuaternionNorm = 1e-6;
 constexpr double kMatrixTolerance = 1e-6;
 
-std::string format_double(double value) {
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-    return std::string(buffer, result.ptr);
-}
-
 std::string format_list(const double* values, std::size_t count) {
     std::string out = "(";
-    for (std::size_t i = 0; i < count; ++i) out += (i ? " " : "") + format_double(values[i]);
+    for (std::size_t i = 0; i < count; ++i) out += (i ? " " : "") + number_text(values[i]);
     return out + ")";
 }
 
@@ -93,7 +88,7 @@ Eigen::Isometry3d parse_pose(const std::vector<double>& values, const std::strin
     for (std::size_t i = 0; i < values.size(); ++i) {
         if (!std::isfinite(values[i])) {
             throw InputError(subject, "pose value " + std::to_string(i) + " = " +
-                                          format_double(values[i]) + " must be finite");
+                                          number_text(values[i]) + " must be finite");
         }
     }
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -102,7 +97,7 @@ Eigen::Isometry3d parse_pose(const std::vector<double>& values, const std::strin
         const double norm = q.norm();
         if (norm < kMinQuaternionNorm) {
             throw InputError(subject, "quaternion (qx qy qz qw) = " + format_list(&values[3], 4) +
-                                          " has norm " + format_double(norm) +
+                                          " has norm " + number_text(norm) +
                                           "; it must be >= 1e-6 (it is normalised)");
         }
         q.coeffs() /= norm;
@@ -123,7 +118,7 @@ Eigen::Isometry3d parse_pose(const std::vector<double>& values, const std::strin
         throw InputError(subject,
                          "the rotation block of the 4x4 pose is not orthonormal (max "
                          "|RᵀR − I| = " +
-                             format_double(error) + "); it must be within 1e-6");
+                             number_text(error) + "); it must be within 1e-6");
     }
     if (R.determinant() < 0.0) {
         throw InputError(subject,

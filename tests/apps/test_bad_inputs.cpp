@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "grasp/error.hpp"
+#include "io/image_check.hpp"
+#include "io/pcd_header.hpp"
 #include "pipeline/config.hpp"
-#include "pipeline/io/pcd_header.hpp"
-#include "pipeline/sources/image_check.hpp"
 
 namespace fcgrasp {
 namespace {

@@ -9,8 +9,8 @@
 #include <sstream>
 
 #include "grasp/force_closure.hpp"
-#include "pipeline/io/grasp_json.hpp"
-#include "pipeline/io/pcd.hpp"
+#include "io/grasp_json.hpp"
+#include "io/pcd.hpp"
 #include "pipeline/sources/torus.hpp"
 
 namespace fcgrasp {

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "pipeline/io/grasp_json.hpp"
+#include "io/grasp_json.hpp"
 
 namespace fcgrasp {
 namespace {

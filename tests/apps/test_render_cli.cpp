@@ -8,8 +8,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
-#include "pipeline/io/grasp_json.hpp"
-#include "pipeline/io/pcd.hpp"
+#include "io/grasp_json.hpp"
+#include "io/pcd.hpp"
 #include "pipeline/sources/torus.hpp"
 #include "report/report.hpp"
 

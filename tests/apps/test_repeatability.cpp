@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/io/grasp_json.hpp"
+#include "io/grasp_json.hpp"
 
 namespace fcgrasp {
 namespace {

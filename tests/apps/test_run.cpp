@@ -12,8 +12,8 @@
 
 #include "grasp/force_closure.hpp"
 #include "grasp/planner.hpp"
-#include "pipeline/io/grasp_json.hpp"
-#include "pipeline/io/pcd.hpp"
+#include "io/grasp_json.hpp"
+#include "io/pcd.hpp"
 #include "pipeline/provenance.hpp"
 #include "report/report.hpp"
 

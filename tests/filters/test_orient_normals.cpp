@@ -6,9 +6,10 @@
 #include <random>
 #include <string>
 
-#include "filters/mesh.hpp"
 #include "filters/orient_normals.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "io/mesh_file.hpp"
 #include "pipeline/sources/torus.hpp"
 
 namespace fcgrasp {

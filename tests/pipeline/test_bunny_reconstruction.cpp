@@ -13,7 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "filters/mesh.hpp"
+#include "geometry/triangle_mesh.hpp"
+#include "io/mesh_file.hpp"
 #include "pipeline/config.hpp"
 #include "pipeline/source.hpp"
 

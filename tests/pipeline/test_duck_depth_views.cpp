@@ -27,8 +27,9 @@
 #include <string>
 #include <vector>
 
-#include "filters/mesh.hpp"
-#include "filters/render_depth.hpp"
+#include "geometry/render_depth.hpp"
+#include "geometry/triangle_mesh.hpp"
+#include "io/mesh_file.hpp"
 #include "pipeline/config.hpp"
 #include "pipeline/runner.hpp"
 #include "pipeline/sources/depth.hpp"

@@ -17,8 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "filters/mesh.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "io/mesh_file.hpp"
 #include "pipeline/sources/pose.hpp"
 #include "pipeline/sources/scan.hpp"
 

@@ -11,8 +11,9 @@
 #include <sstream>
 #include <string>
 
-#include "filters/mesh.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "io/mesh_file.hpp"
 #include "pipeline/source.hpp"
 
 namespace fcgrasp {
