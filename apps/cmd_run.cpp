@@ -9,6 +9,7 @@
 
 #include "apps/commands.hpp"
 #include "grasp/error.hpp"
+#include "io/text_lines.hpp"
 #include "pipeline/default_config.hpp"
 #include "pipeline/registry.hpp"
 #include "pipeline/runner.hpp"
@@ -20,8 +21,7 @@ namespace {
 std::string json_escape(const std::string& s) { return nlohmann::json(s).dump(); }
 
 bool is_config(const std::string& path) {
-    std::string e = std::filesystem::path(path).extension().string();
-    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+    const std::string e = text::lower_extension(path);
     return e == ".yaml" || e == ".yml";
 }
 

@@ -15,13 +15,6 @@ namespace fcgrasp {
 
 namespace {
 
-std::string lower_extension(const std::string& path) {
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    return ext;
-}
-
 // The vertex element's x y z and the face element's index list into a MeshBuilder.
 class MeshRows : public PlyRowSink {
   public:
@@ -116,7 +109,7 @@ TriangleMesh load_mesh(const std::string& path, double scale) {
         throw InputError("scale", "= " + number_text(scale) +
                                       " must be a finite number > 0 (e.g. 0.001 for millimetres)");
     }
-    const std::string ext = lower_extension(path);
+    const std::string ext = text::lower_extension(path);
     if (ext != ".ply" && ext != ".obj" && ext != ".stl") {
         throw InputError(path, "unknown mesh file extension " + text::quote_text(ext) +
                                    "; expected .ply, .obj or .stl");

@@ -20,6 +20,7 @@
 #include "io/pcd_header.hpp"
 #include "io/ply.hpp"
 #include "io/quiet_pcl.hpp"
+#include "io/text_lines.hpp"
 
 namespace fcgrasp {
 
@@ -80,13 +81,6 @@ std::string read_file(const std::string& path) {
             path, std::string("cannot be opened for reading (") + std::strerror(errno) + ")");
     }
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-std::string lower_extension(const std::string& path) {
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    return ext;
 }
 
 // The requested x y z (and nx ny nz) of the vertex rows.
@@ -274,7 +268,7 @@ ScanFile read_ply_scan(const std::string& path) {
 
 ScanHeader read_scan_header(const std::string& path) {
     ScanHeader out;
-    const std::string ext = lower_extension(path);
+    const std::string ext = text::lower_extension(path);
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         throw InputError(

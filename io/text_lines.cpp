@@ -1,5 +1,7 @@
 #include "io/text_lines.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -53,6 +55,13 @@ bool parse_int(std::string_view token, std::int64_t& value) {
     const char* end = token.data() + token.size();
     const auto result = std::from_chars(token.data(), end, value);
     return result.ec == std::errc() && result.ptr == end;
+}
+
+std::string lower_extension(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return ext;
 }
 
 void check_input_file(const std::string& path, const std::string& expected) {

@@ -29,6 +29,9 @@ bool parse_double(std::string_view token, double& value);
 /// overflow.
 bool parse_int(std::string_view token, std::int64_t& value);
 
+/// The extension of `path` in lower case, with its dot (".ply"), or "" when it has none.
+std::string lower_extension(const std::string& path);
+
 /// Throws InputError(path, "file not found; expected <expected>") or "is a directory; ...".
 void check_input_file(const std::string& path, const std::string& expected);
 

@@ -11,18 +11,13 @@
 #include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
 #include "io/mesh_file.hpp"
+#include "io/text_lines.hpp"
 #include "pipeline/source.hpp"
 
 namespace fcgrasp {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string lower_extension(const std::string& path) {
-    std::string e = fs::path(path).extension().string();
-    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-    return e;
-}
 
 /// Whether a PLY header declares faces (`element face N`, N > 0).
 bool ply_has_faces(const std::string& path) {
@@ -80,7 +75,7 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
     if (!fs::exists(scan_path)) throw InputError(scan_path, "no such file");
     if (options.count < 4)
         throw InputError("--count", "= " + std::to_string(options.count) + " must be >= 4");
-    const std::string ext = lower_extension(scan_path);
+    const std::string ext = text::lower_extension(scan_path);
     const std::string path = fs::absolute(scan_path).lexically_normal().string();
     const std::string out = options.output_dir.empty()
                                 ? "out/" + fs::path(scan_path).stem().string()

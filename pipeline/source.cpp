@@ -9,6 +9,7 @@
 #include "grasp/error.hpp"
 #include "io/mesh_file.hpp"
 #include "io/ply.hpp"
+#include "io/text_lines.hpp"
 #include "pipeline/sources/depth.hpp"
 #include "pipeline/sources/pose.hpp"
 #include "pipeline/sources/scan.hpp"
@@ -58,12 +59,7 @@ Cloud from_surface_points(const SurfacePoints& p) {
     return c;
 }
 
-bool is_ply_path(const std::string& path) {
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    return ext == ".ply";
-}
+bool is_ply_path(const std::string& path) { return text::lower_extension(path) == ".ply"; }
 
 bool is_ply_mesh(const std::string& path) { return is_ply_path(path) && ply_face_count(path) > 0; }
 

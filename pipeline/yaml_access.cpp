@@ -69,7 +69,7 @@ std::string shortest_number(double value) {
 
 YAML::Node yaml_number(double value) { return YAML::Node(shortest_number(value)); }
 
-nlohmann::json yaml_to_json(const YAML::Node& node) {
+nlohmann::json yaml_to_json(const YAML::Node& node, YamlScalars scalars) {
     using nlohmann::json;
     if (!node || node.IsNull()) return nullptr;
     if (node.IsMap()) {
@@ -78,19 +78,23 @@ nlohmann::json yaml_to_json(const YAML::Node& node) {
             if (!kv.first.IsScalar()) {
                 throw YAML::Exception(kv.first.Mark(), "a key is a list or a map, not a name");
             }
-            o[kv.first.Scalar()] = yaml_to_json(kv.second);
+            o[kv.first.Scalar()] = yaml_to_json(kv.second, scalars);
         }
         return o;
     }
     if (node.IsSequence()) {
         json a = json::array();
-        for (const auto& item : node) a.push_back(yaml_to_json(item));
+        for (const auto& item : node) a.push_back(yaml_to_json(item, scalars));
         return a;
     }
     const std::string s = node.Scalar();
+    double d = 0.0;
+    if (scalars == YamlScalars::kNumbers) {
+        if (YAML::convert<double>::decode(node, d)) return d;
+        return s;
+    }
     if (node.Tag() == "!") return s;  // quoted in the YAML: a string
     long long i = 0;
-    double d = 0.0;
     bool b = false;
     if (YAML::convert<long long>::decode(node, i)) return i;
     if (YAML::convert<double>::decode(node, d)) return d;

@@ -64,9 +64,19 @@ std::string shortest_number(double value);
 /// digits (0.10000000000000001) whatever the emitter's precision.
 YAML::Node yaml_number(double value);
 
+/// How yaml_to_json types a scalar.
+enum class YamlScalars {
+    /// An integer, else a number, else a boolean, else a string; a quoted scalar is a string. For
+    /// the provenance block, which records the config as written.
+    kTyped,
+    /// A number (double) whenever it reads as one, quoted or not, else a string. For intrinsics
+    /// files, whose keys are numbers or lists of numbers.
+    kNumbers,
+};
+
 /// YAML → JSON, for the provenance block and for intrinsics files: maps and sequences as such,
-/// null as null, scalars as integers, numbers, booleans or strings (a quoted scalar is always a
-/// string). Throws YAML::Exception at the key's mark for a map key that is a list or a map.
-nlohmann::json yaml_to_json(const YAML::Node& node);
+/// null as null, scalars as `scalars` says. Throws YAML::Exception at the key's mark for a map key
+/// that is a list or a map.
+nlohmann::json yaml_to_json(const YAML::Node& node, YamlScalars scalars = YamlScalars::kTyped);
 
 }  // namespace fcgrasp

@@ -21,6 +21,7 @@
 #include "geometry/number_text.hpp"
 #include "grasp/error.hpp"
 #include "io/image_check.hpp"
+#include "io/text_lines.hpp"
 #include "pipeline/sources/scan.hpp"
 #include "pipeline/yaml_access.hpp"
 
@@ -174,9 +175,7 @@ Intrinsics intrinsics_from(const std::string& path, const nlohmann::json& root) 
 
 Intrinsics read_intrinsics(const std::string& path) {
     check_regular_file(path, "camera intrinsics (ROS CameraInfo YAML or JSON)");
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    const std::string ext = text::lower_extension(path);
     nlohmann::json root;
     if (ext == ".json") {
         std::ifstream in(path);
@@ -191,7 +190,7 @@ Intrinsics read_intrinsics(const std::string& path) {
             // yaml-cpp parses JSON too, but JSON files go through nlohmann for its exact error
             // positions; YAML is converted to the same JSON value so that one function reads the
             // keys.
-            root = yaml_to_json(YAML::LoadFile(path));
+            root = yaml_to_json(YAML::LoadFile(path), YamlScalars::kNumbers);
         } catch (const YAML::Exception& e) {
             throw InputError(path, std::string("is not valid YAML: ") + e.what());
         }

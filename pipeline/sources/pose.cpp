@@ -10,6 +10,7 @@
 
 #include "geometry/number_text.hpp"
 #include "grasp/error.hpp"
+#include "io/text_lines.hpp"
 
 namespace fcgrasp {
 
@@ -22,14 +23,6 @@ std::string format_list(const double* values, std::size_t count) {
     std::string out = "(";
     for (std::size_t i = 0; i < count; ++i) out += (i ? " " : "") + number_text(values[i]);
     return out + ")";
-}
-
-bool parse_double(std::string_view token, double& value) {
-    if (!token.empty() && token.front() == '+') token.remove_prefix(1);
-    if (token.empty()) return false;
-    const char* end = token.data() + token.size();
-    const auto result = std::from_chars(token.data(), end, value);
-    return result.ec == std::errc() && result.ptr == end;
 }
 
 std::vector<std::string> split(const std::string& line) {
@@ -59,7 +52,7 @@ std::vector<double> parse_numbers(const std::vector<std::string>& tokens, std::s
     std::vector<double> values;
     for (std::size_t i = first; i < tokens.size(); ++i) {
         double value = 0.0;
-        if (!parse_double(tokens[i], value)) {
+        if (!text::parse_double(tokens[i], value)) {
             throw InputError(path, where + "'" + tokens[i] + "' is not a number");
         }
         values.push_back(value);

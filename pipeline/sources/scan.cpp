@@ -11,6 +11,7 @@
 #include "geometry/number_text.hpp"
 #include "grasp/error.hpp"
 #include "io/scan_file.hpp"
+#include "io/text_lines.hpp"
 
 namespace fcgrasp {
 
@@ -22,13 +23,6 @@ std::string vector_text(const Eigen::Vector3d& v) {
     char buffer[96];
     std::snprintf(buffer, sizeof buffer, "[%g, %g, %g]", v.x(), v.y(), v.z());
     return buffer;
-}
-
-std::string lower_extension(const std::string& path) {
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    return ext;
 }
 
 }  // namespace
@@ -56,7 +50,7 @@ Scan load_scan(const std::string& path, const ScanParams& params) {
     }
     const std::uint64_t file_size = std::filesystem::file_size(path, ec);
     if (ec) throw InputError(path, "cannot read its size (" + ec.message() + ")");
-    const std::string ext = lower_extension(path);
+    const std::string ext = text::lower_extension(path);
     ScanFile raw;
     if (ext == ".pcd") {
         raw = read_pcd_scan(path, file_size);
