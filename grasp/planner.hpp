@@ -22,7 +22,7 @@ struct HandParams {
     double min_contact_separation = 0.0;  ///< finger width: no two contacts closer, 0 = off
     double max_span = 0.0;                ///< hand size: no two contacts farther apart, 0 = off
     /// Drop grasps with a contact a finger cannot approach. Needs per-point reachability, which
-    /// the caller computes (ray casts, filters/reachability.hpp) and passes to plan_grasps.
+    /// the caller computes (ray casts, geometry/reachability.hpp) and passes to plan_grasps.
     bool require_reachable = false;
     /// Length of the approach ray of a finger, 0 = half the diagonal of the points' bounding box.
     double finger_length = 0.0;
@@ -93,7 +93,7 @@ struct PlanResult {
 /// stops once the bound falls below the ε of the N-th selected grasp.
 ///
 /// `reachable`, when not empty, holds for each point whether a finger can approach it (see
-/// filters/reachability.hpp); it is reported per finger and, with hand.require_reachable,
+/// geometry/reachability.hpp); it is reported per finger and, with hand.require_reachable,
 /// filters. Throws InputError("grasp.require_reachable", ...) if that is set without it.
 PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                        const std::vector<std::uint8_t>& reachable = {});
