@@ -1,0 +1,220 @@
+#include "io/grasp_json.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <fstream>
+
+#include "grasp/error.hpp"
+#include "io/atomic_file.hpp"
+
+namespace fcgrasp {
+namespace {
+
+nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+/// "plane", "line", "point" or "" for the shape of the points' spread (principal axes).
+std::string flat_shape(const SurfacePoints& points) {
+    if (points.size() == 0) return "";
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& p : points.positions) mean += p;
+    mean /= static_cast<double>(points.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& p : points.positions) cov += (p - mean) * (p - mean).transpose();
+    cov /= static_cast<double>(points.size());
+    const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvalues();
+    const double largest = std::sqrt(std::max(ev[2], 0.0));
+    if (!(largest > 0.0)) return "point";
+    const double tol = 1e-4 * largest;
+    if (std::sqrt(std::max(ev[1], 0.0)) < tol) return "line";
+    if (std::sqrt(std::max(ev[0], 0.0)) < tol) return "plane";
+    return "";
+}
+
+std::string describe_empty(const SurfacePoints& points, const PlanResult& r,
+                           const PlanParams& params) {
+    const SearchStats& s = r.stats.search;
+    const PlanStats& st = r.stats;
+    const std::string shape = flat_shape(points);
+    if (shape == "point")
+        return "all " + std::to_string(points.size()) +
+               " points are at one place: there is no surface to grasp";
+    if (shape == "line")
+        return "all " + std::to_string(points.size()) +
+               " points lie on one line: a line has no surface to put four fingers on; check the "
+               "source or its units";
+    if (shape == "plane")
+        return "all " + std::to_string(points.size()) +
+               " points lie on one plane: their normals cannot positively span 3D space, so no "
+               "force-closure grasp exists; a flat scan (a table, a wall, one face of a box) "
+               "needs the rest of the object: fuse more views or remove the plane";
+    if (st.num_grasps > 0 && st.num_output_candidates == 0) {
+        // Name the filter that removed the most; each grasp is counted by its first failed filter.
+        std::string name = "min_contact_separation", advice = "lower it (it is the finger width)";
+        std::uint64_t most = st.removed_min_contact_separation;
+        if (st.removed_max_span > most) {
+            most = st.removed_max_span;
+            name = "max_span";
+            advice = "raise it (it is the hand's size)";
+        }
+        if (st.removed_unreachable > most) {
+            most = st.removed_unreachable;
+            name = "require_reachable";
+            advice = "shorten finger_length or turn the filter off";
+        }
+        if (st.removed_facing_sensor > most) {
+            return "all " + std::to_string(st.num_grasps) +
+                   " force-closure grasps found rest a contact on a normal that faces the sensor "
+                   "that saw it (" +
+                   std::to_string(st.removed_facing_sensor) +
+                   "), which a seen surface cannot have: orient the normals with orient_normals "
+                   "(any method turns observed normals away from their sensor)";
+        }
+        return "all " + std::to_string(st.num_grasps) +
+               " force-closure grasps found were removed by the hand filters (" +
+               std::to_string(st.removed_min_contact_separation) + " by min_contact_separation, " +
+               std::to_string(st.removed_max_span) + " by max_span, " +
+               std::to_string(st.removed_unreachable) + " by require_reachable); most by grasp." +
+               name + ": " + advice;
+    }
+    if (r.stats.num_grasps > 0)
+        return "every grasp found failed the exact force-closure test (" +
+               std::to_string(r.stats.failed_verification) + " of " +
+               std::to_string(r.stats.verified) + ")";
+    if (params.method == SearchMethod::kRandom)
+        return "none of the " + std::to_string(r.stats.random_tests) +
+               " random 4-sets tested is force closure; allow more tests or time";
+    if (s.cells_searched == 0 && s.cells_pruned > 0)
+        return "the inward normals of every cell crossed by 4 or more friction-cone axes lie in "
+               "one half-space, so the positive-spanning test pruned all " +
+               std::to_string(s.cells_pruned) +
+               " cells; a single view shows one side of an object: fuse more views";
+    if (s.cells_searched == 0)
+        return "no cell is crossed by 4 or more friction-cone axes; the points may be too few or "
+               "their normals may not point into the object";
+    return "no 4 friction cones met at a sampled point with positively spanning forces in the " +
+           std::to_string(s.cells_searched) +
+           " cells searched; try more samples per cell, a larger half angle or more points";
+}
+
+}  // namespace
+
+nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& params,
+                               const PlanResult& result) {
+    using nlohmann::json;
+    const PlanStats& st = result.stats;
+    const SearchParams& sp = params.search;
+    json doc;
+    doc["format"] = "fcgrasp.grasps/1";
+    doc["units"] = "m";
+    doc["parameters"] = {{"half_angle_deg", sp.half_angle_deg},
+                         {"depth", sp.depth},
+                         {"subdivision", sp.subdivision},
+                         {"samples_per_cell", sp.samples_per_cell},
+                         {"cube_scale", sp.cube_scale},
+                         {"seed", sp.seed},
+                         {"method", to_string(params.method)},
+                         {"enumeration", to_string(sp.enumeration)},
+                         {"time_budget_s", sp.time_budget_s},
+                         {"max_grasps", sp.max_grasps},
+                         {"max_grasps_in_memory", sp.max_grasps_in_memory},
+                         {"max_tests", params.max_tests},
+                         {"output_grasps", params.output_grasps},
+                         {"verify_cone_edges", params.verify_cone_edges},
+                         {"quality_cone_edges", params.quality_cone_edges}};
+    json stats = {
+        {"num_points", points.size()},
+        {"num_grasps", st.num_grasps},
+        {"num_output", result.grasps.size()},
+        {"failed_certificate", st.failed_certificate},
+        {"verified", st.verified},
+        {"failed_verification", st.failed_verification},
+        {"threads", sp.threads > 0 ? sp.threads : -1},
+        {"first_grasp_s", st.first_grasp_s >= 0 ? json(st.first_grasp_s) : json()},
+        {"search_s", st.search_s},
+        {"verify_s", st.verify_s},
+        {"rank_s", st.rank_s},
+        {"total_s", st.total_s},
+        {"ranking_exact", st.ranking_exact},
+        {"num_output_candidates", st.num_output_candidates},
+        {"filters",
+         {{"facing_sensor", {{"value", true}, {"removed", st.removed_facing_sensor}}},
+          {"min_contact_separation",
+           {{"value", params.hand.min_contact_separation},
+            {"removed", st.removed_min_contact_separation}}},
+          {"max_span", {{"value", params.hand.max_span}, {"removed", st.removed_max_span}}},
+          {"require_reachable",
+           {{"value", params.hand.require_reachable},
+            {"finger_length", st.finger_length},
+            {"removed", st.removed_unreachable}}},
+          {"diversity",
+           {{"value", params.hand.diversity},
+            {"distance", st.diversity_distance},
+            {"removed", st.removed_diversity}}}}},
+        {"stopped_early", st.stopped_early.empty() ? json() : json(st.stopped_early)}};
+    if (params.method == SearchMethod::kPaper) {
+        stats["cells_searched"] = st.search.cells_searched;
+        stats["cells_pruned"] = st.search.cells_pruned;
+        stats["cells_completed"] = st.search.cells_completed;
+        stats["top_level_cells"] = st.search.top_level_cells;
+        stats["raw_found"] = st.search.raw_found;
+        stats["initial_cube"] = {{"min_corner", vec(st.search.initial_cube.min_corner)},
+                                 {"side", st.search.initial_cube.side}};
+    } else {
+        stats["tests"] = st.random_tests;
+        stats["tests_per_s"] = st.random_tests_per_s;
+    }
+    if (st.stopped_early == "grasp_limit")
+        stats["stopped_early_note"] =
+            "the search stopped at max_grasps_in_memory = " +
+            std::to_string(sp.max_grasps_in_memory) +
+            " distinct grasps to bound memory; the grasps are the first of the canonical order: "
+            "raise grasp.max_grasps_in_memory, or bound the run with max_grasps or time_budget_s";
+    else if (st.stopped_early == "time_budget")
+        stats["stopped_early_note"] =
+            "the time budget ran out: the result covers the finished top-level cells only and "
+            "depends on the machine's speed (it is exempt from repeatability)";
+    doc["stats"] = stats;
+    doc["torque_reference"] = {{"center", vec(result.frame.center)},
+                               {"length", result.frame.length}};
+    const double cos_theta = std::cos(sp.half_angle_deg * 3.14159265358979323846 / 180.0);
+    json grasps = json::array();
+    for (const PlannedGrasp& g : result.grasps) {
+        json positions = json::array(), normals = json::array();
+        for (const std::uint32_t i : g.indices) {
+            positions.push_back(vec(points.positions[i]));
+            normals.push_back(vec(points.normals[i]));
+        }
+        json entry = {{"indices", g.indices},
+                      {"positions", positions},
+                      {"normals", normals},
+                      {"concurrency_point", g.certificate ? vec(g.certificate->point) : json()},
+                      {"epsilon", g.epsilon}};
+        if (g.reachable)
+            entry["reachable"] = {(*g.reachable)[0], (*g.reachable)[1], (*g.reachable)[2],
+                                  (*g.reachable)[3]};
+        if (g.certificate) {
+            const auto l = certificate_coefficients(points, g.indices, *g.certificate, cos_theta);
+            if (l) entry["certificate_lambda"] = {(*l)[0], (*l)[1], (*l)[2], (*l)[3]};
+        }
+        grasps.push_back(std::move(entry));
+    }
+    doc["grasps"] = std::move(grasps);
+    if (result.grasps.empty()) doc["reason"] = describe_empty(points, result, params);
+    return doc;
+}
+
+void write_json_atomically(const std::string& path, const nlohmann::json& doc) {
+    write_file_atomically(path, doc.dump(1) + "\n");
+}
+
+nlohmann::json read_json(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw InputError(path, "cannot open the file");
+    try {
+        return nlohmann::json::parse(in);
+    } catch (const nlohmann::json::parse_error& e) {
+        throw InputError(path, std::string("not valid JSON: ") + e.what());
+    }
+}
+
+}  // namespace fcgrasp
