@@ -32,7 +32,7 @@ test: build
 # end-to-end runs are left to `make test`: on 2 cores an ASan build of everything takes most of
 # an hour, these targets about a third of that.
 SANITIZE_TESTS ?= test_bad_inputs test_degenerate_inputs test_cli test_pcd_io test_depth \
-	test_scan test_mesh test_source_ply test_traversal test_spanning test_enumeration \
+	test_scan test_triangle_mesh test_source_ply test_traversal test_spanning test_enumeration \
 	test_certificate test_force_closure test_search test_search_limits test_property
 test-sanitize: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DFCGRASP_SANITIZE=ON \
