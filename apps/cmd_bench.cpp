@@ -107,12 +107,7 @@ struct Options {
     std::string until;
 };
 
-using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
-
-double seconds_since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 /// The number of stages to run: all, or up to and including `until` (a stage name or an index).
 std::size_t stage_count(const PipelineConfig& config, const std::string& until) {

@@ -426,8 +426,9 @@ TEST_P(DefaultPipelineOnRealFiles, ExitsZeroWithGraspsOrAReason) {
     const auto doc = read_json((out_ / "grasps.json").string());
     EXPECT_TRUE(!doc["grasps"].empty() || doc.contains("reason")) << doc["stats"];
     const std::string resolved = read_text(out_ / "config.resolved.yaml", 1 << 20);
-    if (resolved.find("single view") != std::string::npos)
+    if (resolved.find("single view") != std::string::npos) {
         EXPECT_EQ(grasps_facing_the_camera(doc), 0);
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(
