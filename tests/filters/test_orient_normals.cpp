@@ -27,6 +27,17 @@ Eigen::Vector3d random_unit(std::mt19937_64& rng) {
     return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
 }
 
+/// The points of `surface` (inward normals) that face `sensor`: what a camera there sees.
+SurfacePoints visible_from(const SurfacePoints& surface, const Eigen::Vector3d& sensor) {
+    SurfacePoints visible;
+    for (std::size_t i = 0; i < surface.size(); ++i) {
+        if ((sensor - surface.positions[i]).dot(-surface.normals[i]) <= 0.0) continue;
+        visible.positions.push_back(surface.positions[i]);
+        visible.normals.push_back(surface.normals[i]);
+    }
+    return visible;
+}
+
 SurfacePoints sample_sphere(double radius_m, std::uint64_t seed) {
     std::mt19937_64 rng(seed);
     SurfacePoints s;
@@ -200,12 +211,7 @@ TEST(OrientNormalsRaycast, OpenHemisphereIsResolvedFromNeighbours) {
 TEST(OrientNormalsRaycast, UndecidedPointsUseTheViewpointWhenOriginsExist) {
     const SurfacePoints sphere = sample_sphere(0.05, 9);
     const Eigen::Vector3d sensor(0.0, 0.0, 0.5);
-    SurfacePoints visible;
-    for (std::size_t i = 0; i < sphere.size(); ++i) {
-        if ((sensor - sphere.positions[i]).dot(-sphere.normals[i]) <= 0.0) continue;
-        visible.positions.push_back(sphere.positions[i]);
-        visible.normals.push_back(sphere.normals[i]);
-    }
+    const SurfacePoints visible = visible_from(sphere, sensor);
     Cloud in = make_noisy_cloud(visible, kNoiseM, 3.0, 10);
     in.sensors.resize(1);
     in.sensors[0].T_world_sensor.translation() = sensor;
@@ -218,19 +224,12 @@ TEST(OrientNormalsRaycast, UndecidedPointsUseTheViewpointWhenOriginsExist) {
 }
 
 TEST(OrientNormalsRaycast, ObservedNormalsEndUpFacingAwayFromTheirSensor) {
-    // An open cap seen from above: ray votes alone are a coin toss on one open view; with the
-    // sensor known, every observed normal ends up pointing away from it.
+    // A closed sphere, which the ray votes orient inward, with a sensor whose position is known
+    // placed at its centre: "a seen surface faces its sensor" then overrules every vote, so each
+    // observed normal ends up pointing outward, away from the sensor.
     const SurfacePoints sphere = sample_sphere(0.05, 21);
-    const Eigen::Vector3d sensor(0.0, 0.0, 0.5);
-    SurfacePoints visible;
-    for (std::size_t i = 0; i < sphere.size(); ++i) {
-        if ((sensor - sphere.positions[i]).dot(-sphere.normals[i]) <= 0.0) continue;
-        visible.positions.push_back(sphere.positions[i]);
-        visible.normals.push_back(sphere.normals[i]);
-    }
-    Cloud in = make_noisy_cloud(visible, 0.0, 0.0, 22);
-    in.sensors.resize(1);
-    in.sensors[0].T_world_sensor.translation() = sensor;
+    Cloud in = make_noisy_cloud(sphere, 0.0, 0.0, 22);
+    in.sensors.resize(1);  // at the origin, the centre
     // A point marked unobserved (inferred, e.g. by completion) keeps what the votes gave it.
     std::vector<float> observed(in.size(), 1.0f);
     observed[0] = 0.0f;
@@ -238,25 +237,22 @@ TEST(OrientNormalsRaycast, ObservedNormalsEndUpFacingAwayFromTheirSensor) {
     StageReport report;
     const Cloud out = OrientNormals(OrientNormalsParams{}).run(in, report);
     for (std::size_t i = 1; i < out.size(); ++i)
-        EXPECT_GE(out.normals[i].dot(out.positions[i] - sensor.cast<float>()), 0.0f) << i;
-    EXPECT_GE(counter(report, "turned_away_from_sensor"), 0.0);
-    // A sensor whose position is only assumed (a scan's pose) overrules nothing.
+        EXPECT_GT(out.normals[i].dot(out.positions[i]), 0.0f) << i;
+    EXPECT_LT(out.normals[0].dot(out.positions[0]), 0.0f);  // the votes' inward normal
+    EXPECT_GE(counter(report, "turned_away_from_sensor"), 0.99 * (in.size() - 1));
+
+    // A sensor whose position is only assumed (a scan's pose) overrules nothing: the votes stand.
     in.sensors[0].position_known = false;
     StageReport assumed_report;
     const Cloud assumed = OrientNormals(OrientNormalsParams{}).run(in, assumed_report);
     EXPECT_EQ(counter(assumed_report, "turned_away_from_sensor"), 0.0);
-    (void)assumed;
+    EXPECT_GE(fraction_inward(assumed, sphere), 0.99);
 }
 
 TEST(OrientNormalsViewpoint, SphereSeenFromOutsideGetsInwardNormals) {
     const SurfacePoints sphere = sample_sphere(0.05, 11);
     const Eigen::Vector3d sensor(0.3, -0.2, 0.4);
-    SurfacePoints visible;
-    for (std::size_t i = 0; i < sphere.size(); ++i) {
-        if ((sensor - sphere.positions[i]).dot(-sphere.normals[i]) <= 0.0) continue;
-        visible.positions.push_back(sphere.positions[i]);
-        visible.normals.push_back(sphere.normals[i]);
-    }
+    const SurfacePoints visible = visible_from(sphere, sensor);
     Cloud in = make_noisy_cloud(visible, 0.0, 0.0, 12);
     in.sensors.resize(1);
     in.sensors[0].T_world_sensor.translation() = sensor;
