@@ -17,6 +17,7 @@ Command add_grasp_command(CLI::App& app) {
         double mu = 0.0;
         PlanParams plan;
         bool quiet = false;
+        bool no_diversity = false;
     };
     auto o = std::make_shared<Options>();
     SearchParams& s = o->plan.search;
@@ -60,6 +61,12 @@ Command add_grasp_command(CLI::App& app) {
     cmd->add_option("--output-grasps", o->plan.output_grasps,
                     "how many of the best grasps (by epsilon) to write, 0 = all")
         ->capture_default_str();
+    cmd->add_option("--cone-edges", o->plan.cone_edges,
+                    "edges of the inscribed friction cones of the exact test and epsilon, 16..64")
+        ->capture_default_str();
+    cmd->add_flag("--no-diversity", o->no_diversity,
+                  "write near-duplicates too (by default no two written grasps share three "
+                  "contacts' neighbourhoods)");
     cmd->add_flag("-q,--quiet", o->quiet, "no summary on stderr");
 
     return [o, mu]() {
@@ -69,6 +76,7 @@ Command add_grasp_command(CLI::App& app) {
                 throw InputError("mu", "= " + std::to_string(o->mu) + " must be > 0");
             plan.search.half_angle_deg = std::atan(o->mu) * 180.0 / 3.14159265358979323846;
         }
+        if (o->no_diversity) plan.hand.diversity = false;
         plan.method = parse_search_method(o->method);
         plan.search.enumeration = parse_enumeration_method(o->enumeration);
         plan.search.cancel = &g_interrupted;

@@ -33,23 +33,34 @@ std::array<Eigen::Vector3d, 4> rows4(const nlohmann::json& a, const std::string&
 
 Command add_verify_command(CLI::App& app) {
     auto path = std::make_shared<std::string>();
-    auto edges = std::make_shared<int>(16);
+    auto edges = std::make_shared<int>(0);
     CLI::App* cmd = app.add_subcommand(
         "verify",
         "Re-check every grasp of a fcgrasp.grasps/1 file with the exact force-closure "
         "test; exit 0 if all pass, 3 if any fails");
     cmd->add_option("grasps", *path, "grasps JSON")->required();
-    cmd->add_option("--cone-edges", *edges, "edges of the inscribed linearized cones, >= 16")
-        ->capture_default_str();
+    cmd->add_option("--cone-edges", *edges,
+                    "edges of the inscribed linearized cones, >= 16 (default: the file's "
+                    "parameters.cone_edges, else 16)");
     return [path, edges]() {
         const nlohmann::json doc = read_json(*path);
         if (!doc.is_object() || !doc.contains("format") || doc["format"] != "fcgrasp.grasps/1")
             throw InputError(*path, "not a fcgrasp.grasps/1 file (\"format\" is missing or wrong)");
         ForceClosureParams fc;
-        fc.cone_edges = *edges;
         const nlohmann::json params = doc.contains("parameters") && doc["parameters"].is_object()
                                           ? doc["parameters"]
                                           : nlohmann::json::object();
+        // The cone model the grasps were ranked with, so that verify re-checks the same grasps.
+        fc.cone_edges = 16;
+        for (const char* key : {"cone_edges", "verify_cone_edges"})
+            if (params.contains(key) && params[key].is_number_integer()) {
+                fc.cone_edges = params[key].get<int>();
+                break;
+            }
+        if (*edges != 0) fc.cone_edges = *edges;
+        if (fc.cone_edges < 16)
+            throw InputError("--cone-edges", "= " + std::to_string(fc.cone_edges) +
+                                                 " must be >= 16 (edges of the inscribed cones)");
         if (params.contains("half_angle_deg") && params["half_angle_deg"].is_number())
             fc.half_angle_deg = params["half_angle_deg"].get<double>();
         else if (params.contains("mu") && params["mu"].is_number())

@@ -1,7 +1,11 @@
 // The hot kernels of the search and the ranking: `build/bin/bench_kernels`.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "grasp/certificate.hpp"
 #include "grasp/enumeration.hpp"
@@ -108,21 +112,81 @@ void BM_ExactForceClosure16(benchmark::State& state) {
 }
 BENCHMARK(BM_ExactForceClosure16);
 
-void BM_Epsilon8(benchmark::State& state) {
-    const OneGrasp& g = one_grasp();
-    const WrenchFrame frame = WrenchFrame::of(torus());
-    QualityParams p;
-    for (auto _ : state) benchmark::DoNotOptimize(ferrari_canny_epsilon(g.x, g.n, frame, p));
+/// The grasps of a real search: every 40th of the 400-point torus's (D = 4, seed 1), in the
+/// search's canonical order; the ε kernels cycle through them.
+struct SearchGrasps {
+    WrenchFrame frame;
+    std::vector<std::array<Eigen::Vector3d, 4>> x, n;
+};
+const SearchGrasps& search_grasps() {
+    static const SearchGrasps g = [] {
+        TorusParams tp;
+        tp.count = 400;
+        const SurfacePoints pts = sample_torus(tp);
+        const auto r = fc_grasp_search(pts, SearchParams{});
+        SearchGrasps out;
+        out.frame = WrenchFrame::of(pts);
+        for (std::size_t k = 0; k < r.grasps.size(); k += 40) {
+            std::array<Eigen::Vector3d, 4> x, n;
+            for (int f = 0; f < 4; ++f) {
+                x[f] = pts.positions[r.grasps[k].indices[f]];
+                n[f] = pts.normals[r.grasps[k].indices[f]];
+            }
+            out.x.push_back(x);
+            out.n.push_back(n);
+        }
+        return out;
+    }();
+    return g;
 }
-BENCHMARK(BM_Epsilon8);
+
+// ε at 16 edges by the nearest-facet expansion (the default) and by qhull's full hull.
+void BM_Epsilon16(benchmark::State& state) {
+    const SearchGrasps& g = search_grasps();
+    QualityParams p;
+    std::size_t i = 0;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(ferrari_canny_epsilon(g.x[i], g.n[i], g.frame, p));
+        i = (i + 1) % g.x.size();
+    }
+    state.SetLabel("expansion, " + std::to_string(g.x.size()) + " grasps of a 400-point torus");
+}
+BENCHMARK(BM_Epsilon16);
+
+void BM_EpsilonQhull16(benchmark::State& state) {
+    const SearchGrasps& g = search_grasps();
+    QualityParams p;
+    std::size_t i = 0;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(ferrari_canny_epsilon_qhull(g.x[i], g.n[i], g.frame, p));
+        i = (i + 1) % g.x.size();
+    }
+    state.SetLabel("qhull, the same grasps");
+}
+BENCHMARK(BM_EpsilonQhull16);
 
 void BM_EpsilonUpperBound(benchmark::State& state) {
-    const OneGrasp& g = one_grasp();
-    const WrenchFrame frame = WrenchFrame::of(torus());
+    const SearchGrasps& g = search_grasps();
     QualityParams p;
-    for (auto _ : state) benchmark::DoNotOptimize(epsilon_upper_bound(g.x, g.n, frame, p));
+    const int steps = static_cast<int>(state.range(0));
+    std::size_t i = 0;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(epsilon_upper_bound(g.x[i], g.n[i], g.frame, p, steps));
+        i = (i + 1) % g.x.size();
+    }
+    // Tightness on these grasps: the median of bound / ε.
+    std::vector<double> ratio;
+    for (std::size_t k = 0; k < g.x.size(); ++k) {
+        const double e = ferrari_canny_epsilon(g.x[k], g.n[k], g.frame, p);
+        if (e > 0) ratio.push_back(epsilon_upper_bound(g.x[k], g.n[k], g.frame, p, steps) / e);
+    }
+    std::sort(ratio.begin(), ratio.end());
+    char label[96];
+    std::snprintf(label, sizeof(label), "%d descent steps; bound/ε median %.3f, p90 %.3f", steps,
+                  ratio[ratio.size() / 2], ratio[ratio.size() * 9 / 10]);
+    state.SetLabel(label);
 }
-BENCHMARK(BM_EpsilonUpperBound);
+BENCHMARK(BM_EpsilonUpperBound)->Arg(0)->Arg(20);
 
 }  // namespace
 

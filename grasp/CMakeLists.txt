@@ -8,6 +8,7 @@ add_library(grasp
     force_closure.cpp
     wrenches.cpp
     quality.cpp
+    epsilon.cpp
     random_baseline.cpp
     planner.cpp
 )

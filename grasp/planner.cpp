@@ -10,9 +10,11 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <unordered_map>
 
 #include "grasp/error.hpp"
 #include "grasp/quality.hpp"
+#include "grasp/wrenches.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -46,61 +48,239 @@ bool cancelled(const PlanParams& params) {
     return params.search.cancel != nullptr && params.search.cancel->load();
 }
 
-bool better(const PlannedGrasp& a, const PlannedGrasp& b) {
-    if (a.epsilon != b.epsilon) return a.epsilon > b.epsilon;
-    return a.indices < b.indices;
-}
-
-/// Diversity (issue 4): the greedy selection, in the order of `sorted` (best first), of up to
-/// `want` grasps (0 = all) none of which is similar_grasps() to a better selected one; returns
-/// their positions in `sorted` and counts the skipped ones in *skipped. Selected grasps are
-/// indexed by the grid cells (side d) of their four contacts: a similar grasp has a contact
-/// within d of this grasp's first contact, so the 27 cells around that contact hold it.
-std::vector<std::size_t> diverse_prefix(const std::vector<PlannedGrasp>& sorted,
-                                        const SurfacePoints& points, double d, std::size_t want,
-                                        std::uint64_t* skipped) {
-    const auto cell = [d](const Eigen::Vector3d& p) {
-        return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(p.x() / d)),
-                                           static_cast<std::int64_t>(std::floor(p.y() / d)),
-                                           static_cast<std::int64_t>(std::floor(p.z() / d))};
-    };
-    std::map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>> grid;
-    std::vector<std::size_t> pick;
-    std::vector<std::array<Eigen::Vector3d, 4>> taken;
-    std::uint64_t skips = 0;
-    for (std::size_t s = 0; s < sorted.size(); ++s) {
-        if (want > 0 && pick.size() >= want) break;
-        const auto x = gather(points.positions, sorted[s].indices);
-        const auto c = cell(x[0]);
-        bool close = false;
-        for (std::int64_t i = -1; i <= 1 && !close; ++i)
-            for (std::int64_t j = -1; j <= 1 && !close; ++j)
-                for (std::int64_t k = -1; k <= 1 && !close; ++k) {
-                    const auto it = grid.find({c[0] + i, c[1] + j, c[2] + k});
-                    if (it == grid.end()) continue;
-                    for (const std::uint32_t t : it->second)
-                        if (similar_grasps(x, taken[t], d)) {
-                            close = true;
-                            break;
-                        }
-                }
-        if (close) {
-            ++skips;
-            continue;
+/// The selected grasps of the diversity rule, indexed by the grid cells (side d) of their
+/// contacts. A grasp similar to a selected one shares three contacts with it up to d, so one of its
+/// first two contacts is within d of a contact of that grasp: the 27 cells around each of the two
+/// hold every grasp it must be compared with.
+class DiversityIndex {
+  public:
+    explicit DiversityIndex(double d) : d_(d) {}
+    bool similar_to_selected(const std::array<Eigen::Vector3d, 4>& x) const {
+        if (!(d_ > 0.0)) return false;
+        for (int f = 0; f < 2; ++f) {
+            const auto c = cell(x[f]);
+            for (std::int64_t i = -1; i <= 1; ++i)
+                for (std::int64_t j = -1; j <= 1; ++j)
+                    for (std::int64_t k = -1; k <= 1; ++k) {
+                        const auto it = grid_.find({c[0] + i, c[1] + j, c[2] + k});
+                        if (it == grid_.end()) continue;
+                        for (const std::uint32_t t : it->second)
+                            if (similar_grasps(x, taken_[t], d_)) return true;
+                    }
         }
-        const auto id = static_cast<std::uint32_t>(taken.size());
-        taken.push_back(x);
+        return false;
+    }
+    void add(const std::array<Eigen::Vector3d, 4>& x) {
+        if (!(d_ > 0.0)) return;
+        const auto id = static_cast<std::uint32_t>(taken_.size());
+        taken_.push_back(x);
         std::array<std::array<std::int64_t, 3>, 4> cells{};
         for (int f = 0; f < 4; ++f) {
             cells[f] = cell(x[f]);
             if (std::find(cells.begin(), cells.begin() + f, cells[f]) == cells.begin() + f)
-                grid[cells[f]].push_back(id);
+                grid_[cells[f]].push_back(id);
         }
-        pick.push_back(s);
     }
-    if (skipped) *skipped = skips;
-    return pick;
-}
+
+  private:
+    std::array<std::int64_t, 3> cell(const Eigen::Vector3d& p) const {
+        return {static_cast<std::int64_t>(std::floor(p.x() / d_)),
+                static_cast<std::int64_t>(std::floor(p.y() / d_)),
+                static_cast<std::int64_t>(std::floor(p.z() / d_))};
+    }
+    double d_;
+    struct CellHash {
+        std::size_t operator()(const std::array<std::int64_t, 3>& c) const {
+            const auto u = [](std::int64_t v) { return static_cast<std::uint64_t>(v); };
+            return static_cast<std::size_t>((u(c[0]) * 0x9E3779B97F4A7C15ull) ^
+                                            (u(c[1]) * 0xC2B2AE3D27D4EB4Full) ^
+                                            (u(c[2]) * 0x165667B19E3779F9ull));
+        }
+    };
+    std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>, CellHash> grid_;
+    std::vector<std::array<Eigen::Vector3d, 4>> taken_;
+};
+
+/// The exact ranking. Every candidate sits in a max-heap keyed by an upper bound of its ε, at one
+/// of four levels of cost and tightness: the circular cones' support in directions of the grasp
+/// (~1 µs), the same after 10 descent steps (~3 µs), the exact ε of circumscribed 4-edge cones
+/// (~20 µs), the exact test and exact ε (~0.1 ms). The top entry is refined to its next level and
+/// pushed back; when the top entry is an exact ε, no other candidate can beat it (their ε <= their
+/// bound <= it), so it is final: grasps leave the heap in exact ε order. A final grasp similar to a
+/// selected one is skipped (diversity), and a candidate similar to a selected one is dropped before
+/// it costs anything more, since the selected grasp is better. The top entries are refined in
+/// batches of a fixed size, in parallel; the batch size does not depend on the thread count, so
+/// neither do the results.
+class Ranker {
+    enum Level : std::uint8_t {
+        kSupport = 0,
+        kDescent = 1,
+        kCircumscribed = 2,
+        kExact = 3,
+        kDropped = 4
+    };
+    struct Entry {
+        double value;  // an upper bound of ε, or ε itself at kExact
+        Level level;
+        std::uint32_t candidate;
+    };
+    static constexpr std::size_t kBatch = 256;
+    // Descent steps of the second bound: 10 cut the circumscribed bounds of an 800-point torus's
+    // ranking from 250,926 (5 steps) to 188,924; 30 and 60 steps cost more than they saved.
+    static constexpr int kDescentSteps = 10;
+
+    // Heap order: larger value on top; at equal value an unfinished entry first (its ε may equal
+    // the value), then smaller indices, so the final order is by ε, ties by indices.
+    struct Order {
+        const std::vector<PlannedGrasp>* candidates;
+        bool operator()(const Entry& a, const Entry& b) const {
+            if (a.value != b.value) return a.value < b.value;
+            if ((a.level == kExact) != (b.level == kExact)) return a.level == kExact;
+            return (*candidates)[a.candidate].indices > (*candidates)[b.candidate].indices;
+        }
+    };
+    Order order() const { return Order{&candidates_}; }
+
+  public:
+    Ranker(const SurfacePoints& points, const WrenchFrame& frame, const PlanParams& params,
+           std::vector<PlannedGrasp>& candidates, PlanStats& stats)
+        : points_(points),
+          frame_(frame),
+          params_(params),
+          candidates_(candidates),
+          stats_(stats),
+          arena_(params.search.threads > 0 ? params.search.threads : tbb::task_arena::automatic),
+          diversity_(stats.diversity_distance) {
+        fc_.half_angle_deg = params.search.half_angle_deg;
+        fc_.cone_edges = params.cone_edges;
+        qp_.half_angle_deg = params.search.half_angle_deg;
+        qp_.cone_edges = params.cone_edges;
+    }
+
+    std::vector<PlannedGrasp> run(std::size_t want) {
+        std::vector<PlannedGrasp> selected;
+        if (want == 0 || candidates_.empty()) return selected;
+        // Writing every grasp needs every exact ε: skip the bounds.
+        const Level first = want >= candidates_.size() ? kExact : kSupport;
+        heap_.resize(candidates_.size());
+        for (std::size_t i = 0; i < heap_.size(); ++i)
+            heap_[i] = {0.0, first, static_cast<std::uint32_t>(i)};
+        if (!refine(heap_)) return interrupted(selected);
+        heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
+                                   [](const Entry& e) { return e.level == kDropped; }),
+                    heap_.end());
+        std::make_heap(heap_.begin(), heap_.end(), order());
+        std::vector<Entry> batch;
+        while (!heap_.empty() && selected.size() < want) {
+            if (cancelled(params_)) return interrupted(selected);
+            if (heap_.front().level == kExact) {
+                std::pop_heap(heap_.begin(), heap_.end(), order());
+                const Entry e = heap_.back();
+                heap_.pop_back();
+                PlannedGrasp& g = candidates_[e.candidate];
+                const auto x = gather(points_.positions, g.indices);
+                if (diversity_.similar_to_selected(x)) {
+                    ++stats_.removed_diversity;
+                    continue;
+                }
+                diversity_.add(x);
+                selected.push_back(std::move(g));
+                continue;
+            }
+            batch.clear();
+            while (!heap_.empty() && batch.size() < kBatch && heap_.front().level != kExact) {
+                std::pop_heap(heap_.begin(), heap_.end(), order());
+                const Entry e = heap_.back();
+                heap_.pop_back();
+                batch.push_back(Entry{e.value, static_cast<Level>(e.level + 1), e.candidate});
+            }
+            if (!refine(batch)) return interrupted(selected);
+            for (const Entry& e : batch) {
+                if (e.level == kDropped) continue;
+                heap_.push_back(e);
+                std::push_heap(heap_.begin(), heap_.end(), order());
+            }
+        }
+        return selected;
+    }
+
+  private:
+    // Computes each entry's value at its level, in parallel; false if interrupted.
+    bool refine(std::vector<Entry>& entries) {
+        const bool exact_test = params_.method == SearchMethod::kPaper;
+        const auto t0 = Clock::now();
+        std::vector<char> failed(entries.size(), 0);
+        arena_.execute([&] {
+            tbb::parallel_for(std::size_t{0}, entries.size(), [&](std::size_t k) {
+                if ((k & 1023) == 0 && cancelled(params_)) return;
+                Entry& e = entries[k];
+                PlannedGrasp& g = candidates_[e.candidate];
+                const auto x = gather(points_.positions, g.indices);
+                const auto n = gather(points_.normals, g.indices);
+                // Similar to a selected (so better) grasp: it can never be selected. The index
+                // is only read while the batch is refined.
+                if (e.level > kSupport && diversity_.similar_to_selected(x)) {
+                    failed[k] = 3;
+                    return;
+                }
+                if (e.level == kSupport) {
+                    e.value = epsilon_upper_bound(x, n, frame_, qp_);
+                } else if (e.level == kDescent) {
+                    e.value =
+                        std::min(e.value, epsilon_upper_bound(x, n, frame_, qp_, kDescentSteps));
+                } else if (e.level == kCircumscribed) {
+                    e.value =
+                        std::min(e.value, epsilon_upper_bound_circumscribed(x, n, frame_, qp_, 4));
+                } else {
+                    if (exact_test && !test_force_closure(x, n, frame_, fc_).force_closure) {
+                        failed[k] = 1;
+                    } else {
+                        g.epsilon = ferrari_canny_epsilon(x, n, frame_, qp_);
+                        e.value = g.epsilon;
+                        // A ball of zero radius is not a grasp a user can take.
+                        if (!(g.epsilon > 0.0)) failed[k] = 2;
+                    }
+                }
+            });
+        });
+        if (cancelled(params_)) return false;
+        for (std::size_t k = 0; k < entries.size(); ++k) {
+            Entry& e = entries[k];
+            if (failed[k] == 3) {
+                ++stats_.removed_diversity;
+                e.level = kDropped;
+                continue;
+            }
+            if (e.level == kDescent) ++stats_.ranking_descent;
+            if (e.level == kCircumscribed) ++stats_.ranking_circumscribed;
+            if (e.level != kExact) continue;
+            ++stats_.ranking_exact_epsilon;
+            if (exact_test) ++stats_.verified;
+            if (failed[k] == 1) ++stats_.failed_verification;
+            if (failed[k] == 2) ++stats_.zero_epsilon;
+            if (failed[k]) e.level = kDropped;
+        }
+        stats_.verify_s += seconds_since(t0);
+        return true;
+    }
+
+    std::vector<PlannedGrasp>& interrupted(std::vector<PlannedGrasp>& selected) {
+        stats_.stopped_early = "interrupted";
+        stats_.ranking_exact = false;
+        return selected;
+    }
+
+    const SurfacePoints& points_;
+    const WrenchFrame& frame_;
+    const PlanParams& params_;
+    std::vector<PlannedGrasp>& candidates_;
+    PlanStats& stats_;
+    tbb::task_arena arena_;
+    DiversityIndex diversity_;
+    ForceClosureParams fc_;
+    QualityParams qp_;
+    std::vector<Entry> heap_;
+};
 
 }  // namespace
 
@@ -132,27 +312,26 @@ void HandParams::validate() const {
 bool similar_grasps(const std::array<Eigen::Vector3d, 4>& a,
                     const std::array<Eigen::Vector3d, 4>& b, double distance) {
     const double d2 = distance * distance;
-    const auto covered = [d2](const std::array<Eigen::Vector3d, 4>& x,
-                              const std::array<Eigen::Vector3d, 4>& y) {
-        for (const auto& p : x) {
-            bool near = false;
-            for (const auto& q : y) near = near || (p - q).squaredNorm() <= d2;
-            if (!near) return false;
-        }
-        return true;
-    };
-    return covered(a, b) && covered(b, a);
+    std::array<std::array<bool, 4>, 4> near{};
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) near[i][j] = (a[i] - b[j]).squaredNorm() <= d2;
+    // The largest one-to-one pairing of near contacts, over the 24 pairings.
+    std::array<int, 4> p = {0, 1, 2, 3};
+    int most = 0;
+    do {
+        int m = 0;
+        for (int i = 0; i < 4; ++i) m += near[i][p[i]];
+        most = std::max(most, m);
+    } while (most < 3 && std::next_permutation(p.begin(), p.end()));
+    return most >= 3;
 }
 
 void PlanParams::validate() const {
     search.validate();
     hand.validate();
-    if (verify_cone_edges < 16)
-        throw InputError("verify_cone_edges",
-                         "= " + std::to_string(verify_cone_edges) + " must be >= 16");
-    if (quality_cone_edges < 3)
-        throw InputError("quality_cone_edges",
-                         "= " + std::to_string(quality_cone_edges) + " must be >= 3");
+    if (cone_edges < 16 || cone_edges > 64)
+        throw InputError("cone_edges", "= " + std::to_string(cone_edges) +
+                                           " must be in 16..64 (edges of the inscribed cones)");
     if (method == SearchMethod::kRandom && search.time_budget_s == 0.0 && max_tests == 0)
         throw InputError("method", "random needs a time budget or a maximum number of tests");
 }
@@ -176,7 +355,7 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     PlanStats& stats = result.stats;
     result.frame = WrenchFrame::of(points);
     const auto start = Clock::now();
-    const double cos_theta = std::cos(params.search.half_angle_deg * 3.14159265358979323846 / 180);
+    const double cos_theta = std::cos(params.search.half_angle_deg * detail::kPi / 180);
 
     // 1. Search, and the certificate of every grasp the paper's search returns.
     std::vector<PlannedGrasp> candidates;
@@ -197,10 +376,17 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                                                         : tbb::task_arena::automatic);
         arena.execute([&] {
             tbb::parallel_for(std::size_t{0}, found.grasps.size(), [&](std::size_t i) {
+                if ((i & 4095) == 0 && cancelled(params)) return;  // Ctrl-C within a second
                 ok[i] = check_certificate(points, found.grasps[i].indices,
                                           found.grasps[i].certificate, cos_theta);
             });
         });
+        if (cancelled(params)) {
+            stats.num_grasps = found.grasps.size();
+            stats.stopped_early = "interrupted";
+            stats.total_s = seconds_since(start);
+            return result;
+        }
         candidates.reserve(found.grasps.size());
         for (std::size_t i = 0; i < found.grasps.size(); ++i) {
             if (!ok[i]) {
@@ -218,7 +404,7 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
         rp.time_budget_s = params.search.time_budget_s;
         rp.max_tests = params.max_tests;
         rp.max_grasps = params.search.max_grasps;
-        rp.cone_edges = params.verify_cone_edges;
+        rp.cone_edges = params.cone_edges;
         rp.cancel = params.search.cancel;
         RandomBaselineResult found = random_baseline(points, rp);
         stats.search.num_points = points.size();
@@ -282,119 +468,15 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
         candidates.resize(write);
     }
     stats.num_output_candidates = candidates.size();
-    const bool needs_exact_test = params.method == SearchMethod::kPaper;
 
-    // 3. Exact test and exact ε, for as few grasps as the output needs (see plan_grasps' doc).
-    const auto verify_start = Clock::now();
-    ForceClosureParams fc;
-    fc.half_angle_deg = params.search.half_angle_deg;
-    fc.cone_edges = params.verify_cone_edges;
-    QualityParams qp;
-    qp.half_angle_deg = params.search.half_angle_deg;
-    qp.cone_edges = params.quality_cone_edges;
+    // 3. The exact top N by ε (see plan_grasps' doc): bounds refined lazily, best first.
+    const auto rank_start = Clock::now();
     const std::size_t want = params.output_grasps == 0
                                  ? candidates.size()
                                  : std::min<std::size_t>(params.output_grasps, candidates.size());
-    double verify_s = 0.0;
-
-    tbb::task_arena arena(params.search.threads > 0 ? params.search.threads
-                                                    : tbb::task_arena::automatic);
-    std::vector<double> bound(candidates.size(), 0.0);
-    std::vector<std::size_t> order(candidates.size());
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    if (want < candidates.size()) {
-        arena.execute([&] {
-            tbb::parallel_for(std::size_t{0}, candidates.size(), [&](std::size_t i) {
-                const auto& q = candidates[i].indices;
-                bound[i] = epsilon_upper_bound(gather(points.positions, q),
-                                               gather(points.normals, q), result.frame, qp);
-            });
-            tbb::parallel_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-                if (bound[a] != bound[b]) return bound[a] > bound[b];
-                return candidates[a].indices < candidates[b].indices;
-            });
-        });
-    }
-
-    std::vector<PlannedGrasp> kept;
-    std::vector<double> best;  // ε of kept grasps, for the stopping threshold
-    const std::size_t batch = std::max<std::size_t>(64, want / 2);
-    std::vector<char> passed;
-    // The exact ε is computed for at most this many grasps; beyond it the bound's order stands.
-    // Diversity skips near-duplicates of better grasps, so it needs more candidates ranked.
-    const bool diverse = stats.diversity_distance > 0.0;
-    const std::size_t cap =
-        want == candidates.size()
-            ? candidates.size()
-            : std::min(candidates.size(),
-                       diverse ? std::max(4 * want, want + 300) : std::max(2 * want, want + 100));
-    stats.ranking_exact = true;
-    for (std::size_t begin = 0; begin < order.size();) {
-        if (cancelled(params)) {
-            stats.stopped_early = "interrupted";
-            break;
-        }
-        if (begin >= cap) {
-            stats.ranking_exact = false;
-            break;
-        }
-        // Stop once no unranked grasp can enter the output: its ε <= bound < the ε of the
-        // want-th output grasp (with diversity: of the want-th diverse pick in ε order, which a
-        // worse grasp cannot change).
-        if (kept.size() >= want && want > 0) {
-            double threshold = -1.0;
-            if (diverse) {
-                std::sort(kept.begin(), kept.end(), better);
-                const auto pick =
-                    diverse_prefix(kept, points, stats.diversity_distance, want, nullptr);
-                if (pick.size() >= want) threshold = kept[pick.back()].epsilon;
-            } else {
-                std::nth_element(best.begin(), best.begin() + (want - 1), best.end(),
-                                 std::greater<double>());
-                threshold = best[want - 1];
-            }
-            if (bound[order[begin]] < threshold) break;
-        }
-        const std::size_t end = std::min(cap, begin + batch);
-        passed.assign(end - begin, 1);
-        const auto t0 = Clock::now();
-        arena.execute([&] {
-            tbb::parallel_for(begin, end, [&](std::size_t k) {
-                PlannedGrasp& g = candidates[order[k]];
-                const auto x = gather(points.positions, g.indices);
-                const auto n = gather(points.normals, g.indices);
-                if (needs_exact_test && !test_force_closure(x, n, result.frame, fc).force_closure) {
-                    passed[k - begin] = 0;
-                    return;
-                }
-                g.epsilon = ferrari_canny_epsilon(x, n, result.frame, qp);
-            });
-        });
-        verify_s += seconds_since(t0);
-        for (std::size_t k = begin; k < end; ++k) {
-            if (needs_exact_test) ++stats.verified;
-            if (!passed[k - begin]) {
-                ++stats.failed_verification;
-                continue;
-            }
-            kept.push_back(candidates[order[k]]);
-            best.push_back(kept.back().epsilon);
-        }
-        begin = end;
-    }
-    std::sort(kept.begin(), kept.end(), better);
-    if (stats.diversity_distance > 0.0) {
-        std::vector<std::size_t> pick =
-            diverse_prefix(kept, points, stats.diversity_distance, want, &stats.removed_diversity);
-        std::vector<PlannedGrasp> selected;
-        selected.reserve(pick.size());
-        for (const std::size_t i : pick) selected.push_back(std::move(kept[i]));
-        kept = std::move(selected);
-    }
-    if (kept.size() > want) kept.resize(want);
-    result.grasps = std::move(kept);
-    stats.verify_s = verify_s;
-    stats.rank_s = seconds_since(verify_start) - verify_s;
+    Ranker ranker(points, result.frame, params, candidates, stats);
+    result.grasps = ranker.run(want);
+    stats.rank_s = seconds_since(rank_start) - stats.verify_s;
     stats.total_s = seconds_since(start);
     return result;
 }

@@ -26,8 +26,9 @@ struct HandParams {
     bool require_reachable = false;
     /// Length of the approach ray of a finger, 0 = half the diagonal of the points' bounding box.
     double finger_length = 0.0;
-    /// The output holds no two grasps whose four contacts all lie within diversity_distance of
-    /// the other grasp's contacts, so the top of the list offers real choices.
+    /// The output holds no two grasps that differ in at most one contact's neighbourhood (three of
+    /// their contacts pair up within diversity_distance), so the top of the list offers real
+    /// choices: the greedy selection in exact ε order.
     bool diversity = true;
     double diversity_distance = 0.0;  ///< 0 = 5% of the diagonal of the points' bounding box
     void validate() const;            ///< throws InputError naming the key
@@ -39,10 +40,10 @@ struct PlanParams {
     std::uint64_t max_tests = 0;  ///< random method: 4-sets to test (0 = until the time budget)
     /// How many of the best grasps (by ε) to return, 0 = all. Only they need the exact test and ε.
     std::uint64_t output_grasps = 1000;
-    int verify_cone_edges = 16;  ///< inscribed cone edges of the exact test, >= 3
-    int quality_cone_edges = 8;  ///< inscribed cone edges of ε, >= 3
-    HandParams hand;             ///< filters a hand needs
-    void validate() const;       ///< throws InputError naming the parameter
+    /// Edges of the inscribed linearized friction cones of both the exact test and ε, 16..64.
+    int cone_edges = 16;
+    HandParams hand;        ///< filters a hand needs
+    void validate() const;  ///< throws InputError naming the parameter
 };
 
 struct PlannedGrasp {
@@ -66,13 +67,17 @@ struct PlanStats {
     /// surface the sensor saw faces it, so such a normal points out of the object (always on).
     std::uint64_t removed_facing_sensor = 0;
     std::uint64_t removed_diversity = 0;  ///< ranked grasps skipped as too close to a better one
+    std::uint64_t zero_epsilon = 0;       ///< passed the exact test with ε = 0 (dropped)
+    /// Work of the exact ranking: candidates given the bound after descent steps, the
+    /// circumscribed-cone bound, and the exact ε (every candidate gets the first bound).
+    std::uint64_t ranking_descent = 0, ranking_circumscribed = 0, ranking_exact_epsilon = 0;
     std::uint64_t num_output_candidates = 0;
     double diversity_distance = 0.0, finger_length = 0.0;  ///< the values used (auto resolved)
     std::uint64_t random_tests = 0;                        ///< random method: 4-sets tested
     double random_tests_per_s = 0.0;
     std::string stopped_early;  ///< "", "max_grasps", "grasp_limit", "time_budget", "interrupted"
-    /// True if the output is the exact top N by ε; false if the candidate cap of plan_grasps cut
-    /// the bound-ordered visit short (then it is the top N of the best 2N by the bound).
+    /// True if the output is the exact top N by ε (the greedy diverse top N with diversity) of
+    /// the grasps found; false only when the ranking was interrupted.
     bool ranking_exact = true;
     double first_grasp_s = -1.0, search_s = 0.0, verify_s = 0.0, rank_s = 0.0, total_s = 0.0;
 };
@@ -85,15 +90,13 @@ struct PlanResult {
 };
 
 /// Runs the chosen search and returns the best `output_grasps` grasps by exact ε, each confirmed by
-/// the exact force-closure test. Ranking is exact: grasps are visited in decreasing order of the
-/// cheap upper bound epsilon_upper_bound (>= ε) and the visit stops once the bound falls below the
-/// ε of the N-th best grasp found so far, so the returned set is the true top N by ε among the
-/// grasps that pass the exact test. The exact ε costs milliseconds (a 6D hull) while the bound
-/// costs microseconds, so the visit is capped at max(2N, N + 100) grasps (max(4N, N + 300) with
-/// diversity, which skips near-duplicates): beyond the cap the output is the top N by exact ε of
-/// the best-bound candidates, and stats.ranking_exact says so. With diversity the output is the
-/// greedy selection in ε order of grasps not similar to a better selected one, and the visit
-/// stops once the bound falls below the ε of the N-th selected grasp.
+/// the exact force-closure test. The ranking is exact and proves it: candidates are refined best
+/// first through upper bounds of ε of increasing cost (the circular cones' support function in
+/// directions of the grasp; the exact ε of circumscribed cones) to the exact ε, and a grasp is
+/// final once its exact ε is at least every other candidate's bound. With diversity, the output
+/// is the greedy selection in exact ε order of grasps not similar_grasps() to a better selected
+/// one, and holds `output_grasps` whenever that many such grasps exist. Grasps with ε = 0 are
+/// never returned. Results do not depend on the thread count.
 ///
 /// `reachable`, when not empty, holds for each point whether a finger can approach it (see
 /// geometry/reachability.hpp); it is reported per finger and, with hand.require_reachable,
@@ -108,8 +111,8 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
 /// hand filters' automatic distances are relative to.
 double points_diagonal(const SurfacePoints& points);
 
-/// Whether grasps a and b have all four contacts within `distance` of the other's (each contact
-/// of a has one of b within `distance`, and each of b one of a): the diversity filter's test.
+/// Whether grasps a and b differ in at most one contact's neighbourhood: three contacts of a pair
+/// up one-to-one with three of b within `distance`. The diversity filter's test.
 bool similar_grasps(const std::array<Eigen::Vector3d, 4>& a,
                     const std::array<Eigen::Vector3d, 4>& b, double distance);
 

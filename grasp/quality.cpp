@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "grasp/epsilon.hpp"
 #include "grasp/error.hpp"
 #include "grasp/wrenches.hpp"
 
@@ -23,53 +24,11 @@ namespace {
 
 using namespace detail;
 
+// Radii below this are the origin on the hull's boundary to round-off (the data are O(1)).
+constexpr double kRoundOffRadius = 1e-12;
+
 void validate(const QualityParams& params) {
     validate_cones(params.half_angle_deg, params.cone_edges);
-}
-
-// ±e_i and (±e_i ± e_j)/√2: 72 directions spread evenly enough that the bound is reasonably tight
-// for ranking. Built once; function-local statics are initialised thread-safely.
-const std::vector<std::array<double, kDim>>& bound_directions() {
-    static const std::vector<std::array<double, kDim>> directions = [] {
-        std::vector<std::array<double, kDim>> dirs;
-        for (int i = 0; i < kDim; ++i) {
-            for (const double s : {1.0, -1.0}) {
-                std::array<double, kDim> u{};
-                u[i] = s;
-                dirs.push_back(u);
-            }
-        }
-        const double h = std::sqrt(0.5);
-        for (int i = 0; i < kDim; ++i) {
-            for (int j = i + 1; j < kDim; ++j) {
-                for (const double si : {1.0, -1.0}) {
-                    for (const double sj : {1.0, -1.0}) {
-                        std::array<double, kDim> u{};
-                        u[i] = si * h;
-                        u[j] = sj * h;
-                        dirs.push_back(u);
-                    }
-                }
-            }
-        }
-        return dirs;
-    }();
-    return directions;
-}
-
-double support_bound(const double* w, int m) {
-    double bound = std::numeric_limits<double>::infinity();
-    for (const std::array<double, kDim>& u : bound_directions()) {
-        double best = -std::numeric_limits<double>::infinity();
-        for (int j = 0; j < m; ++j) {
-            const double* wj = w + kDim * j;
-            double s = 0.0;
-            for (int d = 0; d < kDim; ++d) s += u[d] * wj[d];
-            best = std::max(best, s);
-        }
-        bound = std::min(bound, best);
-    }
-    return bound;
 }
 
 // qhull reports precision trouble to its error stream even when it recovers; one shared
@@ -112,10 +71,34 @@ double hull_inradius(double* points, int count, const char* options) {
 
 }  // namespace
 
-double ferrari_canny_epsilon(const std::array<Eigen::Vector3d, 4>& positions,
-                             const std::array<Eigen::Vector3d, 4>& normals,
-                             const WrenchFrame& frame, const QualityParams& params) {
+namespace {
+
+// Unit normals and arms (x - c) / L of the four contacts, 3 doubles each.
+void arms_and_normals(const std::array<Eigen::Vector3d, 4>& positions,
+                      const std::array<Eigen::Vector3d, 4>& normals, const WrenchFrame& frame,
+                      double* arms, double* units) {
+    if (!(frame.length > 0.0) || !std::isfinite(frame.length))
+        throw InputError("frame", "length = " + format_value(frame.length) + " must be > 0");
+    for (int i = 0; i < kContacts; ++i) {
+        const double nn = normals[i].norm();
+        if (!(nn > 0.0) || !std::isfinite(nn))
+            throw InputError("normals", "contact " + std::to_string(i) + " has no direction");
+        const Eigen::Vector3d a = (positions[i] - frame.center) / frame.length;
+        for (int d = 0; d < 3; ++d) {
+            arms[3 * i + d] = a[d];
+            units[3 * i + d] = normals[i][d] / nn;
+        }
+    }
+}
+
+}  // namespace
+
+double ferrari_canny_epsilon_qhull(const std::array<Eigen::Vector3d, 4>& positions,
+                                   const std::array<Eigen::Vector3d, 4>& normals,
+                                   const WrenchFrame& frame, const QualityParams& params,
+                                   bool* joggled) {
     validate(params);
+    if (joggled) *joggled = false;
     const int m = kContacts * params.cone_edges;
     Scratch scratch(static_cast<std::size_t>(kDim) * m);
     double* wrenches = scratch.data();
@@ -131,20 +114,68 @@ double ferrari_canny_epsilon(const std::array<Eigen::Vector3d, 4>& positions,
     if (!test_force_closure(positions, normals, frame, closure_params).force_closure) return 0.0;
     build_wrenches(positions, normals, frame, params.half_angle_deg, params.cone_edges, wrenches);
     double radius = hull_inradius(wrenches, m, "qhull");
-    // Joggling is the documented remedy when the exact-merge hull hits a precision error.
-    if (radius < 0.0) radius = hull_inradius(wrenches, m, "qhull QJ");
+    // Joggling is the documented remedy when the exact-merge hull hits a precision error; it is
+    // not exact, so callers comparing against it are told.
+    if (radius < 0.0) {
+        if (joggled) *joggled = true;
+        radius = hull_inradius(wrenches, m, "qhull QJ");
+    }
     return std::max(radius, 0.0);
 }
 
-double epsilon_upper_bound(const std::array<Eigen::Vector3d, 4>& positions,
-                           const std::array<Eigen::Vector3d, 4>& normals, const WrenchFrame& frame,
-                           const QualityParams& params) {
+EpsilonDetails epsilon_details(const std::array<Eigen::Vector3d, 4>& positions,
+                               const std::array<Eigen::Vector3d, 4>& normals,
+                               const WrenchFrame& frame, const QualityParams& params) {
     validate(params);
     const int m = kContacts * params.cone_edges;
     Scratch scratch(static_cast<std::size_t>(kDim) * m);
     build_wrenches(positions, normals, frame, params.half_angle_deg, params.cone_edges,
                    scratch.data());
-    return std::max(support_bound(scratch.data(), m), 0.0);
+    // The cheap bound's direction starts the expansion near the nearest facet.
+    double arms[12], units[12], hint[kDim];
+    arms_and_normals(positions, normals, frame, arms, units);
+    const double theta = params.half_angle_deg * kPi / 180.0;
+    circular_support_bound(arms, units, std::cos(theta), std::sin(theta), 0, hint);
+    const InradiusOutcome outcome = hull_inradius_expanding(scratch.data(), m, hint);
+    EpsilonDetails details;
+    details.iterations = outcome.iterations;
+    if (outcome.ok) {
+        // A ball of round-off size is the origin on the boundary: not force closure.
+        details.epsilon = outcome.radius > kRoundOffRadius ? outcome.radius : 0.0;
+        return details;
+    }
+    details.used_qhull = true;
+    details.epsilon = ferrari_canny_epsilon_qhull(positions, normals, frame, params);
+    return details;
+}
+
+double ferrari_canny_epsilon(const std::array<Eigen::Vector3d, 4>& positions,
+                             const std::array<Eigen::Vector3d, 4>& normals,
+                             const WrenchFrame& frame, const QualityParams& params) {
+    return epsilon_details(positions, normals, frame, params).epsilon;
+}
+
+double epsilon_upper_bound(const std::array<Eigen::Vector3d, 4>& positions,
+                           const std::array<Eigen::Vector3d, 4>& normals, const WrenchFrame& frame,
+                           const QualityParams& params, int descent_steps) {
+    validate(params);
+    double arms[12], units[12];
+    arms_and_normals(positions, normals, frame, arms, units);
+    const double theta = params.half_angle_deg * kPi / 180.0;
+    return circular_support_bound(arms, units, std::cos(theta), std::sin(theta), descent_steps);
+}
+
+double epsilon_upper_bound_circumscribed(const std::array<Eigen::Vector3d, 4>& positions,
+                                         const std::array<Eigen::Vector3d, 4>& normals,
+                                         const WrenchFrame& frame, const QualityParams& params,
+                                         int edges) {
+    validate(params);
+    if (edges < 3 || edges > 8)
+        throw InputError("edges", "= " + std::to_string(edges) + " must be in 3..8");
+    double arms[12], units[12];
+    arms_and_normals(positions, normals, frame, arms, units);
+    const double theta = params.half_angle_deg * kPi / 180.0;
+    return circumscribed_cone_bound(arms, units, std::cos(theta), std::sin(theta), edges);
 }
 
 }  // namespace fcgrasp

@@ -119,8 +119,7 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                          {"max_grasps_in_memory", sp.max_grasps_in_memory},
                          {"max_tests", params.max_tests},
                          {"output_grasps", params.output_grasps},
-                         {"verify_cone_edges", params.verify_cone_edges},
-                         {"quality_cone_edges", params.quality_cone_edges}};
+                         {"cone_edges", params.cone_edges}};
     json stats = {
         {"num_points", points.size()},
         {"num_grasps", st.num_grasps},
@@ -135,6 +134,12 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         {"rank_s", st.rank_s},
         {"total_s", st.total_s},
         {"ranking_exact", st.ranking_exact},
+        {"ranking",
+         {{"support_bounds", st.num_output_candidates},
+          {"descent_bounds", st.ranking_descent},
+          {"circumscribed_bounds", st.ranking_circumscribed},
+          {"exact_epsilon", st.ranking_exact_epsilon},
+          {"zero_epsilon", st.zero_epsilon}}},
         {"num_output_candidates", st.num_output_candidates},
         {"filters",
          {{"facing_sensor", {{"value", true}, {"removed", st.removed_facing_sensor}}},

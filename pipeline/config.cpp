@@ -136,13 +136,16 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.hand.diversity = yaml_scalar<bool>(v, where, "true or false");
         } else if (key == "diversity_distance") {
             p.hand.diversity_distance = yaml_scalar<double>(v, where, "a distance in metres");
+        } else if (key == "cone_edges") {
+            p.cone_edges = yaml_scalar<int>(v, where, "an integer");
         } else {
             throw InputError(
                 where,
                 "unknown key; known keys: half_angle_deg, mu, depth, "
                 "subdivision, samples_per_cell, cube_scale, seed, threads, "
                 "time_budget_s, max_grasps, max_grasps_in_memory, enumeration, method, max_tests, "
-                "output_grasps");
+                "output_grasps, cone_edges, min_contact_separation, max_span, require_reachable, "
+                "finger_length, diversity, diversity_distance");
         }
     }
     if (has_half && has_mu) throw InputError("grasp.mu", "give half_angle_deg or mu, not both");
@@ -166,6 +169,7 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["method"] = to_string(p.method);
     g["max_tests"] = p.max_tests;
     g["output_grasps"] = p.output_grasps;
+    g["cone_edges"] = p.cone_edges;
     g["min_contact_separation"] = yaml_number(p.hand.min_contact_separation);
     g["max_span"] = yaml_number(p.hand.max_span);
     g["require_reachable"] = p.hand.require_reachable;

@@ -91,27 +91,38 @@ TEST(SearchProperty, GraspsOnNormalsFacingTheirSensorAreRemoved) {
     EXPECT_EQ(kept.grasps.size() + expected_removed, all.grasps.size());
 }
 
+// The lazy ranking (bounds refined best first) must give exactly the first N of the complete
+// ranking (every grasp's exact ε, sorted), for any N and thread count, and say it is exact.
 TEST(SearchProperty, RankingOfTheTopFewIsTheExactTopByEpsilon) {
-    const SurfacePoints points = random_ellipsoid(7, 100);
-    PlanParams all;
-    all.hand.diversity = false;
-    all.search.depth = 1;
-    all.search.samples_per_cell = 4;
-    all.output_grasps = 0;
-    const PlanResult full = plan_grasps(points, all);
-    ASSERT_GT(full.grasps.size(), 30u);
-    PlanParams top = all;
-    top.output_grasps = 10;
-    const PlanResult best = plan_grasps(points, top);
-    ASSERT_EQ(best.grasps.size(), 10u);
-    if (best.stats.ranking_exact) {
-        for (int i = 0; i < 10; ++i) {
-            EXPECT_EQ(best.grasps[i].indices, full.grasps[i].indices);
-            EXPECT_EQ(best.grasps[i].epsilon, full.grasps[i].epsilon);
+    for (const std::uint32_t seed : {7u, 3u}) {
+        const SurfacePoints points = random_ellipsoid(seed, 150);
+        PlanParams all;
+        all.hand.diversity = false;
+        all.search.depth = 2;
+        all.search.samples_per_cell = 4;
+        all.output_grasps = 0;
+        const PlanResult full = plan_grasps(points, all);
+        ASSERT_GT(full.grasps.size(), 1000u);
+        for (std::size_t i = 1; i < full.grasps.size(); ++i)
+            ASSERT_GE(full.grasps[i - 1].epsilon, full.grasps[i].epsilon);
+        for (const std::uint64_t n : {1u, 10u, 100u}) {
+            for (const int threads : {1, 2}) {
+                PlanParams top = all;
+                top.output_grasps = n;
+                top.search.threads = threads;
+                const PlanResult best = plan_grasps(points, top);
+                EXPECT_TRUE(best.stats.ranking_exact);
+                ASSERT_EQ(best.grasps.size(), n);
+                // The proof did not need every exact ε.
+                EXPECT_LT(best.stats.ranking_exact_epsilon, full.grasps.size());
+                for (std::size_t i = 0; i < n; ++i) {
+                    EXPECT_EQ(best.grasps[i].indices, full.grasps[i].indices)
+                        << "seed " << seed << " N " << n << " rank " << i;
+                    EXPECT_EQ(best.grasps[i].epsilon, full.grasps[i].epsilon);
+                    EXPECT_GT(best.grasps[i].epsilon, 0.0);
+                }
+            }
         }
-    } else {
-        // Cut ranking: still exact ε, sorted, each no better than the true best.
-        EXPECT_LE(best.grasps[0].epsilon, full.grasps[0].epsilon);
     }
 }
 
@@ -178,25 +189,34 @@ TEST(SearchProperty, DiverseTopFewIsTheGreedySelectionOfTheFullRanking) {
         for (std::size_t j = 0; j < i; ++j)
             EXPECT_FALSE(similar_grasps(contacts_of(points, best.grasps[i].indices),
                                         contacts_of(points, best.grasps[j].indices), d));
-    if (best.stats.ranking_exact) {
-        ASSERT_EQ(best.grasps.size(), expected.size());
-        for (std::size_t i = 0; i < expected.size(); ++i)
-            EXPECT_EQ(best.grasps[i].indices, expected[i]) << i;
-    }
+    EXPECT_TRUE(best.stats.ranking_exact);
+    ASSERT_EQ(best.grasps.size(), expected.size());
+    for (std::size_t i = 0; i < expected.size(); ++i)
+        EXPECT_EQ(best.grasps[i].indices, expected[i]) << i;
 }
 
-TEST(SearchProperty, SimilarGraspsNeedEveryContactCovered) {
+// Diversity's rule: two grasps are similar when they differ in at most one contact's
+// neighbourhood, i.e. three contacts pair up one-to-one within the distance.
+TEST(SearchProperty, SimilarGraspsShareThreeContacts) {
     const std::array<Eigen::Vector3d, 4> a = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0),
                                               Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 0, 1)};
     auto b = a;
     std::swap(b[0], b[3]);  // the same contacts in another order
     EXPECT_TRUE(similar_grasps(a, b, 1e-9));
-    b[2] += Eigen::Vector3d(0.05, 0, 0);
+    b[1] = Eigen::Vector3d(5, 5, 5);  // one contact elsewhere: still the same grasp but one finger
+    EXPECT_TRUE(similar_grasps(a, b, 1e-9));
+    EXPECT_TRUE(similar_grasps(b, a, 1e-9));
+    b[2] += Eigen::Vector3d(0.05, 0, 0);  // a second contact moved by 0.05
     EXPECT_TRUE(similar_grasps(a, b, 0.06));
     EXPECT_FALSE(similar_grasps(a, b, 0.04));
     auto c = a;
-    c[1] = c[0];  // c covers a's 0, 2, 3 but not a's 1
+    c[1] = Eigen::Vector3d(5, 5, 5);
+    c[2] = Eigen::Vector3d(-5, 5, 5);  // two contacts elsewhere: a different grasp
     EXPECT_FALSE(similar_grasps(a, c, 0.5));
+    auto d = a;
+    d[1] = d[0];
+    d[2] = d[0];  // three contacts of d near a's first: one-to-one, only two pairs
+    EXPECT_FALSE(similar_grasps(a, d, 0.5));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <string>
@@ -14,6 +15,7 @@
 #include "grasp/error.hpp"
 #include "grasp/force_closure.hpp"
 #include "grasp/quality.hpp"
+#include "grasp/search.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -424,6 +426,148 @@ TEST(Quality, RejectsBadParameters) {
             }
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The nearest-facet expansion against qhull's complete hull (the oracle), on force-closure 4-sets
+// of several kinds: grasps a real search returns (torus, ellipsoid), random grasps on ellipsoids,
+// nearly coplanar contacts, and contacts whose cone barely holds the equilibrium (the half angle
+// a hair above the smallest that gives force closure).
+
+SurfacePoints torus_points(int n, std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> uni(0.0, 2.0 * kPi);
+    SurfacePoints pts;
+    const double R = 0.1, r = 0.05;
+    for (int k = 0; k < n; ++k) {
+        const double u = uni(rng), v = uni(rng);
+        const Vec3 c(R * std::cos(u), R * std::sin(u), 0.0);
+        const Vec3 out(std::cos(v) * std::cos(u), std::cos(v) * std::sin(u), std::sin(v));
+        pts.positions.push_back(c + r * out);
+        pts.normals.push_back(-out);
+    }
+    return pts;
+}
+
+SurfacePoints ellipsoid_points(int n, std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    const Vec3 axes(0.08, 0.05, 0.03);
+    SurfacePoints pts;
+    for (int k = 0; k < n; ++k) {
+        const Vec3 u = random_unit(rng);
+        const Vec3 x = axes.cwiseProduct(u);
+        pts.positions.push_back(x);
+        pts.normals.push_back(-x.cwiseQuotient(axes.cwiseProduct(axes)).normalized());
+    }
+    return pts;
+}
+
+struct Case {
+    Grasp grasp;
+    double half_angle_deg;
+    WrenchFrame frame;
+};
+
+void add_search_cases(const SurfacePoints& pts, int every, std::vector<Case>* cases) {
+    SearchParams sp;
+    sp.depth = 3;
+    sp.threads = 1;
+    const SearchResult found = fc_grasp_search(pts, sp);
+    const WrenchFrame frame = WrenchFrame::of(pts);
+    for (std::size_t k = 0; k < found.grasps.size(); k += every) {
+        Case c;
+        for (int f = 0; f < 4; ++f) {
+            c.grasp.positions[f] = pts.positions[found.grasps[k].indices[f]];
+            c.grasp.normals[f] = pts.normals[found.grasps[k].indices[f]];
+        }
+        c.half_angle_deg = sp.half_angle_deg;
+        c.frame = frame;
+        cases->push_back(c);
+    }
+}
+
+std::vector<Case> agreement_cases(std::size_t wanted) {
+    std::vector<Case> cases;
+    add_search_cases(torus_points(60, 3), 7, &cases);
+    add_search_cases(ellipsoid_points(60, 5), 5, &cases);
+    std::mt19937 rng(47);
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    while (cases.size() < wanted) {
+        Case c;
+        const double kind = uni(rng);
+        if (kind < 0.5) {
+            c.grasp = random_grasp(rng);
+        } else {
+            // Nearly coplanar: contacts on an ellipse in z = 0, lifted by at most 1% of its size,
+            // normals inward in the plane and tilted a little out of it.
+            for (int i = 0; i < 4; ++i) {
+                const double a = 2.0 * kPi * (i + 0.3 * uni(rng)) / 4.0;
+                const Vec3 x(std::cos(a), 0.6 * std::sin(a), 0.01 * (uni(rng) - 0.5));
+                c.grasp.positions[i] = x;
+                c.grasp.normals[i] =
+                    (-Vec3(x.x(), x.y() / 0.36, 0.0).normalized() + 0.2 * random_unit(rng))
+                        .normalized();
+            }
+        }
+        c.frame = frame_of(c.grasp);
+        double theta = 5.0 + 30.0 * uni(rng);
+        if (!closure(c.grasp, theta, 16)) continue;
+        if (uni(rng) < 0.25) {
+            // Near a cone's boundary: bisect the smallest half angle giving force closure.
+            double lo = 0.5, hi = theta;
+            if (closure(c.grasp, lo, 16)) continue;
+            for (int it = 0; it < 30; ++it) {
+                const double mid = 0.5 * (lo + hi);
+                (closure(c.grasp, mid, 16) ? hi : lo) = mid;
+            }
+            theta = hi * (1.0 + 1e-4);
+            if (!closure(c.grasp, theta, 16)) continue;
+        }
+        c.half_angle_deg = theta;
+        cases.push_back(c);
+    }
+    return cases;
+}
+
+TEST(Quality, ExpandingHullMatchesQhull) {
+    const std::vector<Case> cases = agreement_cases(2000);
+    ASSERT_GE(cases.size(), 2000u);
+    int compared = 0, joggled = 0, fell_back = 0, positive = 0;
+    double worst = 0.0;
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+        const Case& c = cases[k];
+        const QualityParams params = quality(c.half_angle_deg, 16);
+        bool jog = false;
+        const double oracle =
+            ferrari_canny_epsilon_qhull(c.grasp.positions, c.grasp.normals, c.frame, params, &jog);
+        const EpsilonDetails fast =
+            epsilon_details(c.grasp.positions, c.grasp.normals, c.frame, params);
+        fell_back += fast.used_qhull;
+        if (jog) {
+            ++joggled;
+            continue;
+        }
+        ++compared;
+        positive += oracle > 0.0;
+        const double error = std::abs(fast.epsilon - oracle) / std::max(oracle, 1e-300);
+        if (oracle > 0.0) worst = std::max(worst, error);
+        EXPECT_LE(std::abs(fast.epsilon - oracle), 1e-9 * oracle)
+            << "case " << k << ": expansion " << fast.epsilon << ", qhull " << oracle;
+        // Each bound is >= ε, the tighter one below the cheap one.
+        const double cheap =
+            epsilon_upper_bound(c.grasp.positions, c.grasp.normals, c.frame, params, 0);
+        const double tight =
+            epsilon_upper_bound(c.grasp.positions, c.grasp.normals, c.frame, params, 20);
+        EXPECT_GE(tight, oracle * (1 - 1e-12)) << "case " << k;
+        EXPECT_LE(tight, cheap) << "case " << k;
+    }
+    EXPECT_GE(compared, 1950);
+    EXPECT_GE(positive, compared - 5);
+    EXPECT_LE(fell_back, compared / 100) << "the expansion should rarely need qhull";
+    RecordProperty("compared", compared);
+    RecordProperty("joggled", joggled);
+    std::printf("compared %d, joggled %d, fell back %d, worst relative error %.3g\n", compared,
+                joggled, fell_back, worst);
 }
 
 }  // namespace
