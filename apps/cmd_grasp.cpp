@@ -18,6 +18,7 @@ Command add_grasp_command(CLI::App& app) {
         PlanParams plan;
         bool quiet = false;
         bool no_diversity = false;
+        bool no_refine = false;
     };
     auto o = std::make_shared<Options>();
     SearchParams& s = o->plan.search;
@@ -67,6 +68,9 @@ Command add_grasp_command(CLI::App& app) {
     cmd->add_flag("--no-diversity", o->no_diversity,
                   "write near-duplicates too (by default no two written grasps share three "
                   "contacts' neighbourhoods)");
+    cmd->add_flag("--no-refine", o->no_refine,
+                  "write the ranked grasps as found (by default the best are refined: contacts "
+                  "moved to neighbouring points while epsilon grows)");
     cmd->add_flag("-q,--quiet", o->quiet, "no summary on stderr");
 
     return [o, mu]() {
@@ -77,6 +81,7 @@ Command add_grasp_command(CLI::App& app) {
             plan.search.half_angle_deg = std::atan(o->mu) * 180.0 / 3.14159265358979323846;
         }
         if (o->no_diversity) plan.hand.diversity = false;
+        if (o->no_refine) plan.refine.enabled = false;
         plan.method = parse_search_method(o->method);
         plan.search.enumeration = parse_enumeration_method(o->enumeration);
         plan.search.cancel = &g_interrupted;

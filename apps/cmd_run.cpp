@@ -35,7 +35,7 @@ Command add_run_command(CLI::App& app) {
         std::vector<std::string> overrides;
         std::string until;
         bool dump_stages = false, quiet = false, json_progress = false, no_grasp = false;
-        bool no_diversity = false;
+        bool no_diversity = false, no_refine = false;
     };
     auto o = std::make_shared<Options>();
     CLI::App* cmd = app.add_subcommand(
@@ -52,6 +52,8 @@ Command add_run_command(CLI::App& app) {
     cmd->add_option("--until", o->until, "stop after this stage (a name, or an index)");
     cmd->add_flag("--dump-stages", o->dump_stages, "write each stage's cloud to DIR/stages/");
     cmd->add_flag("--no-grasp", o->no_grasp, "run the stages only");
+    cmd->add_flag("--no-refine", o->no_refine,
+                  "write the ranked grasps unrefined (the same as --set grasp.refine=false)");
     cmd->add_flag("--no-diversity", o->no_diversity,
                   "write near-duplicate grasps too (the same as --set grasp.diversity=false)");
     cmd->add_option("--intrinsics", o->intrinsics,
@@ -72,6 +74,7 @@ Command add_run_command(CLI::App& app) {
                   "progress on stderr as one JSON object per line");
     return [o]() {
         if (o->no_diversity) o->overrides.push_back("grasp.diversity=false");
+        if (o->no_refine) o->overrides.push_back("grasp.refine=false");
         PipelineConfig config;
         if (is_config(o->input)) {
             config = load_pipeline_config(o->input, o->overrides);

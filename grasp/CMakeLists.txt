@@ -9,6 +9,8 @@ add_library(grasp
     wrenches.cpp
     quality.cpp
     epsilon.cpp
+    concurrency.cpp
+    refine.cpp
     random_baseline.cpp
     planner.cpp
 )

@@ -119,6 +119,13 @@ class MarginLp {
         }
     }
 
+    /// λ_j = μ_j + t of the final basis (the equilibrium's weight of wrench j), after solve().
+    void weights(double t, double* lambda) const {
+        for (int j = 0; j < m_; ++j) lambda[j] = t;
+        for (int r = 0; r < kLpRows; ++r)
+            if (basis_[r] < m_) lambda[basis_[r]] += t_[r * cols_ + rhs_];
+    }
+
     /// The optimum t* (= τ*/m), or -inf when no λ satisfies W λ = 0, Σ λ = 1.
     double solve() {
         // Phase 1: minimize the sum of the artificials.
@@ -331,6 +338,24 @@ ForceClosureResult test_force_closure(const std::array<Eigen::Vector3d, 4>& posi
     MarginLp lp(wrenches, m, work + wrench_size);
     result.margin = lp.solve();
     result.force_closure = result.rank == kDim && result.margin > params.tolerance;
+    if (result.force_closure) {
+        // The equilibrium: each contact's force is its edges' forces weighted by λ.
+        std::vector<double> lambda(static_cast<std::size_t>(m));
+        lp.weights(result.margin, lambda.data());
+        double total = 0.0;
+        for (int i = 0; i < kContacts; ++i) {
+            Eigen::Vector3d f = Eigen::Vector3d::Zero();
+            for (int k = 0; k < params.cone_edges; ++k) {
+                const int j = i * params.cone_edges + k;
+                const double* w = wrenches + kDim * j;
+                f += std::max(lambda[j], 0.0) * Eigen::Vector3d(w[0], w[1], w[2]);
+            }
+            result.forces[i] = f;
+            total += f.norm();
+        }
+        if (total > 0.0)
+            for (Eigen::Vector3d& f : result.forces) f /= total;
+    }
     return result;
 }
 

@@ -3,6 +3,7 @@
 /// grasp/enumeration.*, grasp/certificate.*): it linearizes each friction cone and decides whether
 /// the origin lies strictly inside the convex hull of the contact wrenches by linear programming.
 #include <Eigen/Core>
+#include <array>
 
 #include "grasp/types.hpp"
 
@@ -30,6 +31,10 @@ struct ForceClosureResult {
     bool force_closure = false;
     int rank = 0;         ///< rank of the 6 x (4·edges) wrench matrix
     double margin = 0.0;  ///< LP optimum t*: max t with Wλ = 0, Σλ = 1, λ_j >= t (<= 0 if not FC)
+    /// When force closure: the LP's equilibrium as contact forces (each inside its inscribed
+    /// cone, Σ f = 0 and Σ (x - c) × f = 0), scaled so that Σ |f_i| = 1; zero otherwise.
+    std::array<Eigen::Vector3d, 4> forces{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                                          Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
 };
 
 /// Exact test of one 4-finger grasp (hard fingers, Coulomb friction, inscribed linearized cones):

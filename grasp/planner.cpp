@@ -12,8 +12,10 @@
 #include <numeric>
 #include <unordered_map>
 
+#include "grasp/concurrency.hpp"
 #include "grasp/error.hpp"
 #include "grasp/quality.hpp"
+#include "grasp/refine.hpp"
 #include "grasp/wrenches.hpp"
 
 namespace fcgrasp {
@@ -157,22 +159,16 @@ class Ranker {
         qp_.cone_edges = params.cone_edges;
     }
 
-    std::vector<PlannedGrasp> run(std::size_t want) {
-        std::vector<PlannedGrasp> selected;
-        if (want == 0 || candidates_.empty()) return selected;
-        // Writing every grasp needs every exact ε: skip the bounds.
-        const Level first = want >= candidates_.size() ? kExact : kSupport;
-        heap_.resize(candidates_.size());
-        for (std::size_t i = 0; i < heap_.size(); ++i)
-            heap_[i] = {0.0, first, static_cast<std::uint32_t>(i)};
-        if (!refine(heap_)) return interrupted(selected);
-        heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
-                                   [](const Entry& e) { return e.level == kDropped; }),
-                    heap_.end());
-        std::make_heap(heap_.begin(), heap_.end(), order());
+    /// Appends to `selected` the next grasps in exact ε order that pass diversity against it,
+    /// until it holds `want` or no candidate is left; false if interrupted. May be called again
+    /// with more grasps in `selected` (refined ones): diversity then holds against those too.
+    bool fill(std::vector<PlannedGrasp>& selected, std::size_t want) {
+        if (!started_ && !start(want)) return interrupted();
+        diversity_ = DiversityIndex(stats_.diversity_distance);
+        for (const PlannedGrasp& g : selected) diversity_.add(gather(points_.positions, g.indices));
         std::vector<Entry> batch;
         while (!heap_.empty() && selected.size() < want) {
-            if (cancelled(params_)) return interrupted(selected);
+            if (cancelled(params_)) return interrupted();
             if (heap_.front().level == kExact) {
                 std::pop_heap(heap_.begin(), heap_.end(), order());
                 const Entry e = heap_.back();
@@ -194,19 +190,36 @@ class Ranker {
                 heap_.pop_back();
                 batch.push_back(Entry{e.value, static_cast<Level>(e.level + 1), e.candidate});
             }
-            if (!refine(batch)) return interrupted(selected);
+            if (!evaluate(batch)) return interrupted();
             for (const Entry& e : batch) {
                 if (e.level == kDropped) continue;
                 heap_.push_back(e);
                 std::push_heap(heap_.begin(), heap_.end(), order());
             }
         }
-        return selected;
+        return true;
+    }
+
+  private:
+    // Every candidate's first value, and the heap. Writing every grasp needs every exact ε, so
+    // then the bounds are skipped.
+    bool start(std::size_t want) {
+        started_ = true;
+        const Level first = want >= candidates_.size() ? kExact : kSupport;
+        heap_.resize(candidates_.size());
+        for (std::size_t i = 0; i < heap_.size(); ++i)
+            heap_[i] = {0.0, first, static_cast<std::uint32_t>(i)};
+        if (!evaluate(heap_)) return false;
+        heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
+                                   [](const Entry& e) { return e.level == kDropped; }),
+                    heap_.end());
+        std::make_heap(heap_.begin(), heap_.end(), order());
+        return true;
     }
 
   private:
     // Computes each entry's value at its level, in parallel; false if interrupted.
-    bool refine(std::vector<Entry>& entries) {
+    bool evaluate(std::vector<Entry>& entries) {
         const bool exact_test = params_.method == SearchMethod::kPaper;
         const auto t0 = Clock::now();
         std::vector<char> failed(entries.size(), 0);
@@ -264,10 +277,10 @@ class Ranker {
         return true;
     }
 
-    std::vector<PlannedGrasp>& interrupted(std::vector<PlannedGrasp>& selected) {
+    bool interrupted() {
         stats_.stopped_early = "interrupted";
         stats_.ranking_exact = false;
-        return selected;
+        return false;
     }
 
     const SurfacePoints& points_;
@@ -280,9 +293,159 @@ class Ranker {
     ForceClosureParams fc_;
     QualityParams qp_;
     std::vector<Entry> heap_;
+    bool started_ = false;
 };
 
+bool better(const PlannedGrasp& a, const PlannedGrasp& b) {
+    if (a.epsilon != b.epsilon) return a.epsilon > b.epsilon;
+    return a.indices < b.indices;
+}
+
+/// The hand's hard filters (issue 4), for the search's grasps and for refined ones alike.
+class HandFilter {
+  public:
+    enum Verdict { kKept, kFacingSensor, kSeparation, kSpan, kUnreachable };
+    HandFilter(const SurfacePoints& points, const HandParams& hand,
+               const std::vector<std::uint8_t>& reachable,
+               const std::vector<std::uint8_t>& facing_sensor)
+        : points_(points),
+          hand_(hand),
+          reachable_(reachable),
+          facing_(facing_sensor),
+          sep2_(hand.min_contact_separation * hand.min_contact_separation),
+          span2_(hand.max_span * hand.max_span) {}
+
+    /// The first filter the grasp fails, in the order the stats count them.
+    Verdict operator()(const ContactIndices& q) const {
+        if (!facing_.empty() && (facing_[q[0]] || facing_[q[1]] || facing_[q[2]] || facing_[q[3]]))
+            return kFacingSensor;
+        const auto x = gather(points_.positions, q);
+        double closest = std::numeric_limits<double>::infinity(), farthest = 0.0;
+        for (int a = 0; a < 4; ++a)
+            for (int b = a + 1; b < 4; ++b) {
+                const double d2 = (x[a] - x[b]).squaredNorm();
+                closest = std::min(closest, d2);
+                farthest = std::max(farthest, d2);
+            }
+        if (sep2_ > 0 && closest < sep2_) return kSeparation;
+        if (span2_ > 0 && farthest > span2_) return kSpan;
+        if (hand_.require_reachable && !reachable_.empty() &&
+            !(reachable_[q[0]] && reachable_[q[1]] && reachable_[q[2]] && reachable_[q[3]]))
+            return kUnreachable;
+        return kKept;
+    }
+
+    std::optional<std::array<bool, 4>> reachability(const ContactIndices& q) const {
+        if (reachable_.empty()) return std::nullopt;
+        return std::array<bool, 4>{reachable_[q[0]] != 0, reachable_[q[1]] != 0,
+                                   reachable_[q[2]] != 0, reachable_[q[3]] != 0};
+    }
+
+    /// The PlanStats counter of a filter.
+    static std::uint64_t PlanStats::*counter(Verdict v) {
+        switch (v) {
+            case kFacingSensor:
+                return &PlanStats::removed_facing_sensor;
+            case kSeparation:
+                return &PlanStats::removed_min_contact_separation;
+            case kSpan:
+                return &PlanStats::removed_max_span;
+            default:
+                return &PlanStats::removed_unreachable;
+        }
+    }
+
+  private:
+    const SurfacePoints& points_;
+    const HandParams& hand_;
+    const std::vector<std::uint8_t>& reachable_;
+    const std::vector<std::uint8_t>& facing_;
+    double sep2_, span2_;
+};
+
+/// Refines the best `refine_seeds` of `grasps` (ranked, best first) and merges the improved ones
+/// in: a refined grasp that the list or the search already has is not added twice, and the merged
+/// list is the greedy diverse selection again.
+void refine_best(const SurfacePoints& points, const WrenchFrame& frame, const PlanParams& params,
+                 const HandFilter& filter, std::vector<PlannedGrasp>& grasps, PlanStats& stats) {
+    const std::size_t count = std::min<std::size_t>(params.refine.seeds, grasps.size());
+    std::vector<ContactIndices> seeds;
+    std::vector<double> seed_eps;
+    for (std::size_t i = 0; i < count; ++i) {
+        seeds.push_back(grasps[i].indices);
+        seed_eps.push_back(grasps[i].epsilon);
+    }
+    const auto allowed = [&](const ContactIndices& q) { return filter(q) == HandFilter::kKept; };
+    const std::vector<RefinedGrasp> refined = refine_grasps(
+        points, frame, seeds, seed_eps, params.refine, params.search.half_angle_deg,
+        params.cone_edges, params.search.threads, allowed, params.search.cancel, &stats.refine);
+    std::vector<PlannedGrasp> merged = std::move(grasps);
+    std::vector<ContactIndices> known;
+    for (const PlannedGrasp& g : merged) known.push_back(g.indices);
+    std::sort(known.begin(), known.end());
+    for (const RefinedGrasp& r : refined) {
+        if (std::binary_search(known.begin(), known.end(), r.indices)) continue;
+        known.insert(std::upper_bound(known.begin(), known.end(), r.indices), r.indices);
+        PlannedGrasp g;
+        g.indices = r.indices;
+        g.epsilon = r.epsilon;
+        g.origin = GraspOrigin::kRefined;
+        g.reachable = filter.reachability(r.indices);
+        merged.push_back(std::move(g));
+        ++stats.refine.added;
+    }
+    std::sort(merged.begin(), merged.end(), better);
+    DiversityIndex diversity(stats.diversity_distance);
+    grasps.clear();
+    for (PlannedGrasp& g : merged) {
+        const auto x = gather(points.positions, g.indices);
+        if (diversity.similar_to_selected(x)) {
+            ++stats.removed_diversity;
+            continue;
+        }
+        diversity.add(x);
+        grasps.push_back(std::move(g));
+    }
+}
+
+/// Forces of the exact test's equilibrium and the concurrency point of every written grasp.
+std::vector<GraspDescription> describe_grasps(const SurfacePoints& points, const PlanParams& params,
+                                              const std::vector<PlannedGrasp>& grasps) {
+    std::vector<GraspDescription> out(grasps.size());
+    const WrenchFrame frame = WrenchFrame::of(points);
+    ForceClosureParams fc;
+    fc.half_angle_deg = params.search.half_angle_deg;
+    fc.cone_edges = params.cone_edges;
+    tbb::task_arena arena(params.search.threads > 0 ? params.search.threads
+                                                    : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(std::size_t{0}, grasps.size(), [&](std::size_t i) {
+            const PlannedGrasp& g = grasps[i];
+            const auto x = gather(points.positions, g.indices);
+            const auto n = gather(points.normals, g.indices);
+            out[i].forces = test_force_closure(x, n, frame, fc).forces;
+            if (g.certificate &&
+                is_concurrency_point(x, n, fc.half_angle_deg, fc.cone_edges, g.certificate->point))
+                out[i].concurrency = g.certificate->point;
+            else
+                out[i].concurrency = concurrency_point(x, n, fc.half_angle_deg, fc.cone_edges);
+        });
+    });
+    return out;
+}
+
 }  // namespace
+
+const char* to_string(GraspOrigin origin) {
+    switch (origin) {
+        case GraspOrigin::kSearch:
+            return "search";
+        case GraspOrigin::kRandom:
+            return "random";
+        default:
+            return "refined";
+    }
+}
 
 const char* to_string(SearchMethod method) {
     return method == SearchMethod::kPaper ? "paper" : "random";
@@ -329,6 +492,7 @@ bool similar_grasps(const std::array<Eigen::Vector3d, 4>& a,
 void PlanParams::validate() const {
     search.validate();
     hand.validate();
+    refine.validate();
     if (cone_edges < 16 || cone_edges > 64)
         throw InputError("cone_edges", "= " + std::to_string(cone_edges) +
                                            " must be in 16..64 (edges of the inscribed cones)");
@@ -393,8 +557,10 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                 ++stats.failed_certificate;
                 continue;
             }
-            candidates.push_back(
-                {found.grasps[i].indices, found.grasps[i].certificate, 0.0, std::nullopt});
+            PlannedGrasp g;
+            g.indices = found.grasps[i].indices;
+            g.certificate = found.grasps[i].certificate;
+            candidates.push_back(std::move(g));
         }
     } else {
         RandomBaselineParams rp;
@@ -413,8 +579,12 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
         stats.search_s = found.search_s;
         stats.random_tests = found.tests;
         stats.random_tests_per_s = found.search_s > 0 ? found.tests / found.search_s : 0.0;
-        for (const auto& q : found.grasps)
-            candidates.push_back({q, std::nullopt, 0.0, std::nullopt});
+        for (const auto& q : found.grasps) {
+            PlannedGrasp g;
+            g.indices = q;
+            g.origin = GraspOrigin::kRandom;
+            candidates.push_back(std::move(g));
+        }
     }
     stats.num_grasps = candidates.size();
 
@@ -425,43 +595,17 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     stats.diversity_distance =
         hand.diversity ? (hand.diversity_distance > 0 ? hand.diversity_distance : 0.05 * diagonal)
                        : 0.0;
+    const HandFilter filter(points, hand, reachable, facing_sensor);
     {
-        const double sep2 = hand.min_contact_separation * hand.min_contact_separation;
-        const double span2 = hand.max_span * hand.max_span;
         std::size_t write = 0;  // compacted in place: no second copy of millions of grasps
         for (std::size_t read = 0; read < candidates.size(); ++read) {
             PlannedGrasp& g = candidates[read];
-            if (!facing_sensor.empty() &&
-                (facing_sensor[g.indices[0]] || facing_sensor[g.indices[1]] ||
-                 facing_sensor[g.indices[2]] || facing_sensor[g.indices[3]])) {
-                ++stats.removed_facing_sensor;
+            const HandFilter::Verdict verdict = filter(g.indices);
+            if (verdict != HandFilter::kKept) {
+                stats.*HandFilter::counter(verdict) += 1;
                 continue;
             }
-            const auto x = gather(points.positions, g.indices);
-            double closest = std::numeric_limits<double>::infinity(), farthest = 0.0;
-            for (int a = 0; a < 4; ++a)
-                for (int b = a + 1; b < 4; ++b) {
-                    const double d2 = (x[a] - x[b]).squaredNorm();
-                    closest = std::min(closest, d2);
-                    farthest = std::max(farthest, d2);
-                }
-            if (sep2 > 0 && closest < sep2) {
-                ++stats.removed_min_contact_separation;
-                continue;
-            }
-            if (span2 > 0 && farthest > span2) {
-                ++stats.removed_max_span;
-                continue;
-            }
-            if (!reachable.empty()) {
-                std::array<bool, 4> r{};
-                for (int f = 0; f < 4; ++f) r[f] = reachable[g.indices[f]] != 0;
-                g.reachable = r;
-                if (hand.require_reachable && !(r[0] && r[1] && r[2] && r[3])) {
-                    ++stats.removed_unreachable;
-                    continue;
-                }
-            }
+            g.reachable = filter.reachability(g.indices);
             if (write != read) candidates[write] = std::move(g);
             ++write;
         }
@@ -475,8 +619,24 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                                  ? candidates.size()
                                  : std::min<std::size_t>(params.output_grasps, candidates.size());
     Ranker ranker(points, result.frame, params, candidates, stats);
-    result.grasps = ranker.run(want);
+    std::vector<PlannedGrasp>& grasps = result.grasps;
+    const bool ranked = want == 0 || ranker.fill(grasps, want);
     stats.rank_s = seconds_since(rank_start) - stats.verify_s;
+
+    // 4. Refinement past concurrency: the best grasps' contacts moved while ε grows; the moved
+    // grasps join the ranked ones, diversity is applied again, and the ranking fills the slots
+    // diversity freed.
+    if (ranked && params.refine.enabled && !grasps.empty()) {
+        refine_best(points, result.frame, params, filter, grasps, stats);
+        if (grasps.size() > want) grasps.resize(want);  // refined grasps pushed the last out
+        if (!cancelled(params)) ranker.fill(grasps, want);
+        std::sort(grasps.begin(), grasps.end(), better);
+    }
+    if (cancelled(params)) stats.stopped_early = "interrupted";
+
+    // 5. What each written grasp is: its equilibrium forces and, if it has one, a concurrency
+    // point (the certificate's when it holds for the inscribed cones).
+    result.descriptions = describe_grasps(points, params, grasps);
     stats.total_s = seconds_since(start);
     return result;
 }

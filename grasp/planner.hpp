@@ -8,6 +8,7 @@
 
 #include "grasp/force_closure.hpp"
 #include "grasp/random_baseline.hpp"
+#include "grasp/refine.hpp"
 #include "grasp/search.hpp"
 
 namespace fcgrasp {
@@ -43,8 +44,13 @@ struct PlanParams {
     /// Edges of the inscribed linearized friction cones of both the exact test and ε, 16..64.
     int cone_edges = 16;
     HandParams hand;        ///< filters a hand needs
+    RefineParams refine;    ///< refinement of the best grasps past concurrency
     void validate() const;  ///< throws InputError naming the parameter
 };
+
+/// Where a written grasp comes from.
+enum class GraspOrigin { kSearch, kRandom, kRefined };
+const char* to_string(GraspOrigin origin);  ///< "search", "random" or "refined"
 
 struct PlannedGrasp {
     ContactIndices indices;                  ///< ascending
@@ -52,6 +58,19 @@ struct PlannedGrasp {
     double epsilon = 0.0;                    ///< Ferrari–Canny ε (L1, scaled torques)
     /// Per finger, whether it can approach its contact (when reachability was given).
     std::optional<std::array<bool, 4>> reachable;
+    GraspOrigin origin = GraspOrigin::kSearch;
+};
+
+/// What plan_grasps says of each grasp it returns (kept apart from PlannedGrasp, which the
+/// ranking holds for every grasp found).
+struct GraspDescription {
+    /// The exact test's equilibrium: contact forces with Σ |f_i| = 1.
+    std::array<Eigen::Vector3d, 4> forces{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                                          Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    /// A point the four lines of force meet at (a concurrent equilibrium for the inscribed
+    /// cones, see grasp/concurrency.hpp), or none: refined and random grasps may have only pencil
+    /// or regulus equilibria.
+    std::optional<Eigen::Vector3d> concurrency;
 };
 
 struct PlanStats {
@@ -73,7 +92,8 @@ struct PlanStats {
     std::uint64_t ranking_descent = 0, ranking_circumscribed = 0, ranking_exact_epsilon = 0;
     std::uint64_t num_output_candidates = 0;
     double diversity_distance = 0.0, finger_length = 0.0;  ///< the values used (auto resolved)
-    std::uint64_t random_tests = 0;                        ///< random method: 4-sets tested
+    RefineStats refine;              ///< refinement's work and time (not in num_grasps)
+    std::uint64_t random_tests = 0;  ///< random method: 4-sets tested
     double random_tests_per_s = 0.0;
     std::string stopped_early;  ///< "", "max_grasps", "grasp_limit", "time_budget", "interrupted"
     /// True if the output is the exact top N by ε (the greedy diverse top N with diversity) of
@@ -85,6 +105,7 @@ struct PlanStats {
 struct PlanResult {
     std::vector<PlannedGrasp>
         grasps;  ///< by ε descending, ties by indices; all pass the exact test
+    std::vector<GraspDescription> descriptions;  ///< one per grasp, in the same order
     PlanStats stats;
     WrenchFrame frame;  ///< torque reference used for the exact test and ε
 };

@@ -119,7 +119,12 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                          {"max_grasps_in_memory", sp.max_grasps_in_memory},
                          {"max_tests", params.max_tests},
                          {"output_grasps", params.output_grasps},
-                         {"cone_edges", params.cone_edges}};
+                         {"cone_edges", params.cone_edges},
+                         {"refine", params.refine.enabled},
+                         {"refine_seeds", params.refine.seeds},
+                         {"refine_neighbors", params.refine.neighbors},
+                         {"refine_rounds", params.refine.rounds},
+                         {"diversity", params.hand.diversity}};
     json stats = {
         {"num_points", points.size()},
         {"num_grasps", st.num_grasps},
@@ -134,6 +139,12 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         {"rank_s", st.rank_s},
         {"total_s", st.total_s},
         {"ranking_exact", st.ranking_exact},
+        {"refine",
+         {{"seeds", st.refine.seeds},
+          {"moves_tested", st.refine.moves_tested},
+          {"improved", st.refine.improved},
+          {"added", st.refine.added}}},
+        {"refine_s", st.refine.refine_s},
         {"ranking",
          {{"support_bounds", st.num_output_candidates},
           {"descent_bounds", st.ranking_descent},
@@ -183,16 +194,23 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                                {"length", result.frame.length}};
     const double cos_theta = std::cos(sp.half_angle_deg * 3.14159265358979323846 / 180.0);
     json grasps = json::array();
-    for (const PlannedGrasp& g : result.grasps) {
+    for (std::size_t k = 0; k < result.grasps.size(); ++k) {
+        const PlannedGrasp& g = result.grasps[k];
+        const GraspDescription d =
+            k < result.descriptions.size() ? result.descriptions[k] : GraspDescription{};
         json positions = json::array(), normals = json::array();
         for (const std::uint32_t i : g.indices) {
             positions.push_back(vec(points.positions[i]));
             normals.push_back(vec(points.normals[i]));
         }
+        json forces = json::array();
+        for (const Eigen::Vector3d& f : d.forces) forces.push_back(vec(f));
         json entry = {{"indices", g.indices},
                       {"positions", positions},
                       {"normals", normals},
-                      {"concurrency_point", g.certificate ? vec(g.certificate->point) : json()},
+                      {"origin", to_string(g.origin)},
+                      {"concurrency_point", d.concurrency ? vec(*d.concurrency) : json()},
+                      {"forces", forces},
                       {"epsilon", g.epsilon}};
         if (g.reachable)
             entry["reachable"] = {(*g.reachable)[0], (*g.reachable)[1], (*g.reachable)[2],

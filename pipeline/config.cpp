@@ -138,6 +138,14 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.hand.diversity_distance = yaml_scalar<double>(v, where, "a distance in metres");
         } else if (key == "cone_edges") {
             p.cone_edges = yaml_scalar<int>(v, where, "an integer");
+        } else if (key == "refine") {
+            p.refine.enabled = yaml_scalar<bool>(v, where, "true or false");
+        } else if (key == "refine_seeds") {
+            p.refine.seeds = yaml_scalar<int>(v, where, "an integer");
+        } else if (key == "refine_neighbors") {
+            p.refine.neighbors = yaml_scalar<int>(v, where, "an integer");
+        } else if (key == "refine_rounds") {
+            p.refine.rounds = yaml_scalar<int>(v, where, "an integer");
         } else {
             throw InputError(
                 where,
@@ -145,7 +153,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
                 "subdivision, samples_per_cell, cube_scale, seed, threads, "
                 "time_budget_s, max_grasps, max_grasps_in_memory, enumeration, method, max_tests, "
                 "output_grasps, cone_edges, min_contact_separation, max_span, require_reachable, "
-                "finger_length, diversity, diversity_distance");
+                "finger_length, diversity, diversity_distance, refine, refine_seeds, "
+                "refine_neighbors, refine_rounds");
         }
     }
     if (has_half && has_mu) throw InputError("grasp.mu", "give half_angle_deg or mu, not both");
@@ -170,6 +179,10 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["max_tests"] = p.max_tests;
     g["output_grasps"] = p.output_grasps;
     g["cone_edges"] = p.cone_edges;
+    g["refine"] = p.refine.enabled;
+    g["refine_seeds"] = p.refine.seeds;
+    g["refine_neighbors"] = p.refine.neighbors;
+    g["refine_rounds"] = p.refine.rounds;
     g["min_contact_separation"] = yaml_number(p.hand.min_contact_separation);
     g["max_span"] = yaml_number(p.hand.max_span);
     g["require_reachable"] = p.hand.require_reachable;

@@ -93,7 +93,27 @@ TEST_F(CliTest, GraspWritesRankedVerifiedGrasps) {
         EXPECT_LE(eps, previous);
         EXPECT_GT(eps, 0.0);
         previous = eps;
-        EXPECT_TRUE(g["concurrency_point"].is_array());
+        // The search's grasps have a concurrent equilibrium; refined ones may not.
+        const std::string origin = g["origin"].get<std::string>();
+        EXPECT_TRUE(origin == "search" || origin == "refined") << origin;
+        if (origin == "search") {
+            EXPECT_TRUE(g["concurrency_point"].is_array());
+        }
+        // The exact test's equilibrium: balanced forces and torques, Σ |f| = 1, inside the cones.
+        Eigen::Vector3d force = Eigen::Vector3d::Zero(), torque = Eigen::Vector3d::Zero();
+        double total = 0.0;
+        for (int k = 0; k < 4; ++k) {
+            const Eigen::Vector3d f(g["forces"][k][0].get<double>(),
+                                    g["forces"][k][1].get<double>(),
+                                    g["forces"][k][2].get<double>());
+            force += f;
+            torque += x[k].cross(f);
+            total += f.norm();
+            EXPECT_GE(f.normalized().dot(n[k].normalized()), std::cos(10.0 * M_PI / 180.0) - 1e-9);
+        }
+        EXPECT_NEAR(total, 1.0, 1e-9);
+        EXPECT_LT(force.norm(), 1e-9);
+        EXPECT_LT(torque.norm(), 1e-9);
     }
     EXPECT_EQ(run_cli("verify " + path("g.json")).code, 0);
 }

@@ -87,7 +87,8 @@ nlohmann::json comparable(nlohmann::json doc) {
     doc.erase("run_id");
     if (doc.contains("provenance") && doc["provenance"].contains("resolved_config"))
         doc["provenance"]["resolved_config"]["grasp"].erase("threads");
-    for (const char* k : {"first_grasp_s", "search_s", "verify_s", "rank_s", "total_s", "threads"})
+    for (const char* k :
+         {"first_grasp_s", "search_s", "verify_s", "rank_s", "refine_s", "total_s", "threads"})
         doc["stats"].erase(k);
     return doc;
 }

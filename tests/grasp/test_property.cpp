@@ -34,6 +34,8 @@ TEST(SearchProperty, EveryReturnedGraspPassesTheExactTestOnRandomEllipsoids) {
     for (std::uint64_t seed = 1; seed <= 3; ++seed) {
         const SurfacePoints points = random_ellipsoid(seed, 100);
         PlanParams plan;
+        plan.refine.enabled = false;  // the search's own grasps
+        plan.refine.enabled = false;  // the search's own grasps
         plan.hand.diversity = false;  // every verified grasp is expected in the output
         plan.search.depth = 2;
         plan.search.samples_per_cell = 4;
@@ -65,6 +67,7 @@ TEST(SearchProperty, EveryReturnedGraspPassesTheExactTestOnRandomEllipsoids) {
 TEST(SearchProperty, GraspsOnNormalsFacingTheirSensorAreRemoved) {
     const SurfacePoints points = random_ellipsoid(1, 100);
     PlanParams plan;
+    plan.refine.enabled = false;  // the search's own grasps
     plan.hand.diversity = false;
     plan.search.depth = 2;
     plan.search.samples_per_cell = 4;
@@ -97,6 +100,8 @@ TEST(SearchProperty, RankingOfTheTopFewIsTheExactTopByEpsilon) {
     for (const std::uint32_t seed : {7u, 3u}) {
         const SurfacePoints points = random_ellipsoid(seed, 150);
         PlanParams all;
+        all.refine.enabled = false;  // the ranking alone
+        all.refine.enabled = false;  // the ranking alone
         all.hand.diversity = false;
         all.search.depth = 2;
         all.search.samples_per_cell = 4;
@@ -129,6 +134,7 @@ TEST(SearchProperty, RankingOfTheTopFewIsTheExactTopByEpsilon) {
 TEST(SearchProperty, RandomBaselineFindsOnlyForceClosureGrasps) {
     const SurfacePoints points = random_ellipsoid(3, 200);
     PlanParams plan;
+    plan.refine.enabled = false;  // the search's own grasps
     plan.method = SearchMethod::kRandom;
     plan.hand.diversity = false;
     plan.max_tests = 2000;
@@ -163,6 +169,7 @@ std::array<Eigen::Vector3d, 4> contacts_of(const SurfacePoints& p, const Contact
 TEST(SearchProperty, DiverseTopFewIsTheGreedySelectionOfTheFullRanking) {
     const SurfacePoints points = random_ellipsoid(7, 100);
     PlanParams all;
+    all.refine.enabled = false;  // the ranking alone
     all.hand.diversity = false;
     all.search.depth = 1;
     all.search.samples_per_cell = 4;

@@ -1,0 +1,56 @@
+#pragma once
+/// Refinement past concurrency: the best grasps' contacts moved to neighbouring surface points
+/// while the exact test holds and ε grows. The paper's search only finds grasps with a concurrent
+/// equilibrium; the moved grasps need not have one, and often have a larger ε.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "grasp/force_closure.hpp"
+#include "grasp/types.hpp"
+
+namespace fcgrasp {
+
+/// The `grasp:` keys of refinement.
+struct RefineParams {
+    bool enabled = true;    ///< `refine`; `--no-refine` turns it off
+    int seeds = 100;        ///< `refine_seeds`: how many of the best grasps are refined, >= 1
+    int neighbors = 8;      ///< `refine_neighbors`: candidate points per contact, 1..64
+    int rounds = 4;         ///< `refine_rounds`: at most this many moves per grasp, >= 1
+    void validate() const;  ///< throws InputError("grasp.refine_...", ...)
+};
+
+struct RefineStats {
+    std::uint64_t seeds = 0;         ///< grasps refinement started from
+    std::uint64_t moves_tested = 0;  ///< moved grasps given the exact test and ε
+    std::uint64_t improved = 0;      ///< seeds whose ε refinement raised
+    std::uint64_t added = 0;         ///< refined grasps new to the ranked list
+    double refine_s = 0.0;
+};
+
+/// One refined grasp: its contacts (ascending) and exact ε.
+struct RefinedGrasp {
+    ContactIndices indices;
+    double epsilon = 0.0;
+    std::size_t seed = 0;  ///< which seed it came from
+};
+
+/// The k nearest other points of every point (a uniform grid; ties by index), k <= 64.
+std::vector<std::vector<std::uint32_t>> nearest_neighbors(const SurfacePoints& points, int k);
+
+/// Best-improvement hill climbing from each seed: each round tries moving each contact to each
+/// of its `neighbors` nearest points, keeps the move with the largest exact ε if it beats the
+/// current one and passes the exact test and `allowed` (the hand filters), and stops after
+/// `rounds` moves or when no move improves. Seeds are refined in parallel, each on its own, so
+/// the result does not depend on the thread count. Returns one grasp per improved seed, in
+/// seed order. `cancel` is polled between moves.
+std::vector<RefinedGrasp> refine_grasps(const SurfacePoints& points, const WrenchFrame& frame,
+                                        const std::vector<ContactIndices>& seeds,
+                                        const std::vector<double>& seed_epsilon,
+                                        const RefineParams& params, double half_angle_deg,
+                                        int cone_edges, int threads,
+                                        const std::function<bool(const ContactIndices&)>& allowed,
+                                        const std::atomic<bool>* cancel, RefineStats* stats);
+
+}  // namespace fcgrasp
