@@ -5,12 +5,13 @@
 #include <numeric>
 
 #include "grasp/error.hpp"
+#include "grasp/numeric.hpp"
 #include "grasp/spanning.hpp"
 
 namespace fcgrasp {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using detail::kPi;
 constexpr double kTwoPi = 2.0 * kPi;
 // Angular padding of every bounding box, so that rounding never drops a vector that
 // positively_spanning_4 would accept; the exact test decides afterwards.

@@ -11,6 +11,7 @@
 
 #include "grasp/error.hpp"
 #include "grasp/force_closure.hpp"
+#include "grasp/numeric.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -18,16 +19,16 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr std::uint64_t kBlock = 1024;
 
-std::uint64_t splitmix64(std::uint64_t& x) {
-    std::uint64_t z = (x += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
+/// The next output of the splitmix64 generator with this state.
+std::uint64_t next_random(std::uint64_t& state) {
+    const std::uint64_t out = detail::splitmix64(state);
+    state += detail::kSplitmix64Gamma;
+    return out;
 }
 
 /// Uniform integer in [0, n) by multiply-shift of 32 random bits (bias < n / 2^32, negligible).
 std::uint32_t below(std::uint64_t& state, std::uint32_t n) {
-    return static_cast<std::uint32_t>(((splitmix64(state) >> 32) * n) >> 32);
+    return static_cast<std::uint32_t>(((next_random(state) >> 32) * n) >> 32);
 }
 
 /// True if some open half-space {u · f > 0} contains all four cones: u · n_i > sin θ for all i.
@@ -76,7 +77,7 @@ RandomBaselineResult random_baseline(const SurfacePoints& points,
     ForceClosureParams fc;
     fc.half_angle_deg = params.half_angle_deg;
     fc.cone_edges = params.cone_edges;
-    const double sin_theta = std::sin(params.half_angle_deg * 3.14159265358979323846 / 180.0);
+    const double sin_theta = std::sin(params.half_angle_deg * detail::kPi / 180.0);
 
     // Blocks are created as they are claimed; a time-budgeted run has no fixed count.
     const std::uint64_t max_blocks =

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "grasp/error.hpp"
+#include "grasp/numeric.hpp"
 #include "grasp/spanning.hpp"
 
 namespace fcgrasp {
@@ -18,12 +19,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::uint64_t splitmix64(std::uint64_t x) {
-    x += 0x9E3779B97F4A7C15ull;
-    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-    return x ^ (x >> 31);
-}
+using detail::splitmix64;
 
 /// The path of a child cell: a hash of its parent's path and its index.
 std::uint64_t child_path(std::uint64_t parent, std::uint32_t index) {
@@ -337,7 +333,7 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
     const auto m = static_cast<std::uint32_t>(params.subdivision);
     stats.top_level_cells = std::uint64_t{m} * m * m;
 
-    constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+    constexpr double kDegToRad = detail::kPi / 180.0;
     Context ctx{points, params, std::cos(params.half_angle_deg * kDegToRad), Clock::now(),
                 std::max(params.max_grasps_in_memory, kMinPending)};
     const std::uint64_t root_path = splitmix64(params.seed);

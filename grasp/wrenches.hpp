@@ -8,12 +8,12 @@
 #include <vector>
 
 #include "grasp/force_closure.hpp"
+#include "grasp/numeric.hpp"
 
 namespace fcgrasp::detail {
 
 constexpr int kDim = 6;       ///< wrench space
 constexpr int kContacts = 4;  ///< fingers
-constexpr double kPi = 3.14159265358979323846;
 
 // Scratch space that lives on the stack for the default cone sizes (16 edges: ~1,400 doubles) and
 // only falls back to the heap for unusually fine cones, so the hot path does not allocate.
