@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -276,6 +277,57 @@ std::string describe(double x) {
     return s.str();
 }
 
+std::string describe(const Eigen::Vector3d& v) {
+    std::ostringstream s;
+    s << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+    return s.str();
+}
+
+/// Normals whose length is off 1 by at most this are renormalised; longer or shorter ones are
+/// refused, since they are more likely a bug upstream than rounding.
+constexpr double kNormalLengthTolerance = 1e-3;
+/// Normals within this of unit length are unit up to rounding and used as given, so that results
+/// on unit normals do not move by an ulp.
+constexpr double kUnitUpToRounding = 1e-12;
+
+/// Checks every position and normal (InputError naming the point); returns a copy of the points
+/// with the normals that are not unit up to rounding renormalised, or nothing if none needs it.
+std::optional<SurfacePoints> checked_points(const SurfacePoints& points) {
+    bool renormalise = false;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const std::string point = "point " + std::to_string(i);
+        const Eigen::Vector3d& x = points.positions[i];
+        if (!x.allFinite())
+            throw InputError("positions", point + " is at " + describe(x) +
+                                              ", which is not finite; positions must be finite");
+        const Eigen::Vector3d& n = points.normals[i];
+        if (!n.allFinite())
+            throw InputError("normals", point + " has normal " + describe(n) +
+                                            ", which is not finite; normals must be finite "
+                                            "inward unit vectors");
+        const double length = n.norm();
+        if (length == 0.0)
+            throw InputError("normals", point + " has the zero normal " + describe(n) +
+                                            "; normals must be inward unit vectors");
+        if (!(std::abs(length - 1.0) <= kNormalLengthTolerance)) {
+            std::ostringstream message;
+            message.precision(10);
+            message << point << " has normal " << describe(n) << " of length " << length
+                    << "; normals must be inward unit vectors (length 1 within "
+                    << kNormalLengthTolerance << "): normalise them first";
+            throw InputError("normals", message.str());
+        }
+        renormalise = renormalise || std::abs(length - 1.0) > kUnitUpToRounding;
+    }
+    if (!renormalise) return std::nullopt;
+    SurfacePoints unit = points;
+    for (Eigen::Vector3d& n : unit.normals) {
+        const double length = n.norm();
+        if (std::abs(length - 1.0) > kUnitUpToRounding) n /= length;
+    }
+    return unit;
+}
+
 }  // namespace
 
 void SearchParams::validate() const {
@@ -309,20 +361,21 @@ Cube initial_cube(const SurfacePoints& points, double cube_scale) {
     return Cube{0.5 * (lo + hi) - Eigen::Vector3d::Constant(0.5 * side), side};
 }
 
-SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& params) {
+SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& params) {
     params.validate();
-    if (points.size() < 4)
-        throw InputError(
-            "points", "the search needs at least 4 points, got " + std::to_string(points.size()));
-    if (points.size() > 65535)
+    if (input.size() < 4)
+        throw InputError("points",
+                         "the search needs at least 4 points, got " + std::to_string(input.size()));
+    if (input.size() > 65535)
         throw InputError("points",
                          "the search accepts at most 65535 points (16-bit indices), got " +
-                             std::to_string(points.size()) +
+                             std::to_string(input.size()) +
                              "; downsample the cloud first (voxel_downsample or sample)");
-    if (points.normals.size() != points.size())
-        throw InputError("normals", "there are " + std::to_string(points.normals.size()) +
-                                        " normals for " + std::to_string(points.size()) +
-                                        " points");
+    if (input.normals.size() != input.size())
+        throw InputError("normals", "there are " + std::to_string(input.normals.size()) +
+                                        " normals for " + std::to_string(input.size()) + " points");
+    const std::optional<SurfacePoints> renormalised = checked_points(input);
+    const SurfacePoints& points = renormalised ? *renormalised : input;
 
     SearchResult result;
     SearchStats& stats = result.stats;

@@ -87,7 +87,9 @@ struct SearchResult {
 /// The initial cube C*: centred on the points' bounding box, side = cube_scale × its longest side.
 Cube initial_cube(const SurfacePoints& points, double cube_scale);
 
-/// fc_grasp_search(S, C*, 1) of Section III-A. Points need inward unit normals.
+/// fc_grasp_search(S, C*, 1) of Section III-A. Points need finite positions and inward unit
+/// normals: a normal whose length is off 1 by at most 1e-3 is renormalised (on a copy; normals
+/// within 1e-12 of unit length are used as given) and the cone tests use the unit normals.
 ///
 /// Canonical order, independent of the number of threads: cells depth first by index (each cell's
 /// own K samples before its sub-cells), points p in draw order, and the 4-sets found at one p in
@@ -100,8 +102,10 @@ Cube initial_cube(const SurfacePoints& points, double cube_scale);
 /// grasps) it is the full result restricted to the finished prefix of top-level cells
 /// (stats.cells_completed), which depends on timing.
 ///
-/// Throws InputError for invalid parameters, fewer than 4 points, more than 65535 points, or
-/// points whose bounding box has zero size.
+/// Throws InputError for invalid parameters, fewer than 4 points, more than 65535 points, points
+/// whose bounding box has zero size ("points"), a non-finite position ("positions"), or a normal
+/// that is missing, zero, not finite or not of unit length within 1e-3 ("normals"); the message
+/// names the point by its index and gives the value.
 SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& params);
 
 }  // namespace fcgrasp

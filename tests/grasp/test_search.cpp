@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <set>
 #include <string>
@@ -429,6 +430,75 @@ TEST(Search, RejectsTooFewOrTooManyPointsAndMismatchedNormals) {
     } catch (const InputError& e) {
         EXPECT_EQ(e.subject(), "points");
     }
+}
+
+/// Expects fc_grasp_search to refuse `points` with exactly this subject and message.
+void expect_search_error(const SurfacePoints& points, const std::string& subject,
+                         const std::string& message) {
+    try {
+        fc_grasp_search(points, SearchParams{});
+        ADD_FAILURE() << "accepted; expected " << subject << ": " << message;
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.subject(), subject);
+        EXPECT_EQ(e.message(), message);
+    }
+}
+
+TEST(Search, RejectsANonFinitePositionNamingThePoint) {
+    SurfacePoints s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.positions[2] = Eigen::Vector3d(0.1, std::nan(""), 0.0);
+    expect_search_error(
+        s, "positions",
+        "point 2 is at (0.1, nan, 0), which is not finite; positions must be finite");
+    s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.positions[0] = Eigen::Vector3d(0.0, 0.0, -std::numeric_limits<double>::infinity());
+    expect_search_error(
+        s, "positions",
+        "point 0 is at (0, 0, -inf), which is not finite; positions must be finite");
+}
+
+TEST(Search, RejectsAZeroOrNonFiniteNormalNamingThePoint) {
+    SurfacePoints s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.normals[1] = Eigen::Vector3d::Zero();
+    expect_search_error(
+        s, "normals", "point 1 has the zero normal (0, 0, 0); normals must be inward unit vectors");
+    s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.normals[3] = Eigen::Vector3d(std::nan(""), 0.0, 1.0);
+    expect_search_error(s, "normals",
+                        "point 3 has normal (nan, 0, 1), which is not finite; normals must be "
+                        "finite inward unit vectors");
+    s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.normals[0] = Eigen::Vector3d(0.0, std::numeric_limits<double>::infinity(), 0.0);
+    expect_search_error(s, "normals",
+                        "point 0 has normal (0, inf, 0), which is not finite; normals must be "
+                        "finite inward unit vectors");
+}
+
+TEST(Search, RejectsNormalsFarFromUnitLength) {
+    SurfacePoints s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.normals[3] = Eigen::Vector3d(0.0, 0.0, -1.0011);
+    expect_search_error(s, "normals",
+                        "point 3 has normal (0, 0, -1.0011) of length 1.0011; normals must be "
+                        "inward unit vectors (length 1 within 0.001): normalise them first");
+    s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.normals[2] = Eigen::Vector3d(0.0, 0.998, 0.0);
+    expect_search_error(s, "normals",
+                        "point 2 has normal (0, 0.998, 0) of length 0.998; normals must be inward "
+                        "unit vectors (length 1 within 0.001): normalise them first");
+}
+
+TEST(Search, NearlyUnitNormalsAreRenormalised) {
+    // Lengths 1 ± 0.0009 would widen or narrow the cones by about 0.3 degrees at θ = 10° if they
+    // were used as given; renormalised, the run is the run on the unit normals, bit for bit.
+    const SurfacePoints unit = torus(300, 42);
+    SurfacePoints scaled = unit;
+    for (std::size_t i = 0; i < scaled.size(); ++i) scaled.normals[i] *= i % 2 ? 0.9991 : 1.0009;
+    SurfacePoints renormalised = scaled;
+    for (Eigen::Vector3d& n : renormalised.normals) n /= n.norm();
+    const SearchResult expected = fc_grasp_search(renormalised, params_with(3, 2));
+    ASSERT_GT(expected.grasps.size(), 1000u);
+    expect_same_grasps(expected.grasps, fc_grasp_search(scaled, params_with(3, 2)).grasps,
+                       "normals of length 1 +- 0.0009");
 }
 
 }  // namespace
