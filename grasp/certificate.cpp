@@ -3,6 +3,8 @@
 #include <array>
 #include <cmath>
 
+#include "grasp/numeric.hpp"
+
 namespace fcgrasp {
 namespace {
 
@@ -26,6 +28,11 @@ bool directions(const SurfacePoints& points, const ContactIndices& indices,
 }
 
 }  // namespace
+
+double certificate_cos_half_angle(double half_angle_deg, int cone_edges) {
+    const double theta = half_angle_deg * (detail::kPi / 180.0);
+    return std::cos(std::atan(std::tan(theta) * std::cos(detail::kPi / cone_edges)));
+}
 
 std::optional<Eigen::Vector4d> certificate_coefficients(const SurfacePoints& points,
                                                         const ContactIndices& indices,

@@ -99,7 +99,7 @@ enum StopReason : int { kRunning = 0, kMaxGrasps, kGraspLimit, kTimeBudget, kInt
 struct Context {
     const SurfacePoints& points;
     const SearchParams& params;
-    double cos_theta;
+    double cos_theta;  ///< cos θ', the certificate's cones (certificate_cos_half_angle)
     Clock::time_point start;
     /// Raw grasps allowed to wait for the merge: max_grasps_in_memory, but at least
     /// kMinPending so that a small limit is reached by the kept grasps, not by one cell's repeats.
@@ -224,7 +224,7 @@ bool sample_cell(Context& ctx, Workspace& ws, const CellPoints& cell, const Cube
             const Eigen::Vector3d d = p - P[s];
             const double along = d.dot(N[s]);
             const double length = d.norm();
-            // Double-sided cone: the line through s and p is within θ of the axis.
+            // Double-sided cone: the line through s and p is within θ' of the axis.
             if (!(std::abs(along) > ctx.cos_theta * length)) continue;
             ws.members.push_back(s);
             // v(s): along the line, into the object (v · n >= 0).
@@ -337,6 +337,9 @@ void SearchParams::validate() const {
         throw InputError("depth", "= " + std::to_string(depth) + " must be in 1..8");
     if (subdivision < 2 || subdivision > 64)
         throw InputError("subdivision", "= " + std::to_string(subdivision) + " must be in 2..64");
+    if (certificate_cone_edges < 3)
+        throw InputError("certificate_cone_edges",
+                         "= " + std::to_string(certificate_cone_edges) + " must be >= 3");
     if (samples_per_cell < 1)
         throw InputError("samples_per_cell",
                          "= " + std::to_string(samples_per_cell) + " must be >= 1");
@@ -386,9 +389,10 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
     const auto m = static_cast<std::uint32_t>(params.subdivision);
     stats.top_level_cells = std::uint64_t{m} * m * m;
 
-    constexpr double kDegToRad = detail::kPi / 180.0;
-    Context ctx{points, params, std::cos(params.half_angle_deg * kDegToRad), Clock::now(),
-                std::max(params.max_grasps_in_memory, kMinPending)};
+    // Line 8 with the certificate's cones, so that M and every certificate agree.
+    Context ctx{points, params,
+                certificate_cos_half_angle(params.half_angle_deg, params.certificate_cone_edges),
+                Clock::now(), std::max(params.max_grasps_in_memory, kMinPending)};
     const std::uint64_t root_path = splitmix64(params.seed);
 
     tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);

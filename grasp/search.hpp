@@ -52,6 +52,11 @@ struct SearchParams {
     /// Called at most every 0.5 s by the worker that finishes a top-level cell, and once at the
     /// end; calls never overlap and their numbers never decrease. Empty: no cost.
     std::function<void(const SearchProgress&)> progress;
+    /// E, >= 3: the search certifies only force directions within θ' of their normals, tan θ' =
+    /// tan θ · cos(π/E) (certificate_cos_half_angle), the circular cone inside the exact test's
+    /// inscribed cones of E or more edges, so that no certified grasp fails that test by
+    /// construction. The default suits every exact test with >= 16 edges (the planner's minimum).
+    int certificate_cone_edges = kCertificateConeEdges;
 
     /// Throws InputError naming the parameter (e.g. "half_angle_deg: = 90 must be in (0, 90)").
     void validate() const;
@@ -87,9 +92,11 @@ struct SearchResult {
 /// The initial cube C*: centred on the points' bounding box, side = cube_scale × its longest side.
 Cube initial_cube(const SurfacePoints& points, double cube_scale);
 
-/// fc_grasp_search(S, C*, 1) of Section III-A. Points need finite positions and inward unit
-/// normals: a normal whose length is off 1 by at most 1e-3 is renormalised (on a copy; normals
-/// within 1e-12 of unit length are used as given) and the cone tests use the unit normals.
+/// fc_grasp_search(S, C*, 1) of Section III-A, with cones of half angle θ' (see
+/// SearchParams::certificate_cone_edges) in line 8 and so in the certificates. Points need finite
+/// positions and inward unit normals: a normal whose length is off 1 by at most 1e-3 is
+/// renormalised (on a copy; normals within 1e-12 of unit length are used as given) and the cone
+/// tests use the unit normals.
 ///
 /// Canonical order, independent of the number of threads: cells depth first by index (each cell's
 /// own K samples before its sub-cells), points p in draw order, and the 4-sets found at one p in

@@ -1,11 +1,13 @@
 // check_certificate and certificate_coefficients on hand-built concurrent equilibria
-// (Proposition 1).
+// (Proposition 1), and the search's margin (certificate_cos_half_angle) against the exact test.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <vector>
 
 #include "grasp/certificate.hpp"
+#include "grasp/force_closure.hpp"
 #include "grasp/spanning.hpp"
 
 namespace fcgrasp {
@@ -173,6 +175,67 @@ TEST(CheckCertificate, UsesTheGivenIndices) {
     }
     EXPECT_TRUE(check_certificate(big, at, b.certificate, kCos10));
     EXPECT_FALSE(check_certificate(big, ContactIndices{0, 4, 6, 9}, b.certificate, kCos10));
+}
+
+TEST(CertificateHalfAngle, IsTheInnerCircularConeOfTheInscribedPolyhedralCone) {
+    // The inscribed regular E-gon of a circle of radius tan θ has inradius tan θ · cos(π/E).
+    // θ = 45°, E = 4: tan θ' = cos 45° = 1/√2, cos θ' = 1/√(1 + 1/2) = √(2/3).
+    EXPECT_NEAR(certificate_cos_half_angle(45.0, 4), std::sqrt(2.0 / 3.0), 1e-15);
+    // θ = 60°, E = 3: tan θ' = √3 / 2, cos θ' = 1/√(1 + 3/4) = √(4/7).
+    EXPECT_NEAR(certificate_cos_half_angle(60.0, 3), std::sqrt(4.0 / 7.0), 1e-15);
+    // The default, 16 edges: θ' = atan(tan 10° · cos 11.25°) = 9.8116227°.
+    EXPECT_EQ(kCertificateConeEdges, 16);
+    EXPECT_NEAR(std::acos(certificate_cos_half_angle(10.0)) / kDegToRad, 9.8116227, 1e-7);
+    // More edges, a thinner margin: θ' grows towards θ.
+    EXPECT_LT(certificate_cos_half_angle(10.0, 32), certificate_cos_half_angle(10.0, 16));
+    EXPECT_GT(certificate_cos_half_angle(10.0, 32), kCos10);
+}
+
+TEST(CheckCertificate, RejectsADirectionBetweenTheMarginAndTheFrictionCone) {
+    // Every normal 9.9° off its line of force: inside the 10° friction cone, outside θ' = 9.81°,
+    // where the inscribed 16-edged cone of the exact test may not reach.
+    const double cos_margin = certificate_cos_half_angle(10.0);
+    for (const auto& v : {tetrahedron(), irregular()}) {
+        const Built shell = build(Eigen::Vector3d(0.2, -0.1, 0.35), v, 9.9);
+        EXPECT_TRUE(check_certificate(shell.points, kQuad, shell.certificate, kCos10));
+        EXPECT_FALSE(check_certificate(shell.points, kQuad, shell.certificate, cos_margin));
+        EXPECT_FALSE(certificate_coefficients(shell.points, kQuad, shell.certificate, cos_margin)
+                         .has_value());
+        // 9.7° is inside the margin.
+        const Built inside = build(Eigen::Vector3d(0.2, -0.1, 0.35), v, 9.7);
+        EXPECT_TRUE(check_certificate(inside.points, kQuad, inside.certificate, cos_margin));
+    }
+}
+
+TEST(CheckCertificate, TheMarginRefusesACertificateThatFailsTheExactTest) {
+    // Grasp 0 17 52 175 of a search without the margin (θ' = θ) on test_property's ellipsoid of
+    // seed 6 with 200 points (D = 3, seed 6): its certificate is valid for the 10° cones, but the
+    // direction of contact 3 is 9.97° off its normal, outside the inscribed 16-edged cone near the
+    // middle of a face, and the exact test fails it. With 32 edges it passes.
+    SurfacePoints s;
+    s.positions = {{-0.047358721244578024, -0.025715503238794082, 0.063106758950836159},
+                   {-0.0550936185100993, -0.017486550325183311, -0.061252441758943059},
+                   {-0.002071865344132744, 0.025222599892329403, 0.078498752369750027},
+                   {0.044980104415045179, -0.028347792260982236, -0.063098216157650489}};
+    s.normals = {{0.52354670318983121, 0.44100664907905185, -0.72898009921199125},
+                 {0.62112291221547888, 0.30582644926092811, 0.72157917850601505},
+                 {0.022791987470047525, -0.43043261346195288, -0.90233491042709757},
+                 {-0.49359549937929925, 0.4825747798684798, 0.72352267747969623}};
+    Certificate c;
+    c.point = {-0.0010727462087741363, 0.00026174570534629089, 0.0065652093805621918};
+    const Eigen::Vector3d v3 = (c.point - s.positions[3]).normalized();
+    EXPECT_NEAR(std::acos(v3.dot(s.normals[3])) / kDegToRad, 9.97189, 1e-5);
+
+    EXPECT_TRUE(check_certificate(s, kQuad, c, kCos10));
+    EXPECT_FALSE(check_certificate(s, kQuad, c, certificate_cos_half_angle(10.0)));
+    const std::array<Eigen::Vector3d, 4> x{s.positions[0], s.positions[1], s.positions[2],
+                                           s.positions[3]};
+    const std::array<Eigen::Vector3d, 4> n{s.normals[0], s.normals[1], s.normals[2], s.normals[3]};
+    ForceClosureParams fc;
+    EXPECT_EQ(fc.cone_edges, kCertificateConeEdges);
+    EXPECT_FALSE(test_force_closure(x, n, WrenchFrame::of(s), fc).force_closure);
+    fc.cone_edges = 32;
+    EXPECT_TRUE(test_force_closure(x, n, WrenchFrame::of(s), fc).force_closure);
 }
 
 }  // namespace

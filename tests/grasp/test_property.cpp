@@ -44,8 +44,9 @@ TEST(SearchProperty, EveryReturnedGraspPassesTheExactTestOnRandomEllipsoids) {
         ASSERT_GT(r.stats.num_grasps, 10u) << "seed " << seed;
         EXPECT_EQ(r.stats.failed_certificate, 0u);
         EXPECT_EQ(r.stats.verified, r.stats.num_grasps);
-        // Grasps within rounding of a cone's boundary may fail the inscribed test: rare.
-        EXPECT_LE(r.stats.failed_verification, r.stats.num_grasps / 200) << "seed " << seed;
+        // The search certifies only directions inside the inscribed cones' inner circular cone
+        // (SearchParams::certificate_cone_edges), so none fails the exact test by construction.
+        EXPECT_EQ(r.stats.failed_verification, 0u) << "seed " << seed;
         EXPECT_EQ(r.grasps.size(), r.stats.num_grasps - r.stats.failed_verification);
         ForceClosureParams fc;
         for (const PlannedGrasp& g : r.grasps) {

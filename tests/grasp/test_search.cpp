@@ -225,6 +225,45 @@ TEST_F(TorusSearch, GraspsAreDistinctAscendingAndCertified) {
     }
 }
 
+/// Grasps of `r` with a force direction (from its certificate) outside the cone of cosine
+/// `cos_cone`.
+std::size_t grasps_with_a_direction_outside(const SurfacePoints& points, const SearchResult& r,
+                                            double cos_cone) {
+    std::size_t count = 0;
+    for (const FoundGrasp& g : r.grasps) {
+        bool outside = false;
+        for (const std::uint32_t s : g.indices) {
+            const Eigen::Vector3d v = (g.certificate.point - points.positions[s]).normalized();
+            outside = outside || !(std::abs(v.dot(points.normals[s])) > cos_cone);
+        }
+        count += outside;
+    }
+    return count;
+}
+
+TEST_F(TorusSearch, CertifiesOnlyDirectionsInsideTheInscribedConesInnerCone) {
+    // θ' = atan(tan 10° · cos(π/16)) = 9.81°: a direction between θ' and θ may lie outside the
+    // exact test's inscribed 16-edged cone, so the search must not certify it.
+    const double cos_margin = certificate_cos_half_angle(10.0, 16);
+    const double cos_theta = std::cos(10.0 * kPi / 180.0);
+    ASSERT_GT(full_->grasps.size(), 1000u);
+    EXPECT_EQ(grasps_with_a_direction_outside(*points_, *full_, cos_margin), 0u);
+    for (const FoundGrasp& g : full_->grasps)
+        ASSERT_TRUE(check_certificate(*points_, g.indices, g.certificate, cos_margin));
+    // Without the margin (E → ∞, θ' = θ) the same run certifies such directions, so the check
+    // above can fail. The cones only widen (same cells, same points p), so every grasp of the
+    // run with the margin is found again.
+    SearchParams no_margin = params_with(3, 2);
+    no_margin.certificate_cone_edges = 1 << 30;
+    const SearchResult loose = fc_grasp_search(*points_, no_margin);
+    EXPECT_GT(grasps_with_a_direction_outside(*points_, loose, cos_margin), 0u);
+    EXPECT_EQ(grasps_with_a_direction_outside(*points_, loose, cos_theta), 0u);
+    std::set<ContactIndices> loose_set;
+    for (const FoundGrasp& g : loose.grasps) loose_set.insert(g.indices);
+    for (const FoundGrasp& g : full_->grasps) ASSERT_EQ(loose_set.count(g.indices), 1u);
+    EXPECT_GT(loose.grasps.size(), full_->grasps.size());
+}
+
 TEST_F(TorusSearch, ConcurrencyPointsGatherAroundTheAxis) {
     // Fig. 8(b): the normals of a torus meet only on its axis of symmetry, so the concurrency
     // points scatter about the z axis, well inside the hole (radius R - r).
@@ -386,6 +425,9 @@ TEST(SearchParams, ValidateNamesTheBadParameter) {
     p = SearchParams{};
     p.cube_scale = std::nan("");
     expect_rejected(p, "cube_scale");
+    p = SearchParams{};
+    p.certificate_cone_edges = 2;
+    expect_rejected(p, "certificate_cone_edges");
 }
 
 TEST(SearchParams, BoundaryValuesAreAccepted) {

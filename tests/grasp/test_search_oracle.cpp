@@ -17,7 +17,10 @@
 //   path (the search's seeding, replicated below) whether or not they lead to a grasp, and only
 //   in cells that pass line 5.
 // - Line 8: M = the points of T_j whose double cone contains p: the angle between the line s-p
-//   and the axis is below the half angle.
+//   and the axis is below the half angle. The cones are not the friction cones of half angle θ
+//   but the search's certificate cones of half angle θ', tan θ' = tan θ · cos(π/16), the
+//   circular cones inside the exact test's inscribed 16-edged cones (the search's margin, see
+//   SearchParams::certificate_cone_edges); the oracle derives θ' itself.
 // - Line 9: every 4-subset of M whose force directions (unit vectors along s-p, oriented into the
 //   object, v·n >= 0) positively span R^3 (Proposition 1, P2), found by brute force. No test of
 //   coplanar contacts: neither the paper's search nor the library's does one (the planner's
@@ -367,6 +370,8 @@ class SearchOracle : public ::testing::TestWithParam<Case> {};
 TEST_P(SearchOracle, SameGraspsAndConcurrencyPointsAtDepthsTwoToFour) {
     const Case& c = GetParam();
     const SurfacePoints points = c.shape();
+    // Unit up to rounding, so the search uses the normals as given (it renormalises only those off
+    // by more than 1e-12) and both see the same ones.
     for (const Eigen::Vector3d& n : points.normals) ASSERT_NEAR(n.norm(), 1.0, 1e-12);
     std::uint64_t cells_searched_at_depth_2 = 0;
     for (const int depth : {2, 3, 4}) {
@@ -383,7 +388,8 @@ TEST_P(SearchOracle, SameGraspsAndConcurrencyPointsAtDepthsTwoToFour) {
         const auto t0 = std::chrono::steady_clock::now();
         const SearchResult got = fc_grasp_search(points, params);
         const auto t1 = std::chrono::steady_clock::now();
-        const double cos_cone = std::cos(c.half_angle_deg * kPi / 180.0);
+        const double tan_cone = std::tan(c.half_angle_deg * kPi / 180.0) * std::cos(kPi / 16.0);
+        const double cos_cone = 1.0 / std::sqrt(1.0 + tan_cone * tan_cone);
         const OracleResult want = Oracle(points, params, cos_cone).run();
         const auto t2 = std::chrono::steady_clock::now();
         std::cout << "[ oracle   ] " << label << ": " << points.size() << " points, "
