@@ -7,10 +7,12 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
 #include "grasp/error.hpp"
+#include "grasp/numeric.hpp"
 #include "grasp/spanning.hpp"
 
 namespace fcgrasp {
@@ -18,12 +20,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::uint64_t splitmix64(std::uint64_t x) {
-    x += 0x9E3779B97F4A7C15ull;
-    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-    return x ^ (x >> 31);
-}
+using detail::splitmix64;
 
 /// The path of a child cell: a hash of its parent's path and its index.
 std::uint64_t child_path(std::uint64_t parent, std::uint32_t index) {
@@ -102,7 +99,7 @@ enum StopReason : int { kRunning = 0, kMaxGrasps, kGraspLimit, kTimeBudget, kInt
 struct Context {
     const SurfacePoints& points;
     const SearchParams& params;
-    double cos_theta;
+    double cos_theta;  ///< cos θ', the certificate's cones (certificate_cos_half_angle)
     Clock::time_point start;
     /// Raw grasps allowed to wait for the merge: max_grasps_in_memory, but at least
     /// kMinPending so that a small limit is reached by the kept grasps, not by one cell's repeats.
@@ -227,7 +224,7 @@ bool sample_cell(Context& ctx, Workspace& ws, const CellPoints& cell, const Cube
             const Eigen::Vector3d d = p - P[s];
             const double along = d.dot(N[s]);
             const double length = d.norm();
-            // Double-sided cone: the line through s and p is within θ of the axis.
+            // Double-sided cone: the line through s and p is within θ' of the axis.
             if (!(std::abs(along) > ctx.cos_theta * length)) continue;
             ws.members.push_back(s);
             // v(s): along the line, into the object (v · n >= 0).
@@ -280,6 +277,57 @@ std::string describe(double x) {
     return s.str();
 }
 
+std::string describe(const Eigen::Vector3d& v) {
+    std::ostringstream s;
+    s << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+    return s.str();
+}
+
+/// Normals whose length is off 1 by at most this are renormalised; longer or shorter ones are
+/// refused, since they are more likely a bug upstream than rounding.
+constexpr double kNormalLengthTolerance = 1e-3;
+/// Normals within this of unit length are unit up to rounding and used as given, so that results
+/// on unit normals do not move by an ulp.
+constexpr double kUnitUpToRounding = 1e-12;
+
+/// Checks every position and normal (InputError naming the point); returns a copy of the points
+/// with the normals that are not unit up to rounding renormalised, or nothing if none needs it.
+std::optional<SurfacePoints> checked_points(const SurfacePoints& points) {
+    bool renormalise = false;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const std::string point = "point " + std::to_string(i);
+        const Eigen::Vector3d& x = points.positions[i];
+        if (!x.allFinite())
+            throw InputError("positions", point + " is at " + describe(x) +
+                                              ", which is not finite; positions must be finite");
+        const Eigen::Vector3d& n = points.normals[i];
+        if (!n.allFinite())
+            throw InputError("normals", point + " has normal " + describe(n) +
+                                            ", which is not finite; normals must be finite "
+                                            "inward unit vectors");
+        const double length = n.norm();
+        if (length == 0.0)
+            throw InputError("normals", point + " has the zero normal " + describe(n) +
+                                            "; normals must be inward unit vectors");
+        if (!(std::abs(length - 1.0) <= kNormalLengthTolerance)) {
+            std::ostringstream message;
+            message.precision(10);
+            message << point << " has normal " << describe(n) << " of length " << length
+                    << "; normals must be inward unit vectors (length 1 within "
+                    << kNormalLengthTolerance << "): normalise them first";
+            throw InputError("normals", message.str());
+        }
+        renormalise = renormalise || std::abs(length - 1.0) > kUnitUpToRounding;
+    }
+    if (!renormalise) return std::nullopt;
+    SurfacePoints unit = points;
+    for (Eigen::Vector3d& n : unit.normals) {
+        const double length = n.norm();
+        if (std::abs(length - 1.0) > kUnitUpToRounding) n /= length;
+    }
+    return unit;
+}
+
 }  // namespace
 
 void SearchParams::validate() const {
@@ -289,6 +337,9 @@ void SearchParams::validate() const {
         throw InputError("depth", "= " + std::to_string(depth) + " must be in 1..8");
     if (subdivision < 2 || subdivision > 64)
         throw InputError("subdivision", "= " + std::to_string(subdivision) + " must be in 2..64");
+    if (certificate_cone_edges < 3)
+        throw InputError("certificate_cone_edges",
+                         "= " + std::to_string(certificate_cone_edges) + " must be >= 3");
     if (samples_per_cell < 1)
         throw InputError("samples_per_cell",
                          "= " + std::to_string(samples_per_cell) + " must be >= 1");
@@ -313,20 +364,21 @@ Cube initial_cube(const SurfacePoints& points, double cube_scale) {
     return Cube{0.5 * (lo + hi) - Eigen::Vector3d::Constant(0.5 * side), side};
 }
 
-SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& params) {
+SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& params) {
     params.validate();
-    if (points.size() < 4)
-        throw InputError(
-            "points", "the search needs at least 4 points, got " + std::to_string(points.size()));
-    if (points.size() > 65535)
+    if (input.size() < 4)
+        throw InputError("points",
+                         "the search needs at least 4 points, got " + std::to_string(input.size()));
+    if (input.size() > 65535)
         throw InputError("points",
                          "the search accepts at most 65535 points (16-bit indices), got " +
-                             std::to_string(points.size()) +
+                             std::to_string(input.size()) +
                              "; downsample the cloud first (voxel_downsample or sample)");
-    if (points.normals.size() != points.size())
-        throw InputError("normals", "there are " + std::to_string(points.normals.size()) +
-                                        " normals for " + std::to_string(points.size()) +
-                                        " points");
+    if (input.normals.size() != input.size())
+        throw InputError("normals", "there are " + std::to_string(input.normals.size()) +
+                                        " normals for " + std::to_string(input.size()) + " points");
+    const std::optional<SurfacePoints> renormalised = checked_points(input);
+    const SurfacePoints& points = renormalised ? *renormalised : input;
 
     SearchResult result;
     SearchStats& stats = result.stats;
@@ -337,9 +389,10 @@ SearchResult fc_grasp_search(const SurfacePoints& points, const SearchParams& pa
     const auto m = static_cast<std::uint32_t>(params.subdivision);
     stats.top_level_cells = std::uint64_t{m} * m * m;
 
-    constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-    Context ctx{points, params, std::cos(params.half_angle_deg * kDegToRad), Clock::now(),
-                std::max(params.max_grasps_in_memory, kMinPending)};
+    // Line 8 with the certificate's cones, so that M and every certificate agree.
+    Context ctx{points, params,
+                certificate_cos_half_angle(params.half_angle_deg, params.certificate_cone_edges),
+                Clock::now(), std::max(params.max_grasps_in_memory, kMinPending)};
     const std::uint64_t root_path = splitmix64(params.seed);
 
     tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);

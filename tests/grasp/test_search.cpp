@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <set>
 #include <string>
@@ -224,6 +225,45 @@ TEST_F(TorusSearch, GraspsAreDistinctAscendingAndCertified) {
     }
 }
 
+/// Grasps of `r` with a force direction (from its certificate) outside the cone of cosine
+/// `cos_cone`.
+std::size_t grasps_with_a_direction_outside(const SurfacePoints& points, const SearchResult& r,
+                                            double cos_cone) {
+    std::size_t count = 0;
+    for (const FoundGrasp& g : r.grasps) {
+        bool outside = false;
+        for (const std::uint32_t s : g.indices) {
+            const Eigen::Vector3d v = (g.certificate.point - points.positions[s]).normalized();
+            outside = outside || !(std::abs(v.dot(points.normals[s])) > cos_cone);
+        }
+        count += outside;
+    }
+    return count;
+}
+
+TEST_F(TorusSearch, CertifiesOnlyDirectionsInsideTheInscribedConesInnerCone) {
+    // θ' = atan(tan 10° · cos(π/16)) = 9.81°: a direction between θ' and θ may lie outside the
+    // exact test's inscribed 16-edged cone, so the search must not certify it.
+    const double cos_margin = certificate_cos_half_angle(10.0, 16);
+    const double cos_theta = std::cos(10.0 * kPi / 180.0);
+    ASSERT_GT(full_->grasps.size(), 1000u);
+    EXPECT_EQ(grasps_with_a_direction_outside(*points_, *full_, cos_margin), 0u);
+    for (const FoundGrasp& g : full_->grasps)
+        ASSERT_TRUE(check_certificate(*points_, g.indices, g.certificate, cos_margin));
+    // Without the margin (E → ∞, θ' = θ) the same run certifies such directions, so the check
+    // above can fail. The cones only widen (same cells, same points p), so every grasp of the
+    // run with the margin is found again.
+    SearchParams no_margin = params_with(3, 2);
+    no_margin.certificate_cone_edges = 1 << 30;
+    const SearchResult loose = fc_grasp_search(*points_, no_margin);
+    EXPECT_GT(grasps_with_a_direction_outside(*points_, loose, cos_margin), 0u);
+    EXPECT_EQ(grasps_with_a_direction_outside(*points_, loose, cos_theta), 0u);
+    std::set<ContactIndices> loose_set;
+    for (const FoundGrasp& g : loose.grasps) loose_set.insert(g.indices);
+    for (const FoundGrasp& g : full_->grasps) ASSERT_EQ(loose_set.count(g.indices), 1u);
+    EXPECT_GT(loose.grasps.size(), full_->grasps.size());
+}
+
 TEST_F(TorusSearch, ConcurrencyPointsGatherAroundTheAxis) {
     // Fig. 8(b): the normals of a torus meet only on its axis of symmetry, so the concurrency
     // points scatter about the z axis, well inside the hole (radius R - r).
@@ -385,6 +425,9 @@ TEST(SearchParams, ValidateNamesTheBadParameter) {
     p = SearchParams{};
     p.cube_scale = std::nan("");
     expect_rejected(p, "cube_scale");
+    p = SearchParams{};
+    p.certificate_cone_edges = 2;
+    expect_rejected(p, "certificate_cone_edges");
 }
 
 TEST(SearchParams, BoundaryValuesAreAccepted) {
@@ -429,6 +472,75 @@ TEST(Search, RejectsTooFewOrTooManyPointsAndMismatchedNormals) {
     } catch (const InputError& e) {
         EXPECT_EQ(e.subject(), "points");
     }
+}
+
+/// Expects fc_grasp_search to refuse `points` with exactly this subject and message.
+void expect_search_error(const SurfacePoints& points, const std::string& subject,
+                         const std::string& message) {
+    try {
+        fc_grasp_search(points, SearchParams{});
+        ADD_FAILURE() << "accepted; expected " << subject << ": " << message;
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.subject(), subject);
+        EXPECT_EQ(e.message(), message);
+    }
+}
+
+TEST(Search, RejectsANonFinitePositionNamingThePoint) {
+    SurfacePoints s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.positions[2] = Eigen::Vector3d(0.1, std::nan(""), 0.0);
+    expect_search_error(
+        s, "positions",
+        "point 2 is at (0.1, nan, 0), which is not finite; positions must be finite");
+    s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.positions[0] = Eigen::Vector3d(0.0, 0.0, -std::numeric_limits<double>::infinity());
+    expect_search_error(
+        s, "positions",
+        "point 0 is at (0, 0, -inf), which is not finite; positions must be finite");
+}
+
+TEST(Search, RejectsAZeroOrNonFiniteNormalNamingThePoint) {
+    SurfacePoints s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.normals[1] = Eigen::Vector3d::Zero();
+    expect_search_error(
+        s, "normals", "point 1 has the zero normal (0, 0, 0); normals must be inward unit vectors");
+    s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.normals[3] = Eigen::Vector3d(std::nan(""), 0.0, 1.0);
+    expect_search_error(s, "normals",
+                        "point 3 has normal (nan, 0, 1), which is not finite; normals must be "
+                        "finite inward unit vectors");
+    s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.normals[0] = Eigen::Vector3d(0.0, std::numeric_limits<double>::infinity(), 0.0);
+    expect_search_error(s, "normals",
+                        "point 0 has normal (0, inf, 0), which is not finite; normals must be "
+                        "finite inward unit vectors");
+}
+
+TEST(Search, RejectsNormalsFarFromUnitLength) {
+    SurfacePoints s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.normals[3] = Eigen::Vector3d(0.0, 0.0, -1.0011);
+    expect_search_error(s, "normals",
+                        "point 3 has normal (0, 0, -1.0011) of length 1.0011; normals must be "
+                        "inward unit vectors (length 1 within 0.001): normalise them first");
+    s = tetrahedron_contacts(Eigen::Matrix3d::Identity());
+    s.normals[2] = Eigen::Vector3d(0.0, 0.998, 0.0);
+    expect_search_error(s, "normals",
+                        "point 2 has normal (0, 0.998, 0) of length 0.998; normals must be inward "
+                        "unit vectors (length 1 within 0.001): normalise them first");
+}
+
+TEST(Search, NearlyUnitNormalsAreRenormalised) {
+    // Lengths 1 ± 0.0009 would widen or narrow the cones by about 0.3 degrees at θ = 10° if they
+    // were used as given; renormalised, the run is the run on the unit normals, bit for bit.
+    const SurfacePoints unit = torus(300, 42);
+    SurfacePoints scaled = unit;
+    for (std::size_t i = 0; i < scaled.size(); ++i) scaled.normals[i] *= i % 2 ? 0.9991 : 1.0009;
+    SurfacePoints renormalised = scaled;
+    for (Eigen::Vector3d& n : renormalised.normals) n /= n.norm();
+    const SearchResult expected = fc_grasp_search(renormalised, params_with(3, 2));
+    ASSERT_GT(expected.grasps.size(), 1000u);
+    expect_same_grasps(expected.grasps, fc_grasp_search(scaled, params_with(3, 2)).grasps,
+                       "normals of length 1 +- 0.0009");
 }
 
 }  // namespace
