@@ -7,11 +7,12 @@
 #include <limits>
 #include <vector>
 
+#include "grasp/numeric.hpp"
+
 namespace fcgrasp::detail {
 namespace {
 
 constexpr int kDim = 6;
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kFacetVertices = kDim;  // simplicial facets of a 6D polytope
 
 struct Facet {
@@ -436,7 +437,7 @@ InradiusOutcome hull_inradius_expanding(const double* w, int m, const double* hi
                 const int after = kFacetVertices - 1 - k;
                 const std::uint64_t tail = prefix[kFacetVertices] & ((1ull << (8 * after)) - 1);
                 const std::uint64_t key = ((prefix[k] << (8 * after)) | tail) + 1;
-                std::size_t slot = ((key * 0x9E3779B97F4A7C15ull) >> 40) & (size - 1);
+                std::size_t slot = (splitmix64(key) >> 40) & (size - 1);
                 while (table[slot].stamp == stamp && table[slot].key != key)
                     slot = (slot + 1) & (size - 1);
                 Workspace::Slot& e = table[slot];

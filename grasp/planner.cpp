@@ -14,6 +14,7 @@
 
 #include "grasp/concurrency.hpp"
 #include "grasp/error.hpp"
+#include "grasp/numeric.hpp"
 #include "grasp/quality.hpp"
 #include "grasp/refine.hpp"
 #include "grasp/wrenches.hpp"
@@ -94,9 +95,8 @@ class DiversityIndex {
     struct CellHash {
         std::size_t operator()(const std::array<std::int64_t, 3>& c) const {
             const auto u = [](std::int64_t v) { return static_cast<std::uint64_t>(v); };
-            return static_cast<std::size_t>((u(c[0]) * 0x9E3779B97F4A7C15ull) ^
-                                            (u(c[1]) * 0xC2B2AE3D27D4EB4Full) ^
-                                            (u(c[2]) * 0x165667B19E3779F9ull));
+            return static_cast<std::size_t>(detail::splitmix64(
+                u(c[0]) ^ detail::splitmix64(u(c[1]) ^ detail::splitmix64(u(c[2])))));
         }
     };
     std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>, CellHash> grid_;
@@ -519,7 +519,9 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     PlanStats& stats = result.stats;
     result.frame = WrenchFrame::of(points);
     const auto start = Clock::now();
-    const double cos_theta = std::cos(params.search.half_angle_deg * detail::kPi / 180);
+    // The certificate's own cone (inside the inscribed cones of the exact test).
+    const double cos_theta = certificate_cos_half_angle(params.search.half_angle_deg,
+                                                        params.search.certificate_cone_edges);
 
     // 1. Search, and the certificate of every grasp the paper's search returns.
     std::vector<PlannedGrasp> candidates;

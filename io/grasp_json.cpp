@@ -120,6 +120,7 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                          {"max_tests", params.max_tests},
                          {"output_grasps", params.output_grasps},
                          {"cone_edges", params.cone_edges},
+                         {"certificate_cone_edges", sp.certificate_cone_edges},
                          {"refine", params.refine.enabled},
                          {"refine_seeds", params.refine.seeds},
                          {"refine_neighbors", params.refine.neighbors},
@@ -192,7 +193,8 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
     doc["stats"] = stats;
     doc["torque_reference"] = {{"center", vec(result.frame.center)},
                                {"length", result.frame.length}};
-    const double cos_theta = std::cos(sp.half_angle_deg * 3.14159265358979323846 / 180.0);
+    const double cos_theta =
+        certificate_cos_half_angle(sp.half_angle_deg, sp.certificate_cone_edges);
     json grasps = json::array();
     for (std::size_t k = 0; k < result.grasps.size(); ++k) {
         const PlannedGrasp& g = result.grasps[k];

@@ -108,7 +108,7 @@ TEST(SearchProperty, RankingOfTheTopFewIsTheExactTopByEpsilon) {
         all.search.samples_per_cell = 4;
         all.output_grasps = 0;
         const PlanResult full = plan_grasps(points, all);
-        ASSERT_GT(full.grasps.size(), 1000u);
+        ASSERT_GT(full.grasps.size(), 500u);
         for (std::size_t i = 1; i < full.grasps.size(); ++i)
             ASSERT_GE(full.grasps[i - 1].epsilon, full.grasps[i].epsilon);
         for (const std::uint64_t n : {1u, 10u, 100u}) {
