@@ -51,6 +51,17 @@ bool cancelled(const PlanParams& params) {
     return params.search.cancel != nullptr && params.search.cancel->load();
 }
 
+/// When the run must stop: Ctrl-C, or the end of grasp.time_budget_s, which bounds the whole run
+/// (search or sampling get kSearchShare of it, ranking and refinement the rest).
+struct StopRule {
+    const PlanParams& params;
+    Clock::time_point deadline;
+    bool timed = false;
+    bool operator()() const { return cancelled(params) || (timed && Clock::now() >= deadline); }
+    const char* reason() const { return cancelled(params) ? "interrupted" : "time_budget"; }
+};
+constexpr double kSearchShare = 0.75;
+
 /// The selected grasps of the diversity rule, indexed by the grid cells (side d) of their
 /// contacts. A grasp similar to a selected one shares three contacts with it up to d, so one of its
 /// first two contacts is within d of a contact of that grasp: the 27 cells around each of the two
@@ -145,10 +156,11 @@ class Ranker {
 
   public:
     Ranker(const SurfacePoints& points, const WrenchFrame& frame, const PlanParams& params,
-           std::vector<PlannedGrasp>& candidates, PlanStats& stats)
+           const StopRule& stop, std::vector<PlannedGrasp>& candidates, PlanStats& stats)
         : points_(points),
           frame_(frame),
           params_(params),
+          stop_(stop),
           candidates_(candidates),
           stats_(stats),
           arena_(params.search.threads > 0 ? params.search.threads : tbb::task_arena::automatic),
@@ -168,7 +180,7 @@ class Ranker {
         for (const PlannedGrasp& g : selected) diversity_.add(gather(points_.positions, g.indices));
         std::vector<Entry> batch;
         while (!heap_.empty() && selected.size() < want) {
-            if (cancelled(params_)) return interrupted();
+            if (stop_()) return interrupted();
             if (heap_.front().level == kExact) {
                 std::pop_heap(heap_.begin(), heap_.end(), order());
                 const Entry e = heap_.back();
@@ -225,7 +237,7 @@ class Ranker {
         std::vector<char> failed(entries.size(), 0);
         arena_.execute([&] {
             tbb::parallel_for(std::size_t{0}, entries.size(), [&](std::size_t k) {
-                if ((k & 1023) == 0 && cancelled(params_)) return;
+                if ((k & 1023) == 0 && stop_()) return;
                 Entry& e = entries[k];
                 PlannedGrasp& g = candidates_[e.candidate];
                 const auto x = gather(points_.positions, g.indices);
@@ -256,7 +268,7 @@ class Ranker {
                 }
             });
         });
-        if (cancelled(params_)) return false;
+        if (stop_()) return false;
         for (std::size_t k = 0; k < entries.size(); ++k) {
             Entry& e = entries[k];
             if (failed[k] == 3) {
@@ -278,7 +290,7 @@ class Ranker {
     }
 
     bool interrupted() {
-        stats_.stopped_early = "interrupted";
+        stats_.stopped_early = stop_.reason();
         stats_.ranking_exact = false;
         return false;
     }
@@ -286,6 +298,7 @@ class Ranker {
     const SurfacePoints& points_;
     const WrenchFrame& frame_;
     const PlanParams& params_;
+    const StopRule& stop_;
     std::vector<PlannedGrasp>& candidates_;
     PlanStats& stats_;
     tbb::task_arena arena_;
@@ -367,7 +380,8 @@ class HandFilter {
 /// in: a refined grasp that the list or the search already has is not added twice, and the merged
 /// list is the greedy diverse selection again.
 void refine_best(const SurfacePoints& points, const WrenchFrame& frame, const PlanParams& params,
-                 const HandFilter& filter, std::vector<PlannedGrasp>& grasps, PlanStats& stats) {
+                 const StopRule& stop, const HandFilter& filter, std::vector<PlannedGrasp>& grasps,
+                 PlanStats& stats) {
     const std::size_t count = std::min<std::size_t>(params.refine.seeds, grasps.size());
     std::vector<ContactIndices> seeds;
     std::vector<double> seed_eps;
@@ -376,9 +390,9 @@ void refine_best(const SurfacePoints& points, const WrenchFrame& frame, const Pl
         seed_eps.push_back(grasps[i].epsilon);
     }
     const auto allowed = [&](const ContactIndices& q) { return filter(q) == HandFilter::kKept; };
-    const std::vector<RefinedGrasp> refined = refine_grasps(
-        points, frame, seeds, seed_eps, params.refine, params.search.half_angle_deg,
-        params.cone_edges, params.search.threads, allowed, params.search.cancel, &stats.refine);
+    const std::vector<RefinedGrasp> refined =
+        refine_grasps(points, frame, seeds, seed_eps, params.refine, params.search.half_angle_deg,
+                      params.cone_edges, params.search.threads, allowed, stop, &stats.refine);
     std::vector<PlannedGrasp> merged = std::move(grasps);
     std::vector<ContactIndices> known;
     for (const PlannedGrasp& g : merged) known.push_back(g.indices);
@@ -525,8 +539,16 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
 
     // 1. Search, and the certificate of every grasp the paper's search returns.
     std::vector<PlannedGrasp> candidates;
+    StopRule stop{params, start, false};
+    SearchParams search = params.search;
+    if (search.time_budget_s > 0.0) {
+        stop.timed = true;
+        stop.deadline = start + std::chrono::duration_cast<Clock::duration>(
+                                    std::chrono::duration<double>(search.time_budget_s));
+        search.time_budget_s *= kSearchShare;
+    }
     if (params.method == SearchMethod::kPaper) {
-        SearchResult found = fc_grasp_search(points, params.search);
+        SearchResult found = fc_grasp_search(points, search);
         stats.search = found.stats;
         stats.stopped_early = found.stats.stopped_early;
         stats.first_grasp_s = found.stats.first_grasp_s;
@@ -569,7 +591,7 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
         rp.half_angle_deg = params.search.half_angle_deg;
         rp.seed = params.search.seed;
         rp.threads = params.search.threads;
-        rp.time_budget_s = params.search.time_budget_s;
+        rp.time_budget_s = search.time_budget_s;
         rp.max_tests = params.max_tests;
         rp.max_grasps = params.search.max_grasps;
         rp.cone_edges = params.cone_edges;
@@ -620,7 +642,7 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     const std::size_t want = params.output_grasps == 0
                                  ? candidates.size()
                                  : std::min<std::size_t>(params.output_grasps, candidates.size());
-    Ranker ranker(points, result.frame, params, candidates, stats);
+    Ranker ranker(points, result.frame, params, stop, candidates, stats);
     std::vector<PlannedGrasp>& grasps = result.grasps;
     const bool ranked = want == 0 || ranker.fill(grasps, want);
     stats.rank_s = seconds_since(rank_start) - stats.verify_s;
@@ -629,12 +651,13 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     // grasps join the ranked ones, diversity is applied again, and the ranking fills the slots
     // diversity freed.
     if (ranked && params.refine.enabled && !grasps.empty()) {
-        refine_best(points, result.frame, params, filter, grasps, stats);
+        refine_best(points, result.frame, params, stop, filter, grasps, stats);
         if (grasps.size() > want) grasps.resize(want);  // refined grasps pushed the last out
-        if (!cancelled(params)) ranker.fill(grasps, want);
+        if (!stop()) ranker.fill(grasps, want);
         std::sort(grasps.begin(), grasps.end(), better);
     }
     if (cancelled(params)) stats.stopped_early = "interrupted";
+    if (stop() && stats.stopped_early.empty()) stats.stopped_early = stop.reason();
 
     // 5. What each written grasp is: its equilibrium forces and, if it has one, a concurrency
     // point (the certificate's when it holds for the inscribed cones).

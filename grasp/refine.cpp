@@ -91,7 +91,7 @@ std::vector<RefinedGrasp> refine_grasps(const SurfacePoints& points, const Wrenc
                                         const RefineParams& params, double half_angle_deg,
                                         int cone_edges, int threads,
                                         const std::function<bool(const ContactIndices&)>& allowed,
-                                        const std::atomic<bool>* cancel, RefineStats* stats) {
+                                        const std::function<bool()>& stop, RefineStats* stats) {
     params.validate();
     const auto start = std::chrono::steady_clock::now();
     std::vector<RefinedGrasp> out;
@@ -115,7 +115,7 @@ std::vector<RefinedGrasp> refine_grasps(const SurfacePoints& points, const Wrenc
             ContactIndices current = seeds[s];
             double best = seed_epsilon[s];
             for (int round = 0; round < params.rounds; ++round) {
-                if (cancel && cancel->load()) return;
+                if (stop && stop()) break;
                 ContactIndices move = current;
                 double move_eps = best;
                 for (int f = 0; f < 4; ++f) {

@@ -44,13 +44,14 @@ std::vector<std::vector<std::uint32_t>> nearest_neighbors(const SurfacePoints& p
 /// current one and passes the exact test and `allowed` (the hand filters), and stops after
 /// `rounds` moves or when no move improves. Seeds are refined in parallel, each on its own, so
 /// the result does not depend on the thread count. Returns one grasp per improved seed, in
-/// seed order. `cancel` is polled between moves.
+/// seed order. `stop` (Ctrl-C, the time budget) is polled between moves; a stopped seed keeps
+/// the moves it made.
 std::vector<RefinedGrasp> refine_grasps(const SurfacePoints& points, const WrenchFrame& frame,
                                         const std::vector<ContactIndices>& seeds,
                                         const std::vector<double>& seed_epsilon,
                                         const RefineParams& params, double half_angle_deg,
                                         int cone_edges, int threads,
                                         const std::function<bool(const ContactIndices&)>& allowed,
-                                        const std::atomic<bool>* cancel, RefineStats* stats);
+                                        const std::function<bool()>& stop, RefineStats* stats);
 
 }  // namespace fcgrasp
