@@ -59,7 +59,23 @@ double median_epsilon(const PlanResult& r) {
     return median(e);
 }
 
-std::string fmt(double x, int precision = 3) {
+std::string fmt(double x, int precision = 3);
+
+/// " --rows A B C" unless the rows are the paper's five.
+std::string rows_option(const std::vector<int>& rows) {
+    if (rows == std::vector<int>{400, 800, 1200, 1600, 2000}) return "";
+    std::string out = " --rows";
+    for (const int r : rows) out += " " + std::to_string(r);
+    return out;
+}
+
+/// ε100 with the number of grasps written when fewer than 100.
+std::string with_count(double eps, double written) {
+    const std::string e = fmt(eps, 4);
+    return written < 100 ? e + " (" + std::to_string(static_cast<long long>(written)) + ")" : e;
+}
+
+std::string fmt(double x, int precision) {
     if (!std::isfinite(x)) return "-";
     std::ostringstream s;
     if (x != 0.0 && std::abs(x) < 0.01)
@@ -238,15 +254,21 @@ Command add_bench_command(CLI::App& app) {
            << ", " << (o->threads > 0 ? std::to_string(o->threads) : std::string("all"))
            << " threads, Release build.\n"
            << "Command: `build/bin/fcgrasp bench paper-tables --runs " << o->runs
+           << rows_option(o->rows)
            << "`. Paper's parameters (θ = 10°, D = 4, m = 10, K = 8, cube scale 2); each run "
               "draws a fresh sample (seed = run number). Figures are medians over the runs; the "
               "paper's are means of 20 runs on a 2.4 GHz PC (1 core).\n\n"
            << "- *first*: time to the first certified grasp; *to paper's count*: search time "
               "until the first N grasps of the canonical order are known (`--max-grasps N`, N = "
               "the paper's #sol); *full*: all distinct certified grasps, and the full run's time "
-              "(search, certificates, exact test and exact ε of the 100 best).\n"
-           << "- *random*: the baseline (`--method random`, exact test per random 4-set) given "
-              "the full run's time; ε100: median Ferrari–Canny ε (L1) of the 100 best grasps.\n\n";
+              "(search, certificates, the exact ranking of the 100 best with diversity, "
+              "refinement); *rank* and *refine*: their parts of it; *exact*: the ranking proved "
+              "its top 100 (`ranking_exact`).\n"
+           << "- *random*: the baseline (`--method random --no-refine`: random 4-sets, the exact "
+              "test, the same exact ranking and diversity) given the full run's time for its "
+              "whole run; *random + refine*: the same with refinement. ε100: median "
+              "Ferrari–Canny ε (L1, 16-edge inscribed cones) of the written top 100 (the count "
+              "in brackets when fewer were written).\n\n";
         TriangleMesh duck;
         for (const std::string& object : o->objects) {
             if (object == "duck" && duck.faces.empty()) duck = load_mesh(o->duck, 0.001);
@@ -256,15 +278,18 @@ Command add_bench_command(CLI::App& app) {
                                      : "Table II: duck (LineMOD duck.ply)")
                << "\n\n"
                << "| points | paper first (s) | first (s) | paper total (s) | to paper's count "
-                  "(s) | paper total / ours | paper #sol | full #grasps | full time (s) | "
-                  "random #grasps, same time | ε100 ours | ε100 random |\n"
-               << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+                  "(s) | paper total / ours | paper #sol | full #grasps | full time (s) | rank "
+                  "(s) | refine (s) | exact | random #grasps, same time | ε100 ours | ε100 "
+                  "random | ε100 random + refine | ours / random |\n"
+               << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
             for (const int n : o->rows) {
                 const PaperRow* paper = nullptr;
                 for (int i = 0; i < 5; ++i)
                     if (table[i].points == n) paper = &table[i];
                 std::vector<double> first, to_count, full_count, full_time, random_count, eps,
-                    eps_random;
+                    eps_random, eps_random_refined, rank_time, refine_time, written, written_random,
+                    written_random_refined;
+                bool exact = true;
                 for (int run = 1; run <= o->runs; ++run) {
                     SurfacePoints points;
                     if (object == "torus") {
@@ -288,17 +313,30 @@ Command add_bench_command(CLI::App& app) {
                     full_count.push_back(full.stats.num_grasps);
                     full_time.push_back(full.stats.total_s);
                     eps.push_back(median_epsilon(full));
+                    written.push_back(full.grasps.size());
+                    rank_time.push_back(full.stats.rank_s + full.stats.verify_s);
+                    refine_time.push_back(full.stats.refine.refine_s);
+                    exact = exact && full.stats.ranking_exact;
                     if (paper) {
                         SearchParams quick = plan.search;
                         quick.max_grasps = paper->solutions;
                         to_count.push_back(fc_grasp_search(points, quick).stats.search_s);
                     }
+                    // The baseline: random 4-sets, the exact test, the same exact ranking and
+                    // diversity, no refinement, the same total time (the budget bounds the
+                    // whole run); beside it the same with refinement, the strongest simple peer.
                     PlanParams random = plan;
                     random.method = SearchMethod::kRandom;
+                    random.refine.enabled = false;
                     random.search.time_budget_s = std::max(full.stats.total_s, 1e-3);
                     const PlanResult baseline = plan_grasps(points, random);
                     random_count.push_back(baseline.stats.num_grasps);
                     eps_random.push_back(median_epsilon(baseline));
+                    written_random.push_back(baseline.grasps.size());
+                    random.refine.enabled = true;
+                    const PlanResult refined_baseline = plan_grasps(points, random);
+                    eps_random_refined.push_back(median_epsilon(refined_baseline));
+                    written_random_refined.push_back(refined_baseline.grasps.size());
                     if (g_interrupted) {
                         std::cerr << "fcgrasp: error: interrupted: nothing written" << std::endl;
                         return 130;
@@ -314,9 +352,13 @@ Command add_bench_command(CLI::App& app) {
                    << (paper ? fmt(paper->total_s / ours_to_count, 0) + "×" : "-") << " | "
                    << (paper ? std::to_string(paper->solutions) : "-") << " | "
                    << static_cast<long long>(median(full_count)) << " | "
-                   << fmt(median(full_time), 2) << " | "
-                   << static_cast<long long>(median(random_count)) << " | " << fmt(median(eps), 4)
-                   << " | " << fmt(median(eps_random), 4) << " |\n";
+                   << fmt(median(full_time), 2) << " | " << fmt(median(rank_time), 2) << " | "
+                   << fmt(median(refine_time), 2) << " | " << (exact ? "yes" : "no") << " | "
+                   << static_cast<long long>(median(random_count)) << " | "
+                   << with_count(median(eps), median(written)) << " | "
+                   << with_count(median(eps_random), median(written_random)) << " | "
+                   << with_count(median(eps_random_refined), median(written_random_refined))
+                   << " | " << fmt(median(eps) / median(eps_random), 2) << "× |\n";
             }
             md << "\n";
         }

@@ -68,6 +68,13 @@ Command add_grasp_command(CLI::App& app) {
     cmd->add_flag("--no-diversity", o->no_diversity,
                   "write near-duplicates too (by default no two written grasps share three "
                   "contacts' neighbourhoods)");
+    cmd->add_option("--refine-seeds", o->plan.refine.seeds, "how many of the best grasps to refine")
+        ->capture_default_str();
+    cmd->add_option("--refine-neighbors", o->plan.refine.neighbors,
+                    "refinement: candidate points per contact (its nearest)")
+        ->capture_default_str();
+    cmd->add_option("--refine-rounds", o->plan.refine.rounds, "refinement: moves per grasp at most")
+        ->capture_default_str();
     cmd->add_flag("--no-refine", o->no_refine,
                   "write the ranked grasps as found (by default the best are refined: contacts "
                   "moved to neighbouring points while epsilon grows)");

@@ -1,7 +1,7 @@
 # Google Benchmark kernels: built, never part of `make test`.
 find_package(benchmark REQUIRED)
 add_executable(bench_kernels bench_kernels.cpp)
-target_link_libraries(bench_kernels PRIVATE grasp pipeline benchmark::benchmark)
+target_link_libraries(bench_kernels PRIVATE grasp pipeline benchmark::benchmark TBB::tbb)
 fcgrasp_set_warnings(bench_kernels)
 
 # Peer for the depth-frame steps, written plainly with PCL (scripts/bench_depth_peers.sh): built

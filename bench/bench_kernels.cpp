@@ -1,5 +1,6 @@
 // The hot kernels of the search and the ranking: `build/bin/bench_kernels`.
 #include <benchmark/benchmark.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -187,6 +188,107 @@ void BM_EpsilonUpperBound(benchmark::State& state) {
     state.SetLabel(label);
 }
 BENCHMARK(BM_EpsilonUpperBound)->Arg(0)->Arg(20);
+
+/// The 10,000-case agreement run: the expansion's ε against qhull's on force-closure 4-sets of
+/// real searches (a fat and a thin torus, a nearly flat ellipsoid: nearly coplanar contacts),
+/// half of them also at the half angle just above the smallest that keeps them force closure
+/// (contacts at their cones' boundary). Joggled qhull results are not exact: left out, counted.
+void BM_EpsilonAgreement(benchmark::State& state) {
+    struct Case {
+        std::array<Eigen::Vector3d, 4> x, n;
+        double theta;
+        WrenchFrame frame;
+    };
+    std::vector<Case> cases;
+    const auto add_search = [&](const SurfacePoints& pts, std::size_t want) {
+        const auto r = fc_grasp_search(pts, SearchParams{});
+        const WrenchFrame frame = WrenchFrame::of(pts);
+        const std::size_t step = std::max<std::size_t>(1, r.grasps.size() / want);
+        for (std::size_t k = 0; k < r.grasps.size() && k / step < want; k += step) {
+            Case c;
+            for (int f = 0; f < 4; ++f) {
+                c.x[f] = pts.positions[r.grasps[k].indices[f]];
+                c.n[f] = pts.normals[r.grasps[k].indices[f]];
+            }
+            c.theta = 10.0;
+            c.frame = frame;
+            cases.push_back(c);
+        }
+    };
+    TorusParams fat;
+    fat.count = 400;
+    add_search(sample_torus(fat), 3000);
+    TorusParams thin = fat;
+    thin.minor_radius_m = 0.025;
+    thin.seed = 2;
+    add_search(sample_torus(thin), 3000);
+    {
+        SurfacePoints flat;
+        std::mt19937 rng(5);
+        std::normal_distribution<double> g;
+        const Eigen::Vector3d axes(0.1, 0.06, 0.004);
+        while (flat.size() < 400) {
+            const Eigen::Vector3d u = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+            const Eigen::Vector3d x = axes.cwiseProduct(u);
+            flat.positions.push_back(x);
+            flat.normals.push_back(-x.cwiseQuotient(axes.cwiseProduct(axes)).normalized());
+        }
+        add_search(flat, 2000);
+    }
+    // Contacts at their cones' boundary: the smallest half angle that keeps force closure, by
+    // bisection, times (1 + 1e-4).
+    const std::size_t plain = cases.size();
+    for (std::size_t k = 0; k < plain && cases.size() < 10000; k += 3) {
+        Case c = cases[k];
+        ForceClosureParams fc;
+        double lo = 0.5, hi = c.theta;
+        fc.half_angle_deg = lo;
+        if (test_force_closure(c.x, c.n, c.frame, fc).force_closure) continue;
+        for (int it = 0; it < 30; ++it) {
+            fc.half_angle_deg = 0.5 * (lo + hi);
+            (test_force_closure(c.x, c.n, c.frame, fc).force_closure ? hi : lo) = fc.half_angle_deg;
+        }
+        c.theta = hi * (1.0 + 1e-4);
+        cases.push_back(c);
+    }
+    std::vector<double> error(cases.size(), -1.0), value(cases.size(), 0.0);
+    std::vector<char> joggled(cases.size(), 0), fallback(cases.size(), 0);
+    for (auto _ : state) {
+        tbb::parallel_for(std::size_t{0}, cases.size(), [&](std::size_t k) {
+            QualityParams p;
+            p.half_angle_deg = cases[k].theta;
+            bool jog = false;
+            const double oracle =
+                ferrari_canny_epsilon_qhull(cases[k].x, cases[k].n, cases[k].frame, p, &jog);
+            const EpsilonDetails fast = epsilon_details(cases[k].x, cases[k].n, cases[k].frame, p);
+            joggled[k] = jog;
+            fallback[k] = fast.used_qhull;
+            value[k] = oracle;
+            if (!jog && oracle > 0.0) error[k] = std::abs(fast.epsilon - oracle) / oracle;
+        });
+    }
+    std::size_t compared = 0, jog = 0, fell = 0, over = 0;
+    double worst = 0.0, worst_abs = 0.0, largest_over = 0.0;
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+        jog += joggled[k];
+        fell += fallback[k];
+        if (error[k] < 0) continue;
+        ++compared;
+        worst = std::max(worst, error[k]);
+        worst_abs = std::max(worst_abs, error[k] * value[k]);
+        if (error[k] > 1e-9) {
+            ++over;
+            largest_over = std::max(largest_over, value[k]);
+        }
+    }
+    char label[220];
+    std::snprintf(label, sizeof(label),
+                  "%zu cases: %zu compared, %zu above 1e-9 relative (their ε <= %.2g), worst "
+                  "%.2g relative, %.2g absolute; %zu joggled (left out), %zu qhull fallbacks",
+                  cases.size(), compared, over, largest_over, worst, worst_abs, jog, fell);
+    state.SetLabel(label);
+}
+BENCHMARK(BM_EpsilonAgreement)->Iterations(1)->Repetitions(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 

@@ -652,7 +652,8 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     // diversity freed.
     if (ranked && params.refine.enabled && !grasps.empty()) {
         refine_best(points, result.frame, params, stop, filter, grasps, stats);
-        if (grasps.size() > want) grasps.resize(want);  // refined grasps pushed the last out
+        // Refined grasps pushed the last out of a top N; "all" keeps every grasp.
+        if (params.output_grasps > 0 && grasps.size() > want) grasps.resize(want);
         if (!stop()) ranker.fill(grasps, want);
         std::sort(grasps.begin(), grasps.end(), better);
     }

@@ -96,6 +96,22 @@ void draw_contacts(Canvas& c, const View& view, const DocGrasp& g, Layer& front,
     }
 }
 
+/// A grasp without a concurrency point: each finger's force (the exact test's equilibrium) as an
+/// arrow from its contact into its friction cone.
+void draw_equilibrium_forces(const Canvas& c, const ReportScene& scene, const DocGrasp& g,
+                             Layer& front, Layer& back) {
+    const View& view = scene.view;
+    for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector3d f = (*g.forces)[k];
+        if (!(f.norm() > 0.0)) continue;
+        const Eigen::Vector3d tip = g.positions[k] + 0.9 * scene.cone_height_m * f.normalized();
+        draw_segment(c, view, g.positions[k], tip, finger_bgr(k), 3 * c.s, front, back);
+        const Eigen::Vector3d tip_px = view.project(tip);
+        draw_arrow_head(view.project(g.positions[k]), tip_px, finger_bgr(k), c.s,
+                        c.visible(tip_px) ? front : back);
+    }
+}
+
 /// The ring at the concurrency point, drawn over everything.
 void draw_concurrency_ring(Canvas& c, const View& view, const Eigen::Vector3d& point) {
     const cv::Point at = to_pixel(view.project(point));
@@ -111,6 +127,7 @@ void caption_grasp(cv::Mat& panel, const DocGrasp& g, int which, double half_ang
                                  format_fixed(half_angle_rad * 180.0 / kPi, 1) + " deg";
     const std::string forces =
         g.concurrency ? "arrows: finger forces in the cones; their lines meet at the ring"
+        : g.forces    ? "arrows: the exact test's equilibrium; their lines do not meet"
                       : "no concurrency point in the document";
     const std::string epsilon = g.epsilon ? format_fixed(*g.epsilon, 3) : std::string("n/a");
     draw_caption(
@@ -134,7 +151,10 @@ cv::Mat draw_grasp_panel(const ReportScene& scene, const std::vector<DocGrasp>& 
     const DocGrasp& g = grasps[which];
     Layer cones(c.colour), back(c.colour), front(c.colour);
     draw_cones(scene, g, cones, back);
-    if (g.concurrency) draw_forces(c, scene, g, front, back);
+    if (g.concurrency)
+        draw_forces(c, scene, g, front, back);
+    else if (g.forces)
+        draw_equilibrium_forces(c, scene, g, front, back);
     draw_contacts(c, scene.view, g, front, back);
     // Cones faint, hidden elements paler, visible ones solid.
     cones.composite(c.colour, 0.22);

@@ -1,5 +1,6 @@
 #include "report/grasps_document.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "grasp/error.hpp"
@@ -56,6 +57,10 @@ void check_grasp(const json& g, const std::string& which, const std::string& sub
         !finite_vector(g["concurrency_point"]))
         throw InputError(subject,
                          which + ": \"concurrency_point\" must be null or 3 finite numbers");
+    if (g.contains("forces") && (!g["forces"].is_array() || g["forces"].size() != 4 ||
+                                 !std::all_of(g["forces"].begin(), g["forces"].end(),
+                                              [](const json& f) { return finite_vector(f); })))
+        throw InputError(subject, which + ": \"forces\" must hold 4 vectors of 3 finite numbers");
 }
 
 }  // namespace
@@ -109,6 +114,11 @@ std::vector<DocGrasp> read_grasps(const json& doc) {
         if (g.contains("concurrency_point") && !g["concurrency_point"].is_null())
             d.concurrency = to_vector(g["concurrency_point"]);
         if (g["epsilon"].is_number()) d.epsilon = g["epsilon"].get<double>();
+        if (g.contains("forces")) {
+            std::array<Eigen::Vector3d, 4> f;
+            for (int k = 0; k < 4; ++k) f[k] = to_vector(g["forces"][k]);
+            d.forces = f;
+        }
         out.push_back(d);
     }
     return out;

@@ -34,6 +34,8 @@ struct DocGrasp {
     std::optional<Eigen::Vector3d> concurrency;
     /// The grasp's quality; absent when the document has null.
     std::optional<double> epsilon;
+    /// The exact test's equilibrium forces (`forces`), when the document has them.
+    std::optional<std::array<Eigen::Vector3d, 4>> forces;
 };
 
 /// The grasps of a document that passed check_grasps_document(), in its order (best first).

@@ -25,13 +25,18 @@ lines = [f"Measured {datetime.date.today()} on {cpu}, {os.cpu_count()} hardware 
          "Command: `python3 scripts/bench_kernels.py` (Google Benchmark, 5 repetitions, the "
          "median CPU time of each; the machine is shared, so compare rows of one run).", "",
          "| kernel | median CPU time | label |", "|---|---|---|"]
+aggregated = {b["run_name"] for b in data["benchmarks"] if b.get("aggregate_name")}
 for b in data["benchmarks"]:
-    if b.get("aggregate_name") != "median":
+    if b.get("aggregate_name") == "median":
+        t, note = b["cpu_time"], ""
+    elif b.get("run_type") == "iteration" and b["run_name"] not in aggregated:
+        # A benchmark that runs once (Repetitions(1)), in parallel: its wall time.
+        t, note = b["real_time"], " (one run, wall time)"
+    else:
         continue
     name = b["run_name"]
-    t = b["cpu_time"]
     unit = b["time_unit"]
-    lines.append(f"| `{name}` | {t:.4g} {unit} | {b.get('label', '')} |")
+    lines.append(f"| `{name}` | {t:.4g} {unit}{note} | {b.get('label', '')} |")
 body = "\n".join(lines) + "\n"
 
 begin, end = "<!-- BEGIN kernels -->", "<!-- END kernels -->"

@@ -142,6 +142,19 @@ TEST(Refine, PlanWithRefinementIsNoWorseAndMarksItsGrasps) {
         }
 }
 
+// `output_grasps: 0` writes every grasp found and every refined one, each with its exact ε.
+TEST(Refine, WritingAllKeepsEveryGraspAndTheRefinedOnes) {
+    const SurfacePoints pts = ellipsoid(7, 200);
+    PlanParams all = plain();
+    all.output_grasps = 0;
+    all.refine.enabled = true;
+    const PlanResult r = plan_grasps(pts, all);
+    EXPECT_GT(r.stats.refine.added, 0u);
+    EXPECT_EQ(r.grasps.size(), r.stats.num_output_candidates + r.stats.refine.added);
+    EXPECT_EQ(r.stats.ranking_exact_epsilon, r.stats.num_output_candidates);
+    for (const PlannedGrasp& g : r.grasps) EXPECT_GT(g.epsilon, 0.0);
+}
+
 // The exact test's equilibrium: Σ f = 0, Σ (x - c) × f = 0, Σ |f| = 1, each f in its cone.
 TEST(Refine, ExactTestForcesAreAnEquilibriumInsideTheCones) {
     const SurfacePoints pts = ellipsoid(9, 200);

@@ -73,6 +73,9 @@ TEST(GraspsDocument, RejectsEachBrokenRuleWithItsMessage) {
     EXPECT_EQ(document_error(doc),
               "grasp 0: \"concurrency_point\" must be null or 3 finite numbers");
     doc = one_grasp_doc();
+    doc["grasps"][0]["forces"] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    EXPECT_EQ(document_error(doc), "grasp 0: \"forces\" must hold 4 vectors of 3 finite numbers");
+    doc = one_grasp_doc();
     doc["grasps"].push_back(7);
     EXPECT_EQ(document_error(doc), "grasp 1 is not an object");
 }
@@ -122,6 +125,12 @@ TEST(GraspsDocument, ReadsTheGraspsWithUnitNormals) {
     EXPECT_EQ(*g.epsilon, 0.125);
     EXPECT_FALSE(grasps[1].concurrency.has_value());
     EXPECT_FALSE(grasps[1].epsilon.has_value());
+    EXPECT_FALSE(g.forces.has_value());
+    // A refined grasp without a concurrency point keeps its equilibrium forces for the picture.
+    doc["grasps"][1]["forces"] = {{0, 0, 0.25}, {0, 0, 0.25}, {0, 0, -0.25}, {0, 0, -0.25}};
+    const std::vector<DocGrasp> again = read_grasps(doc);
+    ASSERT_TRUE(again[1].forces.has_value());
+    EXPECT_EQ((*again[1].forces)[2], Eigen::Vector3d(0, 0, -0.25));
 }
 
 }  // namespace
