@@ -55,7 +55,7 @@ fuzz:
 	bash fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
 
 bench: build
-	$(BUILD)/bin/fcgrasp bench paper-tables --runs 5
+	$(BUILD)/bin/fcgrasp bench paper-tables --runs 3 --rows 400 800 1200
 	python3 scripts/bench_kernels.py $(BUILD)
 	bash scripts/bench_depth_peers.sh $(BUILD) 5
 
