@@ -464,47 +464,13 @@ double circular_support_bound(const double* arms, const double* normals, double 
                               double sin_theta, int descent_steps, double* direction) {
     // Axial wrench (n, a × n) of each contact.
     std::array<std::array<double, kDim>, 4> axial;
-    for (int i = 0; i < 4; ++i) {
-        const double* a = arms + 3 * i;
-        const double* n = normals + 3 * i;
-        axial[i] = {n[0],
-                    n[1],
-                    n[2],
-                    a[1] * n[2] - a[2] * n[1],
-                    a[2] * n[0] - a[0] * n[2],
-                    a[0] * n[1] - a[1] * n[0]};
-    }
-    // Support of the circular cones in direction u (any length: the value is homogeneous) and the
-    // maximising wrench of the maximising contact, the subgradient.
-    const auto support = [&](const std::array<double, kDim>& u, std::array<double, kDim>* grad) {
+    for (int i = 0; i < 4; ++i) axial[i] = wrench_of(arms + 3 * i, normals + 3 * i);
+    // Support of the circular cones' wrench sets in direction u (any length: it is homogeneous).
+    const auto support = [&](const std::array<double, kDim>& u) {
         double best = -std::numeric_limits<double>::infinity();
-        for (int i = 0; i < 4; ++i) {
-            const double* a = arms + 3 * i;
-            const double* n = normals + 3 * i;
-            // u·(f, a × f) = f·v with v = u_f + u_τ × a.
-            const double v[3] = {u[0] + u[4] * a[2] - u[5] * a[1], u[1] + u[5] * a[0] - u[3] * a[2],
-                                 u[2] + u[3] * a[1] - u[4] * a[0]};
-            const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-            const double v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-            const double perp = std::sqrt(std::max(v2 - vn * vn, 0.0));
-            const double h = cos_theta * vn + sin_theta * perp;
-            if (h > best) {
-                best = h;
-                if (grad) {
-                    double f[3];
-                    for (int d = 0; d < 3; ++d) {
-                        const double t = perp > 0.0 ? (v[d] - vn * n[d]) / perp : 0.0;
-                        f[d] = cos_theta * n[d] + sin_theta * t;
-                    }
-                    *grad = {f[0],
-                             f[1],
-                             f[2],
-                             a[1] * f[2] - a[2] * f[1],
-                             a[2] * f[0] - a[0] * f[2],
-                             a[0] * f[1] - a[1] * f[0]};
-                }
-            }
-        }
+        for (int i = 0; i < 4; ++i)
+            best = std::max(best, contact_support(arms + 3 * i, normals + 3 * i, cos_theta,
+                                                  sin_theta, u, nullptr));
         return best;
     };
     const auto unit = [](std::array<double, kDim> u) {
@@ -519,7 +485,7 @@ double circular_support_bound(const double* arms, const double* normals, double 
         if (!(norm > 1e-12)) return;
         std::array<double, kDim> u;
         for (int d = 0; d < kDim; ++d) u[d] = -dir[d] / norm;
-        const double h = support(u, nullptr);
+        const double h = support(u);
         if (h < best) {
             best = h;
             best_u = u;
@@ -579,7 +545,7 @@ double circular_support_bound(const double* arms, const double* normals, double 
         std::array<double, kDim> trial;
         for (int d = 0; d < kDim; ++d) trial[d] = u[d] - step * p[d] / pn;
         trial = unit(trial);
-        const double ht = support(trial, nullptr);
+        const double ht = support(trial);
         if (ht < top) {
             u = trial;
             if (ht < best) best_u = trial;

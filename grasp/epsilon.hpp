@@ -41,7 +41,7 @@ double circular_support_bound(const double* arms, const double* normals, double 
 /// A tighter and dearer upper bound of ε of any inscribed cones: the exact ε (by the expansion) of
 /// the cones CIRCUMSCRIBED about the circular ones with `edges` (3 to 8) edges, whose wrench hull
 /// contains that of every inscribed cone. On the grasps of a 400-point torus the median bound / ε
-/// is 1.49 at 4 edges. Infinity (no bound) if the expansion failed; *ok says which.
+/// is 1.42 at 4 edges (p90 1.90). Infinity (no bound) if the expansion failed; *ok says which.
 double circumscribed_cone_bound(const double* arms, const double* normals, double cos_theta,
                                 double sin_theta, int edges, bool* ok = nullptr);
 
