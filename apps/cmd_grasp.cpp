@@ -18,7 +18,7 @@ Command add_grasp_command(CLI::App& app) {
         PlanParams plan;
         bool quiet = false;
         bool no_diversity = false;
-        bool no_refine = false;
+        bool no_refine = false, no_stream = false;
     };
     auto o = std::make_shared<Options>();
     SearchParams& s = o->plan.search;
@@ -78,6 +78,9 @@ Command add_grasp_command(CLI::App& app) {
     cmd->add_flag("--no-refine", o->no_refine,
                   "write the ranked grasps as found (by default the best are refined: contacts "
                   "moved to neighbouring points while epsilon grows)");
+    cmd->add_flag("--no-stream", o->no_stream,
+                  "collect every grasp before ranking, in the canonical order (by default the "
+                  "grasps are ranked as they are found, best cells first, in bounded memory)");
     cmd->add_flag("-q,--quiet", o->quiet, "no summary on stderr");
 
     return [o, mu]() {
@@ -89,6 +92,7 @@ Command add_grasp_command(CLI::App& app) {
         }
         if (o->no_diversity) plan.hand.diversity = false;
         if (o->no_refine) plan.refine.enabled = false;
+        if (o->no_stream) plan.stream = false;
         plan.method = parse_search_method(o->method);
         plan.search.enumeration = parse_enumeration_method(o->enumeration);
         plan.search.cancel = &g_interrupted;

@@ -35,7 +35,7 @@ Command add_run_command(CLI::App& app) {
         std::vector<std::string> overrides;
         std::string until;
         bool dump_stages = false, quiet = false, json_progress = false, no_grasp = false;
-        bool no_diversity = false, no_refine = false;
+        bool no_diversity = false, no_refine = false, no_stream = false;
     };
     auto o = std::make_shared<Options>();
     CLI::App* cmd = app.add_subcommand(
@@ -56,6 +56,8 @@ Command add_run_command(CLI::App& app) {
                   "write the ranked grasps unrefined (the same as --set grasp.refine=false)");
     cmd->add_flag("--no-diversity", o->no_diversity,
                   "write near-duplicate grasps too (the same as --set grasp.diversity=false)");
+    cmd->add_flag("--no-stream", o->no_stream,
+                  "collect every grasp before ranking (the same as --set grasp.stream=false)");
     cmd->add_option("--intrinsics", o->intrinsics,
                     "default pipeline of a depth image: the intrinsics file (ROS CameraInfo YAML "
                     "or JSON with fx, fy, cx, cy)");
@@ -75,6 +77,7 @@ Command add_run_command(CLI::App& app) {
     return [o]() {
         if (o->no_diversity) o->overrides.push_back("grasp.diversity=false");
         if (o->no_refine) o->overrides.push_back("grasp.refine=false");
+        if (o->no_stream) o->overrides.push_back("grasp.stream=false");
         PipelineConfig config;
         if (is_config(o->input)) {
             config = load_pipeline_config(o->input, o->overrides);

@@ -13,6 +13,9 @@ add_library(grasp
     refine.cpp
     random_baseline.cpp
     planner.cpp
+    streaming_search.cpp
+    ranking.cpp
+    streaming.cpp
 )
 add_library(fcgrasp::grasp ALIAS grasp)
 target_include_directories(grasp PUBLIC

@@ -43,6 +43,19 @@ struct PlanParams {
     std::uint64_t output_grasps = 1000;
     /// Edges of the inscribed linearized friction cones of both the exact test and ε, 16..64.
     int cone_edges = 16;
+    /// The paper's search streams its grasps into the ranking as it finds them, best cells first
+    /// (fc_grasp_search with a sink): memory is bounded by the candidates that can still reach
+    /// the output, not by the grasps found. false collects every grasp first (the canonical order;
+    /// always so for output_grasps = 0, max_grasps and the random method). The output is the same
+    /// either way for a search that runs to its end.
+    bool stream = true;
+    /// Streaming: candidates held at most while the search runs (about 250 bytes each), >= 1000.
+    /// Past it the lower half by bound is removed; the items they came from are visited again at
+    /// the end if one of them could still be written, so the output stays exact.
+    std::size_t max_candidates = std::size_t{1} << 21;
+    /// Resolve a zero search.time_budget_s from the point count (auto_time_budget_s); the
+    /// default of `fcgrasp run` (grasp.time_budget_s: auto).
+    bool auto_time_budget = false;
     HandParams hand;        ///< filters a hand needs
     RefineParams refine;    ///< refinement of the best grasps past concurrency
     void validate() const;  ///< throws InputError naming the parameter
@@ -91,6 +104,17 @@ struct PlanStats {
     /// circumscribed-cone bound, and the exact ε (every candidate gets the first bound).
     std::uint64_t ranking_descent = 0, ranking_circumscribed = 0, ranking_exact_epsilon = 0;
     std::uint64_t num_output_candidates = 0;
+    /// Streaming: candidates removed because their bound fell below a proven threshold (one of
+    /// them never written, see Ranker::tighten), the times that threshold was raised, and the
+    /// most candidates held at once.
+    std::uint64_t ranking_pruned = 0, ranking_tightenings = 0, pool_peak = 0;
+    /// Streaming: rounds of visiting work items again to make the ranking exact, and the items
+    /// visited again in all (see StreamingPool::unsettled_items).
+    std::uint64_t ranking_revisits = 0, ranking_revisited_items = 0;
+    /// Streaming past kExactDistinctLimit (4,194,304) distinct grasps: num_grasps and the search's
+    /// count are a HyperLogLog estimate (relative standard error 0.81%), and the filters' counts
+    /// may count a grasp once per time it was found.
+    bool num_grasps_estimated = false;
     double diversity_distance = 0.0, finger_length = 0.0;  ///< the values used (auto resolved)
     RefineStats refine;              ///< refinement's work and time (not in num_grasps)
     std::uint64_t random_tests = 0;  ///< random method: 4-sets tested
@@ -100,6 +124,7 @@ struct PlanStats {
     /// the grasps found; false only when the ranking was interrupted.
     bool ranking_exact = true;
     double first_grasp_s = -1.0, search_s = 0.0, verify_s = 0.0, rank_s = 0.0, total_s = 0.0;
+    double time_budget_s = 0.0;  ///< the budget used (auto resolved), 0 = none
 };
 
 struct PlanResult {
@@ -128,13 +153,19 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                        const std::vector<std::uint8_t>& reachable = {},
                        const std::vector<std::uint8_t>& facing_sensor = {});
 
+/// grasp.time_budget_s: auto, in seconds: no limit (0) up to 2000 points, whose complete search and
+/// exact ranking take seconds to tens of seconds, 20 s above (the streaming search then visits the
+/// best cells first; BENCHMARKS.md, "Streaming").
+double auto_time_budget_s(std::size_t points);
+
 /// The diagonal of the points' axis-aligned bounding box (metres), 0 for no points: the scale the
 /// hand filters' automatic distances are relative to.
 double points_diagonal(const SurfacePoints& points);
 
 /// Whether grasps a and b differ in at most one contact's neighbourhood: three contacts of a pair
-/// up one-to-one with three of b within `distance`. The diversity filter's test.
+/// up one-to-one with three of b within `distance`. The diversity filter's test. With `pairs`
+/// (1..4), whether that many contacts pair up one-to-one within `distance`.
 bool similar_grasps(const std::array<Eigen::Vector3d, 4>& a,
-                    const std::array<Eigen::Vector3d, 4>& b, double distance);
+                    const std::array<Eigen::Vector3d, 4>& b, double distance, int pairs = 3);
 
 }  // namespace fcgrasp

@@ -4,6 +4,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -12,264 +13,14 @@
 #include <thread>
 
 #include "grasp/error.hpp"
+#include "grasp/grasp_keys.hpp"
 #include "grasp/numeric.hpp"
+#include "grasp/search_internal.hpp"
 #include "grasp/spanning.hpp"
 
 namespace fcgrasp {
+using namespace search_detail;
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-using detail::splitmix64;
-
-/// The path of a child cell: a hash of its parent's path and its index.
-std::uint64_t child_path(std::uint64_t parent, std::uint32_t index) {
-    return splitmix64(parent ^ (0xD1B54A32D192ED03ull * (index + 1)));
-}
-
-/// xoshiro256**, seeded from a cell's path: a portable stream, so results match on every machine.
-class CellRng {
-  public:
-    explicit CellRng(std::uint64_t seed) {
-        for (auto& s : s_) s = seed = splitmix64(seed);
-    }
-    double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-
-  private:
-    static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-    std::uint64_t next() {
-        const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
-        const std::uint64_t t = s_[1] << 17;
-        s_[2] ^= s_[0];
-        s_[3] ^= s_[1];
-        s_[1] ^= s_[2];
-        s_[0] ^= s_[3];
-        s_[2] ^= t;
-        s_[3] = rotl(s_[3], 45);
-        return result;
-    }
-    std::uint64_t s_[4];
-};
-
-/// A grasp's identity: its four ascending indices, 16 bits each, the first in the highest bits so
-/// that keys sort lexicographically (never 0: the last index is >= 3).
-std::uint64_t key_of(const ContactIndices& q) {
-    return std::uint64_t{q[0]} << 48 | std::uint64_t{q[1]} << 32 | std::uint64_t{q[2]} << 16 |
-           std::uint64_t{q[3]};
-}
-
-/// Open-addressing set of non-zero 64-bit keys: the dedup set, whose memory grows with the
-/// number of distinct grasps (16 bytes per grasp at the maximum load of 1/2).
-class KeySet {
-  public:
-    /// Inserts key; false if it was already present.
-    bool insert(std::uint64_t key) {
-        if (2 * (size_ + 1) > slots_.size()) grow();
-        std::size_t i = splitmix64(key) & (slots_.size() - 1);
-        while (slots_[i] != 0) {
-            if (slots_[i] == key) return false;
-            i = (i + 1) & (slots_.size() - 1);
-        }
-        slots_[i] = key;
-        ++size_;
-        return true;
-    }
-
-  private:
-    void grow() {
-        std::vector<std::uint64_t> old = std::move(slots_);
-        slots_.assign(std::max<std::size_t>(64, old.size() * 2), 0);
-        size_ = 0;
-        for (const std::uint64_t k : old)
-            if (k != 0) insert(k);
-    }
-    std::vector<std::uint64_t> slots_;
-    std::size_t size_ = 0;
-};
-
-/// Grasps of one part of the search in canonical order, repeats included: they are dropped once,
-/// when the parts are merged in order (repeats are typically 1.5x the distinct grasps, cheaper to
-/// keep than a hash set per part).
-using GraspList = std::vector<FoundGrasp>;
-
-constexpr std::uint64_t kMinPending = std::uint64_t{1} << 20;  // 40 MB of raw grasps
-
-enum StopReason : int { kRunning = 0, kMaxGrasps, kGraspLimit, kTimeBudget, kInterrupted };
-
-struct Context {
-    const SurfacePoints& points;
-    const SearchParams& params;
-    double cos_theta;  ///< cos θ', the certificate's cones (certificate_cos_half_angle)
-    Clock::time_point start;
-    /// Raw grasps allowed to wait for the merge: max_grasps_in_memory, but at least
-    /// kMinPending so that a small limit is reached by the kept grasps, not by one cell's repeats.
-    std::uint64_t max_pending;
-    std::atomic<int> stop{kRunning};
-    std::atomic<bool> found_any{false};
-    std::atomic<std::int64_t> first_grasp_ns{-1};
-    std::atomic<std::uint64_t> raw_found{0}, cells_searched{0}, cells_pruned{0};
-    // Grasps held: raw ones (repeats included) merged and freed, and distinct ones kept.
-    std::atomic<std::uint64_t> raw_released{0}, merged{0};
-
-    /// Raw grasps in lists not merged yet.
-    std::uint64_t pending() const {
-        return raw_found.load(std::memory_order_relaxed) -
-               raw_released.load(std::memory_order_relaxed);
-    }
-    bool should_stop() {
-        if (stop.load(std::memory_order_relaxed) != kRunning) return true;
-        // The kept grasps stop the run themselves, at exactly max_grasps_in_memory (see the merge);
-        // this bounds the repeats waiting for the merge.
-        if (pending() > max_pending) {
-            request_stop(kGraspLimit);
-            return true;
-        }
-        if (params.cancel && params.cancel->load(std::memory_order_relaxed)) {
-            request_stop(kInterrupted);
-            return true;
-        }
-        if (params.time_budget_s > 0.0 &&
-            std::chrono::duration<double>(Clock::now() - start).count() > params.time_budget_s) {
-            request_stop(kTimeBudget);
-            return true;
-        }
-        return false;
-    }
-    void request_stop(int reason) {
-        int expected = kRunning;
-        stop.compare_exchange_strong(expected, reason);
-    }
-    void note_found() {
-        if (!found_any.exchange(true)) {
-            first_grasp_ns =
-                std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
-        }
-    }
-};
-
-/// Per-thread buffers of the hot loop; the enumeration polls the run's stop conditions.
-struct Workspace {
-    explicit Workspace(Context& ctx) {
-        enumeration.stop = [&ctx] { return ctx.should_stop(); };
-    }
-    std::vector<std::uint32_t> cells;
-    std::vector<Eigen::Vector3d> normals, directions;
-    std::vector<std::uint32_t> members;
-    std::vector<SpanningQuad> quads;
-    std::vector<std::pair<std::uint64_t, std::size_t>> found_order;
-    EnumerationWorkspace enumeration;
-};
-
-/// One cell of the partition with the points whose axes penetrate it (ascending).
-struct CellPoints {
-    std::uint32_t index;
-    std::vector<std::uint32_t> points;
-};
-
-/// Line 3 of fc_grasp_search: T_j for every cell C_j of C with |T_j| >= 4 (line 4), by index.
-std::vector<CellPoints> partition(const Context& ctx, Workspace& ws,
-                                  const std::vector<std::uint32_t>& points, const Cube& cube) {
-    std::vector<std::uint64_t> hits;
-    hits.reserve(points.size() * 2 * ctx.params.subdivision);
-    for (const std::uint32_t s : points) {
-        ws.cells.clear();
-        traverse_line(cube, ctx.params.subdivision, ctx.points.positions[s], ctx.points.normals[s],
-                      ws.cells);
-        for (const std::uint32_t c : ws.cells) hits.push_back(std::uint64_t{c} << 32 | s);
-    }
-    std::sort(hits.begin(), hits.end());
-    std::vector<CellPoints> out;
-    for (std::size_t i = 0; i < hits.size();) {
-        std::size_t j = i;
-        const auto cell = static_cast<std::uint32_t>(hits[i] >> 32);
-        while (j < hits.size() && (hits[j] >> 32) == cell) ++j;
-        if (j - i >= 4) {
-            CellPoints cp{cell, {}};
-            cp.points.reserve(j - i);
-            for (std::size_t k = i; k < j; ++k) {
-                const auto s = static_cast<std::uint32_t>(hits[k] & 0xFFFFFFFFu);
-                // A line walked twice through one cell (it cannot, but rounding) counts once.
-                if (cp.points.empty() || cp.points.back() != s) cp.points.push_back(s);
-            }
-            if (cp.points.size() >= 4) out.push_back(std::move(cp));
-        }
-        i = j;
-    }
-    return out;
-}
-
-/// Line 5: the cell's normals positively span R^3.
-bool spanning_cell(Context& ctx, Workspace& ws, const CellPoints& cell) {
-    ws.normals.clear();
-    for (const std::uint32_t s : cell.points) ws.normals.push_back(ctx.points.normals[s]);
-    const bool spans = positively_spans(ws.normals);
-    (spans ? ctx.cells_searched : ctx.cells_pruned).fetch_add(1, std::memory_order_relaxed);
-    return spans;
-}
-
-/// Lines 6-10: K random points p in the cell, M = the points whose double cones contain p, and
-/// every positively spanning 4-set of M (Section III-C) as a certified grasp. False if the run
-/// was stopped before the cell's samples were done.
-bool sample_cell(Context& ctx, Workspace& ws, const CellPoints& cell, const Cube& cube,
-                 std::uint64_t path, GraspList& out) {
-    CellRng rng(path);
-    const auto& P = ctx.points.positions;
-    const auto& N = ctx.points.normals;
-    for (int i = 0; i < ctx.params.samples_per_cell; ++i) {
-        const double u = rng.uniform(), v = rng.uniform(), w = rng.uniform();
-        const Eigen::Vector3d p = cube.min_corner + cube.side * Eigen::Vector3d(u, v, w);
-        ws.members.clear();
-        ws.directions.clear();
-        for (const std::uint32_t s : cell.points) {
-            const Eigen::Vector3d d = p - P[s];
-            const double along = d.dot(N[s]);
-            const double length = d.norm();
-            // Double-sided cone: the line through s and p is within θ' of the axis.
-            if (!(std::abs(along) > ctx.cos_theta * length)) continue;
-            ws.members.push_back(s);
-            // v(s): along the line, into the object (v · n >= 0).
-            ws.directions.push_back((along >= 0.0 ? d : Eigen::Vector3d(-d)) / length);
-        }
-        if (ws.members.size() < 4) continue;
-        ws.quads.clear();
-        find_equilibrium_grasps(ws.directions, ctx.params.enumeration, ws.enumeration, ws.quads);
-        // The enumeration polls should_stop on large sets and may have returned part of them.
-        if (ctx.stop.load(std::memory_order_relaxed) != kRunning) return false;
-        if (ws.quads.empty()) continue;
-        ctx.raw_found.fetch_add(ws.quads.size(), std::memory_order_relaxed);
-        ctx.note_found();
-        // At one p the 4-sets go in ascending order of their indices, whatever the method.
-        ws.found_order.clear();
-        for (std::size_t q = 0; q < ws.quads.size(); ++q) {
-            ContactIndices idx;
-            for (int k = 0; k < 4; ++k) idx[k] = ws.members[ws.quads[q].local[k]];
-            ws.found_order.emplace_back(key_of(idx), q);
-        }
-        std::sort(ws.found_order.begin(), ws.found_order.end());
-        for (const auto& [key, q] : ws.found_order) {
-            FoundGrasp g;
-            for (int k = 0; k < 4; ++k) g.indices[k] = ws.members[ws.quads[q].local[k]];
-            g.certificate.point = p;
-            out.push_back(g);
-        }
-    }
-    return true;
-}
-
-/// fc_grasp_search(T, C, d), sequentially. False if the run was stopped before it finished.
-bool search_cube(Context& ctx, Workspace& ws, const std::vector<std::uint32_t>& points,
-                 const Cube& cube, int depth, std::uint64_t path, GraspList& out) {
-    if (depth > ctx.params.depth) return true;
-    for (const CellPoints& cell : partition(ctx, ws, points, cube)) {
-        if (ctx.should_stop()) return false;
-        if (!spanning_cell(ctx, ws, cell)) continue;
-        const Cube sub = cube.cell(cell.index, ctx.params.subdivision);
-        const std::uint64_t sub_path = child_path(path, cell.index);
-        if (!sample_cell(ctx, ws, cell, sub, sub_path, out)) return false;
-        if (!search_cube(ctx, ws, cell.points, sub, depth + 1, sub_path, out)) return false;
-    }
-    return true;
-}
 
 std::string describe(double x) {
     std::ostringstream s;
@@ -364,7 +115,8 @@ Cube initial_cube(const SurfacePoints& points, double cube_scale) {
     return Cube{0.5 * (lo + hi) - Eigen::Vector3d::Constant(0.5 * side), side};
 }
 
-SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& params) {
+namespace search_detail {
+std::optional<SurfacePoints> checked_input(const SurfacePoints& input, const SearchParams& params) {
     params.validate();
     if (input.size() < 4)
         throw InputError("points",
@@ -377,7 +129,12 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
     if (input.normals.size() != input.size())
         throw InputError("normals", "there are " + std::to_string(input.normals.size()) +
                                         " normals for " + std::to_string(input.size()) + " points");
-    const std::optional<SurfacePoints> renormalised = checked_points(input);
+    return checked_points(input);
+}
+}  // namespace search_detail
+
+SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& params) {
+    const std::optional<SurfacePoints> renormalised = checked_input(input, params);
     const SurfacePoints& points = renormalised ? *renormalised : input;
 
     SearchResult result;
@@ -414,7 +171,7 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
     std::mutex merge_mutex;
     std::size_t frontier = 0;  // results[0, frontier) are merged into `merged`
     std::vector<FoundGrasp> merged;
-    KeySet merged_keys;
+    KeyIndex merged_keys;
     bool frontier_blocked = false;
     const std::uint64_t wanted = params.max_grasps > 0 ? params.max_grasps : UINT64_MAX;
     const std::uint64_t goal = std::min(wanted, params.max_grasps_in_memory);
@@ -431,7 +188,7 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
             for (GraspList& part : r.parts) {
                 for (const FoundGrasp& g : part) {
                     if (merged.size() >= goal) break;
-                    if (merged_keys.insert(key_of(g.indices))) merged.push_back(g);
+                    if (merged_keys.add(key_of(g.indices))) merged.push_back(g);
                 }
                 ctx.raw_released.fetch_add(part.size(), std::memory_order_relaxed);
                 GraspList().swap(part);
@@ -478,7 +235,8 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
             const Cube cube = stats.initial_cube.cell(cell.index, params.subdivision);
             const std::uint64_t path = child_path(root_path, cell.index);
             r.parts.emplace_back();
-            if (!sample_cell(ctx, ws, cell, cube, path, r.parts.back())) {
+            Output own{&r.parts.back()};
+            if (!sample_cell(ctx, ws, cell, cube, path, own)) {
                 r.complete = false;
             } else if (params.depth >= 2) {
                 const std::vector<CellPoints> children = partition(ctx, ws, cell.points, cube);
@@ -496,9 +254,9 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
                         }
                         const Cube sub = cube.cell(child.index, params.subdivision);
                         const std::uint64_t sub_path = child_path(path, child.index);
-                        finished[c] =
-                            sample_cell(ctx, cws, child, sub, sub_path, lists[c]) &&
-                            search_cube(ctx, cws, child.points, sub, 3, sub_path, lists[c]);
+                        Output out{&lists[c]};
+                        finished[c] = sample_cell(ctx, cws, child, sub, sub_path, out) &&
+                                      search_cube(ctx, cws, child.points, sub, 3, sub_path, out);
                     });
                 });
                 for (std::size_t c = 0; c < children.size(); ++c) {

@@ -57,7 +57,6 @@ struct SearchParams {
     /// inscribed cones of E or more edges, so that no certified grasp fails that test by
     /// construction. The default suits every exact test with >= 16 edges (the planner's minimum).
     int certificate_cone_edges = kCertificateConeEdges;
-
     /// Throws InputError naming the parameter (e.g. "half_angle_deg: = 90 must be in (0, 90)").
     void validate() const;
 };
@@ -75,6 +74,8 @@ struct SearchStats {
     std::uint64_t cells_searched = 0;   ///< cells with >= 4 axes whose normals positively span
     std::uint64_t cells_pruned = 0;     ///< cells with >= 4 axes whose normals do not
     std::uint64_t cells_completed = 0;  ///< top-level cells in the finished prefix (of m^3)
+    /// StreamingSearch: work items created and finished.
+    std::uint64_t work_items = 0, work_items_done = 0;
     std::uint64_t top_level_cells = 0;  ///< m^3
     /// Empty, or why the run stopped before the end: "max_grasps", "grasp_limit" (see
     /// SearchParams::max_grasps_in_memory), "time_budget", "interrupted".

@@ -14,6 +14,7 @@ struct Cube {
 
     /// Cell `index` of the m×m×m partition; index = (iz·m + iy)·m + ix.
     Cube cell(std::uint32_t index, int m) const;
+    Eigen::Vector3d center() const { return min_corner + Eigen::Vector3d::Constant(0.5 * side); }
 };
 
 /// Appends to `cells` the index of every cell of the m×m×m partition of `cube` that the FULL line

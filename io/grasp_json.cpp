@@ -114,11 +114,14 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                          {"seed", sp.seed},
                          {"method", to_string(params.method)},
                          {"enumeration", to_string(sp.enumeration)},
-                         {"time_budget_s", sp.time_budget_s},
+                         {"time_budget_s", st.time_budget_s},
+                         {"time_budget_auto", params.auto_time_budget},
+                         {"max_candidates", params.max_candidates},
                          {"max_grasps", sp.max_grasps},
                          {"max_grasps_in_memory", sp.max_grasps_in_memory},
                          {"max_tests", params.max_tests},
                          {"output_grasps", params.output_grasps},
+                         {"stream", params.stream},
                          {"cone_edges", params.cone_edges},
                          {"certificate_cone_edges", sp.certificate_cone_edges},
                          {"refine", params.refine.enabled},
@@ -129,6 +132,7 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
     json stats = {
         {"num_points", points.size()},
         {"num_grasps", st.num_grasps},
+        {"num_grasps_estimated", st.num_grasps_estimated},
         {"num_output", result.grasps.size()},
         {"failed_certificate", st.failed_certificate},
         {"verified", st.verified},
@@ -151,7 +155,12 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
           {"descent_bounds", st.ranking_descent},
           {"circumscribed_bounds", st.ranking_circumscribed},
           {"exact_epsilon", st.ranking_exact_epsilon},
-          {"zero_epsilon", st.zero_epsilon}}},
+          {"zero_epsilon", st.zero_epsilon},
+          {"pruned", st.ranking_pruned},
+          {"tightenings", st.ranking_tightenings},
+          {"revisits", st.ranking_revisits},
+          {"revisited_items", st.ranking_revisited_items},
+          {"candidates_peak", st.pool_peak}}},
         {"num_output_candidates", st.num_output_candidates},
         {"filters",
          {{"facing_sensor", {{"value", true}, {"removed", st.removed_facing_sensor}}},
@@ -174,6 +183,8 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         stats["cells_completed"] = st.search.cells_completed;
         stats["top_level_cells"] = st.search.top_level_cells;
         stats["raw_found"] = st.search.raw_found;
+        stats["work_items"] = st.search.work_items;
+        stats["work_items_done"] = st.search.work_items_done;
         stats["initial_cube"] = {{"min_corner", vec(st.search.initial_cube.min_corner)},
                                  {"side", st.search.initial_cube.side}};
     } else {

@@ -81,6 +81,7 @@ void check_node_count(const YAML::Node& node, std::size_t& count, const std::str
 
 PlanParams parse_grasp(const YAML::Node& g) {
     PlanParams p;
+    p.auto_time_budget = true;  // a pipeline's default: time_budget_s: auto
     if (!g || g.IsNull()) return p;
     yaml_require_map(g, "grasp", "a map of key: value like {depth: 4}");
     SearchParams& s = p.search;
@@ -110,7 +111,15 @@ PlanParams parse_grasp(const YAML::Node& g) {
         } else if (key == "threads") {
             s.threads = yaml_scalar<int>(v, where, "an integer");
         } else if (key == "time_budget_s") {
-            s.time_budget_s = yaml_scalar<double>(v, where, "a number");
+            if (v.IsScalar() && v.Scalar() == "auto") {
+                p.auto_time_budget = true;
+                s.time_budget_s = 0.0;
+            } else {
+                s.time_budget_s = yaml_scalar<double>(v, where, "a number of seconds or auto");
+                p.auto_time_budget = false;
+            }
+        } else if (key == "max_candidates") {
+            p.max_candidates = yaml_scalar<std::size_t>(v, where, "an integer");
         } else if (key == "max_grasps") {
             s.max_grasps = yaml_scalar<std::uint64_t>(v, where, "an integer");
         } else if (key == "max_grasps_in_memory") {
@@ -136,6 +145,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.hand.diversity = yaml_scalar<bool>(v, where, "true or false");
         } else if (key == "diversity_distance") {
             p.hand.diversity_distance = yaml_scalar<double>(v, where, "a distance in metres");
+        } else if (key == "stream") {
+            p.stream = yaml_scalar<bool>(v, where, "true or false");
         } else if (key == "cone_edges") {
             p.cone_edges = yaml_scalar<int>(v, where, "an integer");
         } else if (key == "refine") {
@@ -152,7 +163,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
                 "unknown key; known keys: half_angle_deg, mu, depth, "
                 "subdivision, samples_per_cell, cube_scale, seed, threads, "
                 "time_budget_s, max_grasps, max_grasps_in_memory, enumeration, method, max_tests, "
-                "output_grasps, cone_edges, min_contact_separation, max_span, require_reachable, "
+                "output_grasps, stream, max_candidates, cone_edges, min_contact_separation, "
+                "max_span, require_reachable, "
                 "finger_length, diversity, diversity_distance, refine, refine_seeds, "
                 "refine_neighbors, refine_rounds");
         }
@@ -171,13 +183,18 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["cube_scale"] = yaml_number(p.search.cube_scale);
     g["seed"] = p.search.seed;
     g["threads"] = p.search.threads;
-    g["time_budget_s"] = yaml_number(p.search.time_budget_s);
+    if (p.auto_time_budget && p.search.time_budget_s == 0.0)
+        g["time_budget_s"] = "auto";
+    else
+        g["time_budget_s"] = yaml_number(p.search.time_budget_s);
     g["max_grasps"] = p.search.max_grasps;
     g["max_grasps_in_memory"] = p.search.max_grasps_in_memory;
     g["enumeration"] = to_string(p.search.enumeration);
     g["method"] = to_string(p.method);
     g["max_tests"] = p.max_tests;
     g["output_grasps"] = p.output_grasps;
+    g["stream"] = p.stream;
+    g["max_candidates"] = p.max_candidates;
     g["cone_edges"] = p.cone_edges;
     g["refine"] = p.refine.enabled;
     g["refine_seeds"] = p.refine.seeds;

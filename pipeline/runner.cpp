@@ -301,6 +301,11 @@ class Run {
                    std::to_string(plan.search.max_grasps_in_memory) +
                    " grasps (memory): raise it, or bound the run with grasp.max_grasps or "
                    "grasp.time_budget_s";
+        if (!st.stopped_early.empty() && st.search.work_items > 0)
+            return "; stopped early: " + st.stopped_early + " after " +
+                   std::to_string(st.search.work_items_done) + " of " +
+                   std::to_string(st.search.work_items) + " work items, best cells first" +
+                   (st.ranking_exact ? "" : "; the ranking was cut short too");
         if (!st.stopped_early.empty())
             return "; stopped early: " + st.stopped_early + " (the first " +
                    std::to_string(st.search.cells_completed) + " of " +

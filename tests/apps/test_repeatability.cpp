@@ -189,7 +189,8 @@ TEST_F(RepeatabilityTest, BunnyRaycastRandomSamplingRunIsRepeatableOnOneOrAllCpu
 
 TEST_F(RepeatabilityTest, GraspLimitStopIsRepeatableAndSaysWhy) {
     const std::string args =
-        "--set source.count=400 --set grasp.depth=3 --set grasp.max_grasps_in_memory=3000";
+        "--set source.count=400 --set grasp.depth=3 --set grasp.max_grasps_in_memory=3000 "
+        "--set grasp.stream=false";
     const fs::path ref = run_config("torus.yaml", args + " --set grasp.threads=1", "t1");
     const auto doc = read_json((ref / "grasps.json").string());
     EXPECT_EQ(doc["stats"]["stopped_early"], "grasp_limit");
@@ -201,7 +202,7 @@ TEST_F(RepeatabilityTest, GraspLimitStopIsRepeatableAndSaysWhy) {
 
     ASSERT_EQ(run_cli("sample torus -o " + path("torus.pcd") + " --count 400").code, 0);
     const CliRun r = run_cli("grasp " + path("torus.pcd") + " -o " + path("g.json") +
-                             " --depth 3 --max-grasps-in-memory 3000");
+                             " --depth 3 --max-grasps-in-memory 3000 --no-stream");
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.err.find("stopped early: grasp_limit"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("--max-grasps-in-memory"), std::string::npos) << r.err;

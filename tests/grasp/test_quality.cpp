@@ -15,6 +15,7 @@
 #include "grasp/error.hpp"
 #include "grasp/force_closure.hpp"
 #include "grasp/quality.hpp"
+#include "tests/common/shapes.hpp"
 #include "grasp/search.hpp"
 
 namespace fcgrasp {
@@ -434,20 +435,7 @@ TEST(Quality, RejectsBadParameters) {
 // nearly coplanar contacts, and contacts whose cone barely holds the equilibrium (the half angle
 // a hair above the smallest that gives force closure).
 
-SurfacePoints torus_points(int n, std::uint32_t seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> uni(0.0, 2.0 * kPi);
-    SurfacePoints pts;
-    const double R = 0.1, r = 0.05;
-    for (int k = 0; k < n; ++k) {
-        const double u = uni(rng), v = uni(rng);
-        const Vec3 c(R * std::cos(u), R * std::sin(u), 0.0);
-        const Vec3 out(std::cos(v) * std::cos(u), std::cos(v) * std::sin(u), std::sin(v));
-        pts.positions.push_back(c + r * out);
-        pts.normals.push_back(-out);
-    }
-    return pts;
-}
+using test::torus_points;
 
 SurfacePoints ellipsoid_points(int n, std::uint32_t seed) {
     std::mt19937 rng(seed);

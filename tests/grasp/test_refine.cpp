@@ -15,6 +15,7 @@
 #include "grasp/quality.hpp"
 #include "grasp/refine.hpp"
 #include "grasp/search.hpp"
+#include "tests/common/shapes.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -22,18 +23,7 @@ namespace {
 using Vec3 = Eigen::Vector3d;
 using Contacts = std::array<Vec3, 4>;
 
-SurfacePoints ellipsoid(std::uint32_t seed, int n, const Vec3& axes = Vec3(0.08, 0.05, 0.04)) {
-    std::mt19937 rng(seed);
-    std::normal_distribution<double> gauss;
-    SurfacePoints p;
-    while (static_cast<int>(p.size()) < n) {
-        const Vec3 u = Vec3(gauss(rng), gauss(rng), gauss(rng)).normalized();
-        const Vec3 x = axes.cwiseProduct(u);
-        p.positions.push_back(x);
-        p.normals.push_back(-x.cwiseQuotient(axes.cwiseProduct(axes)).normalized());
-    }
-    return p;
-}
+using test::ellipsoid;
 
 Contacts gather(const std::vector<Vec3>& v, const ContactIndices& q) {
     return {v[q[0]], v[q[1]], v[q[2]], v[q[3]]};

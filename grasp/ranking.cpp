@@ -1,0 +1,402 @@
+#include "grasp/ranking.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include "grasp/numeric.hpp"
+
+namespace fcgrasp::detail {
+
+// ---- DiversityIndex ----------------------------------------------------------------------------
+
+bool DiversityIndex::similar_to_selected(const std::array<Eigen::Vector3d, 4>& x) const {
+    if (!(d_ > 0.0)) return false;
+    for (int f = 0; f < 5 - pairs_; ++f) {
+        const auto c = cell(x[f]);
+        for (std::int64_t i = -1; i <= 1; ++i)
+            for (std::int64_t j = -1; j <= 1; ++j)
+                for (std::int64_t k = -1; k <= 1; ++k) {
+                    const auto it = grid_.find({c[0] + i, c[1] + j, c[2] + k});
+                    if (it == grid_.end()) continue;
+                    for (const std::uint32_t t : it->second)
+                        if (similar_grasps(x, taken_[t], d_, pairs_)) return true;
+                }
+    }
+    return false;
+}
+
+void DiversityIndex::add(const std::array<Eigen::Vector3d, 4>& x) {
+    if (!(d_ > 0.0)) return;
+    const auto id = static_cast<std::uint32_t>(taken_.size());
+    taken_.push_back(x);
+    std::array<std::array<std::int64_t, 3>, 4> cells{};
+    for (int f = 0; f < 4; ++f) {
+        cells[f] = cell(x[f]);
+        if (std::find(cells.begin(), cells.begin() + f, cells[f]) == cells.begin() + f)
+            grid_[cells[f]].push_back(id);
+    }
+}
+
+std::array<std::int64_t, 3> DiversityIndex::cell(const Eigen::Vector3d& p) const {
+    return {static_cast<std::int64_t>(std::floor(p.x() / d_)),
+            static_cast<std::int64_t>(std::floor(p.y() / d_)),
+            static_cast<std::int64_t>(std::floor(p.z() / d_))};
+}
+
+std::size_t DiversityIndex::CellHash::operator()(const std::array<std::int64_t, 3>& c) const {
+    const auto u = [](std::int64_t v) { return static_cast<std::uint64_t>(v); };
+    return static_cast<std::size_t>(
+        splitmix64(u(c[0]) ^ splitmix64(u(c[1]) ^ splitmix64(u(c[2])))));
+}
+
+// ---- HandFilter --------------------------------------------------------------------------------
+
+HandFilter::HandFilter(const SurfacePoints& points, const HandParams& hand,
+                       const std::vector<std::uint8_t>& reachable,
+                       const std::vector<std::uint8_t>& facing_sensor)
+    : points_(points),
+      hand_(hand),
+      reachable_(reachable),
+      facing_(facing_sensor),
+      sep2_(hand.min_contact_separation * hand.min_contact_separation),
+      span2_(hand.max_span * hand.max_span) {}
+
+HandFilter::Verdict HandFilter::operator()(const ContactIndices& q) const {
+    if (!facing_.empty() && (facing_[q[0]] || facing_[q[1]] || facing_[q[2]] || facing_[q[3]]))
+        return kFacingSensor;
+    const auto x = gather(points_.positions, q);
+    double closest = std::numeric_limits<double>::infinity(), farthest = 0.0;
+    for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b) {
+            const double d2 = (x[a] - x[b]).squaredNorm();
+            closest = std::min(closest, d2);
+            farthest = std::max(farthest, d2);
+        }
+    if (sep2_ > 0 && closest < sep2_) return kSeparation;
+    if (span2_ > 0 && farthest > span2_) return kSpan;
+    if (hand_.require_reachable && !reachable_.empty() &&
+        !(reachable_[q[0]] && reachable_[q[1]] && reachable_[q[2]] && reachable_[q[3]]))
+        return kUnreachable;
+    return kKept;
+}
+
+std::optional<std::array<bool, 4>> HandFilter::reachability(const ContactIndices& q) const {
+    if (reachable_.empty()) return std::nullopt;
+    return std::array<bool, 4>{reachable_[q[0]] != 0, reachable_[q[1]] != 0, reachable_[q[2]] != 0,
+                               reachable_[q[3]] != 0};
+}
+
+std::uint64_t PlanStats::*HandFilter::counter(Verdict v) {
+    switch (v) {
+        case kFacingSensor:
+            return &PlanStats::removed_facing_sensor;
+        case kSeparation:
+            return &PlanStats::removed_min_contact_separation;
+        case kSpan:
+            return &PlanStats::removed_max_span;
+        default:
+            return &PlanStats::removed_unreachable;
+    }
+}
+
+// ---- Ranker ------------------------------------------------------------------------------------
+
+namespace {
+constexpr std::size_t kBatch = 256;
+// Descent steps of the second bound (Ranker::kDescentSteps): 10 cut the circumscribed bounds of an
+// 800-point torus's ranking from 250,926 (5 steps) to 188,924; 30 and 60 steps cost more than
+// they saved.
+}  // namespace
+
+bool Ranker::Order::operator()(const Entry& a, const Entry& b) const {
+    if (a.value != b.value) return a.value < b.value;
+    if ((a.level == kExact) != (b.level == kExact)) return a.level == kExact;
+    return (*candidates)[a.candidate].indices > (*candidates)[b.candidate].indices;
+}
+
+Ranker::Ranker(const SurfacePoints& points, const WrenchFrame& frame, const PlanParams& params,
+               const StopRule& stop, std::vector<PlannedGrasp>& candidates, PlanStats& stats)
+    : points_(points),
+      frame_(frame),
+      params_(params),
+      stop_(stop),
+      candidates_(candidates),
+      stats_(stats),
+      arena_(params.search.threads > 0 ? params.search.threads : tbb::task_arena::automatic),
+      diversity_(stats.diversity_distance) {
+    fc_.half_angle_deg = params.search.half_angle_deg;
+    fc_.cone_edges = params.cone_edges;
+    qp_.half_angle_deg = params.search.half_angle_deg;
+    qp_.cone_edges = params.cone_edges;
+}
+
+void Ranker::add(PlannedGrasp candidate, double bound, bool descended) {
+    started_ = true;  // candidates come with their first bound: start() has nothing to do
+    const auto id = static_cast<std::uint32_t>(candidates_.size());
+    candidates_.push_back(std::move(candidate));
+    heap_.push_back(Entry{bound, descended ? kDescent : kSupport, id});
+    std::push_heap(heap_.begin(), heap_.end(), order());
+}
+
+bool Ranker::refine_top(std::vector<Entry>& batch) {
+    batch.clear();
+    while (!heap_.empty() && batch.size() < kBatch && heap_.front().level != kExact) {
+        std::pop_heap(heap_.begin(), heap_.end(), order());
+        const Entry e = heap_.back();
+        heap_.pop_back();
+        batch.push_back(Entry{e.value, static_cast<Level>(e.level + 1), e.candidate});
+    }
+    if (!evaluate(batch)) return false;
+    for (const Entry& e : batch) {
+        if (e.level == kDropped) continue;
+        heap_.push_back(e);
+        std::push_heap(heap_.begin(), heap_.end(), order());
+    }
+    return true;
+}
+
+bool Ranker::fill(std::vector<PlannedGrasp>& selected, std::size_t want) {
+    if (!started_ && !start(want)) return interrupted();
+    diversity_ = DiversityIndex(stats_.diversity_distance);
+    for (const PlannedGrasp& g : selected) diversity_.add(gather(points_.positions, g.indices));
+    std::vector<Entry> batch;
+    while (!heap_.empty() && selected.size() < want) {
+        if (stop_()) return interrupted();
+        if (heap_.front().level == kExact) {
+            std::pop_heap(heap_.begin(), heap_.end(), order());
+            const Entry e = heap_.back();
+            heap_.pop_back();
+            PlannedGrasp& g = candidates_[e.candidate];
+            const auto x = gather(points_.positions, g.indices);
+            if (diversity_.similar_to_selected(x)) {
+                ++stats_.removed_diversity;
+                continue;
+            }
+            diversity_.add(x);
+            selected.push_back(std::move(g));
+            continue;
+        }
+        if (!refine_top(batch)) return interrupted();
+    }
+    return true;
+}
+
+void Ranker::add_exact(PlannedGrasp candidate) {
+    started_ = true;
+    const auto id = static_cast<std::uint32_t>(candidates_.size());
+    const double epsilon = candidate.epsilon;
+    candidates_.push_back(std::move(candidate));
+    heap_.push_back(Entry{epsilon, kExact, id});
+    std::push_heap(heap_.begin(), heap_.end(), order());
+}
+
+void Ranker::fill_known(std::vector<PlannedGrasp>& selected, std::size_t want) {
+    stats_.ranking_exact = false;
+    finishing_ = true;  // only Ctrl-C stops this: a few exact ε more, past the deadline
+    const std::size_t had = selected.size();
+    for (int round = 0; round < 3; ++round) {
+        std::vector<Entry> known, open;
+        for (const Entry& e : heap_) (e.level == kExact ? known : open).push_back(e);
+        std::sort(known.begin(), known.end(),
+                  [this](const Entry& a, const Entry& b) { return order()(b, a); });
+        selected.resize(had);
+        diversity_ = DiversityIndex(stats_.diversity_distance);
+        for (const PlannedGrasp& g : selected) diversity_.add(gather(points_.positions, g.indices));
+        for (const Entry& e : known) {
+            if (selected.size() >= want) break;
+            const PlannedGrasp& g = candidates_[e.candidate];
+            const auto x = gather(points_.positions, g.indices);
+            if (diversity_.similar_to_selected(x)) continue;
+            diversity_.add(x);
+            selected.push_back(g);
+        }
+        if (selected.size() >= want || open.empty() || cancelled(params_)) break;
+        // The best bounds not yet exact: their exact ε, 4 for each missing grasp.
+        const std::size_t take = std::min(open.size(), 4 * (want - selected.size()));
+        std::partial_sort(open.begin(), open.begin() + static_cast<std::ptrdiff_t>(take),
+                          open.end(),
+                          [this](const Entry& a, const Entry& b) { return order()(b, a); });
+        open.resize(take);
+        for (Entry& e : open) e.level = kExact;
+        diversity_ = DiversityIndex(0.0);
+        if (!evaluate(open)) break;
+        std::vector<char> done(candidates_.size(), 0);
+        for (const Entry& e : open) done[e.candidate] = 1;
+        heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
+                                   [&](const Entry& e) { return done[e.candidate] != 0; }),
+                    heap_.end());
+        for (const Entry& e : open)
+            if (e.level != kDropped) heap_.push_back(e);
+    }
+    std::sort(selected.begin() + static_cast<std::ptrdiff_t>(had), selected.end(), better);
+    std::make_heap(heap_.begin(), heap_.end(), order());
+    finishing_ = false;
+}
+
+double Ranker::tighten(std::size_t want, std::size_t cap, std::vector<std::uint32_t>& renumbered,
+                       std::vector<std::pair<std::uint32_t, double>>& removed,
+                       std::vector<std::uint32_t>& selected, double& phi_out) {
+    selected.clear();
+    diversity_ = DiversityIndex(stats_.diversity_distance);
+    parking_ = true;
+    parked_.clear();
+    std::vector<Entry> finals, batch;
+    std::size_t count = 0;
+    double phi = 0.0;
+    bool stopped = false;
+    while (!heap_.empty() && count < want) {
+        if (stop_()) {
+            stopped = true;
+            break;
+        }
+        if (heap_.front().level == kExact) {
+            std::pop_heap(heap_.begin(), heap_.end(), order());
+            const Entry e = heap_.back();
+            heap_.pop_back();
+            finals.push_back(e);
+            const auto x = gather(points_.positions, candidates_[e.candidate].indices);
+            if (diversity_.similar_to_selected(x)) continue;
+            diversity_.add(x);
+            selected.push_back(e.candidate);
+            ++count;
+            phi = e.value;
+            continue;
+        }
+        if (!refine_top(batch)) {  // stopped: the heap keeps what it has
+            stopped = true;
+            break;
+        }
+    }
+    parking_ = false;
+    heap_.insert(heap_.end(), finals.begin(), finals.end());
+    heap_.insert(heap_.end(), parked_.begin(), parked_.end());
+    parked_.clear();
+    if (stopped || count < want) phi = 0.0;
+
+    // Remove what the selection says can never be written and, past the cap, the lower half.
+    phi_out = phi;
+    if (heap_.size() > cap) {
+        std::vector<double> values(heap_.size());
+        for (std::size_t i = 0; i < heap_.size(); ++i) values[i] = heap_[i].value;
+        const auto middle = values.begin() + static_cast<std::ptrdiff_t>(cap / 2);
+        std::nth_element(values.begin(), middle, values.end(), std::greater<double>());
+        phi = std::max(phi, *middle);
+    }
+    removed.clear();
+    if (phi > 0.0) {
+        std::size_t write = 0;
+        for (const Entry& e : heap_) {
+            if (e.value < phi)
+                removed.emplace_back(e.candidate, e.value);
+            else
+                heap_[write++] = e;
+        }
+        heap_.resize(write);
+    }
+    renumbered.assign(candidates_.size(), 0xFFFFFFFFu);
+    std::vector<PlannedGrasp> kept;
+    kept.reserve(heap_.size());
+    for (Entry& e : heap_) {
+        renumbered[e.candidate] = static_cast<std::uint32_t>(kept.size());
+        kept.push_back(std::move(candidates_[e.candidate]));
+        e.candidate = renumbered[e.candidate];
+    }
+    candidates_ = std::move(kept);
+    std::make_heap(heap_.begin(), heap_.end(), order());
+    for (std::uint32_t& id : selected) id = renumbered[id];
+    return phi;
+}
+
+// Every candidate's first value, and the heap. Writing every grasp needs every exact ε, so then
+// the bounds are skipped.
+bool Ranker::start(std::size_t want) {
+    started_ = true;
+    const Level first = want >= candidates_.size() ? kExact : kSupport;
+    heap_.resize(candidates_.size());
+    for (std::size_t i = 0; i < heap_.size(); ++i)
+        heap_[i] = {0.0, first, static_cast<std::uint32_t>(i)};
+    if (!evaluate(heap_)) return false;
+    heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
+                               [](const Entry& e) { return e.level == kDropped; }),
+                heap_.end());
+    std::make_heap(heap_.begin(), heap_.end(), order());
+    return true;
+}
+
+// Computes each entry's value at its level, in parallel; false if interrupted.
+bool Ranker::evaluate(std::vector<Entry>& entries) {
+    const bool exact_test = params_.method == SearchMethod::kPaper;
+    const auto halt = [this] { return finishing_ ? cancelled(params_) : stop_(); };
+    const auto t0 = Clock::now();
+    std::vector<char> failed(entries.size(), 0);
+    const auto each = [&](std::size_t k) {
+        if ((k & 1023) == 0 && halt()) return;
+        Entry& e = entries[k];
+        PlannedGrasp& g = candidates_[e.candidate];
+        const auto x = gather(points_.positions, g.indices);
+        const auto n = gather(points_.normals, g.indices);
+        // Similar to a selected (so better) grasp: it can never be selected. The index is
+        // only read while the batch is refined.
+        if (e.level > kSupport && diversity_.similar_to_selected(x)) {
+            failed[k] = 3;
+            return;
+        }
+        if (e.level == kSupport) {
+            e.value = epsilon_upper_bound(x, n, frame_, qp_);
+        } else if (e.level == kDescent) {
+            e.value = std::min(e.value, epsilon_upper_bound(x, n, frame_, qp_, kDescentSteps));
+        } else if (e.level == kCircumscribed) {
+            e.value = std::min(e.value, epsilon_upper_bound_circumscribed(x, n, frame_, qp_, 4));
+        } else {
+            if (exact_test && !test_force_closure(x, n, frame_, fc_).force_closure) {
+                failed[k] = 1;
+            } else {
+                g.epsilon = ferrari_canny_epsilon(x, n, frame_, qp_);
+                e.value = g.epsilon;
+                // A ball of zero radius is not a grasp a user can take.
+                if (!(g.epsilon > 0.0)) failed[k] = 2;
+            }
+        }
+    };
+    if (in_search_)
+        tbb::this_task_arena::isolate(
+            [&] { tbb::parallel_for(std::size_t{0}, entries.size(), each); });
+    else
+        arena_.execute([&] { tbb::parallel_for(std::size_t{0}, entries.size(), each); });
+    if (halt()) return false;
+    for (std::size_t k = 0; k < entries.size(); ++k) {
+        Entry& e = entries[k];
+        if (failed[k] == 3 && parking_) {  // set aside at the level it had
+            parked_.push_back(Entry{e.value, static_cast<Level>(e.level - 1), e.candidate});
+            e.level = kDropped;
+            continue;
+        }
+        if (failed[k] == 3) {
+            ++stats_.removed_diversity;
+            e.level = kDropped;
+            continue;
+        }
+        if (e.level == kDescent) ++stats_.ranking_descent;
+        if (e.level == kCircumscribed) ++stats_.ranking_circumscribed;
+        if (e.level != kExact) continue;
+        ++stats_.ranking_exact_epsilon;
+        if (exact_test) ++stats_.verified;
+        if (failed[k] == 1) ++stats_.failed_verification;
+        if (failed[k] == 2) ++stats_.zero_epsilon;
+        if (failed[k]) e.level = kDropped;
+    }
+    stats_.verify_s += seconds_since(t0);
+    return true;
+}
+
+bool Ranker::interrupted() {
+    stats_.stopped_early = stop_.reason();
+    stats_.ranking_exact = false;
+    return false;
+}
+
+}  // namespace fcgrasp::detail
