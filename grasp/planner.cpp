@@ -298,14 +298,14 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     if (params.auto_time_budget && search.time_budget_s == 0.0)
         search.time_budget_s = auto_time_budget_s(points.size());
     stats.time_budget_s = search.time_budget_s;
+    const bool streaming = params.stream && params.method == SearchMethod::kPaper &&
+                           params.output_grasps > 0 && params.search.max_grasps == 0;
     if (search.time_budget_s > 0.0) {
         stop.timed = true;
         stop.deadline = start + std::chrono::duration_cast<Clock::duration>(
                                     std::chrono::duration<double>(search.time_budget_s));
-        search.time_budget_s *= detail::kSearchShare;
+        search.time_budget_s *= streaming ? detail::kStreamingSearchShare : detail::kSearchShare;
     }
-    const bool streaming = params.stream && params.method == SearchMethod::kPaper &&
-                           params.output_grasps > 0 && params.search.max_grasps == 0;
     std::vector<PlannedGrasp> candidates;
     detail::Ranker ranker(points, result.frame, params, stop, candidates, stats);
     const auto interrupted = [&] {
@@ -322,6 +322,9 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
         detail::StreamingPool pool(points, params, result.frame, filter, ranker, candidates, stats,
                                    cos_theta, want);
         StreamingSearch streaming_search(points, search);
+        if (search.time_budget_s > 0.0)
+            pool.set_deadline(start + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(search.time_budget_s)));
         ranker.set_in_search(true);  // its tightenings run inside the search's workers
         const SearchStats found = streaming_search.run(pool);
         ranker.set_in_search(false);
@@ -353,7 +356,12 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                 }
             }
         };
-        settle();
+        // With a budget, a cheap estimate of the selection first, so that refinement gets its
+        // seeds however long the exact check takes; then the check, once, at the end.
+        if (stop.timed)
+            pool.estimate_selection();
+        else
+            settle();
         // 4. Refinement past concurrency: the selection's contacts moved while ε grows; the moved
         // grasps join the candidates, so the final selection is the greedy one of both.
         if (params.refine.enabled && !stop()) {
@@ -361,6 +369,8 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
             for (PlannedGrasp& g :
                  refined_grasps(points, result.frame, params, stop, filter, seeds, stats))
                 if (pool.add_refined(std::move(g))) ++stats.refine.added;
+            settle();
+        } else if (stop.timed) {
             settle();
         }
         pool.finish();

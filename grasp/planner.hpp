@@ -52,7 +52,7 @@ struct PlanParams {
     /// Streaming: candidates held at most while the search runs (about 250 bytes each), >= 1000.
     /// Past it the lower half by bound is removed; the items they came from are visited again at
     /// the end if one of them could still be written, so the output stays exact.
-    std::size_t max_candidates = std::size_t{1} << 21;
+    std::size_t max_candidates = std::size_t{1} << 20;
     /// Resolve a zero search.time_budget_s from the point count (auto_time_budget_s); the
     /// default of `fcgrasp run` (grasp.time_budget_s: auto).
     bool auto_time_budget = false;
@@ -115,6 +115,9 @@ struct PlanStats {
     /// count are a HyperLogLog estimate (relative standard error 0.81%), and the filters' counts
     /// may count a grasp once per time it was found.
     bool num_grasps_estimated = false;
+    /// Streaming with a time budget: grasps found but not yet bounded when the search's share
+    /// of the budget ended, left out (as if not visited).
+    std::uint64_t dropped_at_deadline = 0;
     double diversity_distance = 0.0, finger_length = 0.0;  ///< the values used (auto resolved)
     RefineStats refine;              ///< refinement's work and time (not in num_grasps)
     std::uint64_t random_tests = 0;  ///< random method: 4-sets tested

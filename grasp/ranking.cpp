@@ -196,57 +196,86 @@ void Ranker::add_exact(PlannedGrasp candidate) {
 
 void Ranker::fill_known(std::vector<PlannedGrasp>& selected, std::size_t want) {
     stats_.ranking_exact = false;
+    if (selected.size() >= want) return;
     finishing_ = true;  // only Ctrl-C stops this: a few exact ε more, past the deadline
-    const std::size_t had = selected.size();
-    for (int round = 0; round < 3; ++round) {
-        std::vector<Entry> known, open;
-        for (const Entry& e : heap_) (e.level == kExact ? known : open).push_back(e);
-        std::sort(known.begin(), known.end(),
-                  [this](const Entry& a, const Entry& b) { return order()(b, a); });
-        selected.resize(had);
-        diversity_ = DiversityIndex(stats_.diversity_distance);
-        for (const PlannedGrasp& g : selected) diversity_.add(gather(points_.positions, g.indices));
-        for (const Entry& e : known) {
-            if (selected.size() >= want) break;
-            const PlannedGrasp& g = candidates_[e.candidate];
-            const auto x = gather(points_.positions, g.indices);
-            if (diversity_.similar_to_selected(x)) continue;
-            diversity_.add(x);
-            selected.push_back(g);
-        }
-        if (selected.size() >= want || open.empty() || cancelled(params_)) break;
-        // The best bounds not yet exact: their exact ε, 4 for each missing grasp.
-        const std::size_t take = std::min(open.size(), 4 * (want - selected.size()));
-        std::partial_sort(open.begin(), open.begin() + static_cast<std::ptrdiff_t>(take),
-                          open.end(),
-                          [this](const Entry& a, const Entry& b) { return order()(b, a); });
-        open.resize(take);
-        for (Entry& e : open) e.level = kExact;
-        diversity_ = DiversityIndex(0.0);
-        if (!evaluate(open)) break;
-        std::vector<char> done(candidates_.size(), 0);
-        for (const Entry& e : open) done[e.candidate] = 1;
-        heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
-                                   [&](const Entry& e) { return done[e.candidate] != 0; }),
-                    heap_.end());
-        for (const Entry& e : open)
-            if (e.level != kDropped) heap_.push_back(e);
-    }
-    std::sort(selected.begin() + static_cast<std::ptrdiff_t>(had), selected.end(), better);
-    std::make_heap(heap_.begin(), heap_.end(), order());
+    std::vector<std::uint32_t> ids;
+    estimate_selection(want, 4 * (want - selected.size()), ids, &selected);
     finishing_ = false;
+    for (const std::uint32_t id : ids) selected.push_back(candidates_[id]);
+    std::sort(selected.begin(), selected.end(), better);
 }
 
-double Ranker::tighten(std::size_t want, std::size_t cap, std::vector<std::uint32_t>& renumbered,
+double Ranker::estimate_selection(std::size_t want, std::size_t probe,
+                                  std::vector<std::uint32_t>& selected,
+                                  const std::vector<PlannedGrasp>* taken) {
+    // Rounds of: the greedy diverse selection, in ε order, of the grasps whose exact ε is known;
+    // then, while it is short, the exact ε of the next `probe` best bounds that are not similar
+    // to a chosen grasp.
+    std::vector<std::size_t> by_bound(heap_.size());
+    for (std::size_t i = 0; i < heap_.size(); ++i) by_bound[i] = i;
+    std::sort(by_bound.begin(), by_bound.end(),
+              [this](std::size_t a, std::size_t b) { return order()(heap_[b], heap_[a]); });
+    const std::size_t had = taken ? taken->size() : 0;
+    diversity_ = DiversityIndex(0.0);
+    double phi = 0.0;
+    std::size_t cursor = 0;
+    std::vector<Entry> known, batch;
+    std::vector<std::size_t> slots;
+    for (;;) {
+        known.clear();
+        for (const Entry& e : heap_)
+            if (e.level == kExact) known.push_back(e);
+        std::sort(known.begin(), known.end(),
+                  [this](const Entry& a, const Entry& b) { return order()(b, a); });
+        DiversityIndex chosen(stats_.diversity_distance);
+        if (taken)
+            for (const PlannedGrasp& g : *taken) chosen.add(gather(points_.positions, g.indices));
+        selected.clear();
+        for (const Entry& e : known) {
+            if (had + selected.size() >= want) break;
+            const auto x = gather(points_.positions, candidates_[e.candidate].indices);
+            if (chosen.similar_to_selected(x)) continue;
+            chosen.add(x);
+            selected.push_back(e.candidate);
+            phi = e.value;
+        }
+        if (had + selected.size() >= want) break;
+        batch.clear();
+        slots.clear();
+        while (cursor < by_bound.size() && batch.size() < probe) {
+            const Entry& e = heap_[by_bound[cursor++]];
+            if (e.level == kExact || e.level == kDropped) continue;
+            if (chosen.similar_to_selected(
+                    gather(points_.positions, candidates_[e.candidate].indices)))
+                continue;
+            batch.push_back(Entry{e.value, kExact, e.candidate});
+            slots.push_back(by_bound[cursor - 1]);
+        }
+        if (batch.empty() || !evaluate(batch)) break;
+        for (std::size_t j = 0; j < batch.size(); ++j) heap_[slots[j]] = batch[j];
+    }
+    heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
+                               [](const Entry& e) { return e.level == kDropped; }),
+                heap_.end());
+    std::make_heap(heap_.begin(), heap_.end(), order());
+    return had + selected.size() >= want ? phi : 0.0;
+}
+
+double Ranker::tighten(std::size_t want, std::size_t cap, std::size_t probe,
+                       std::vector<std::uint32_t>& renumbered,
                        std::vector<std::pair<std::uint32_t, double>>& removed,
                        std::vector<std::uint32_t>& selected, double& phi_out) {
     selected.clear();
+    double phi = 0.0;
+    if (probe > 0) {
+        phi = estimate_selection(want, probe, selected);
+        return prune(phi, cap, renumbered, removed, selected, phi_out);
+    }
     diversity_ = DiversityIndex(stats_.diversity_distance);
     parking_ = true;
     parked_.clear();
     std::vector<Entry> finals, batch;
     std::size_t count = 0;
-    double phi = 0.0;
     bool stopped = false;
     while (!heap_.empty() && count < want) {
         if (stop_()) {
@@ -276,7 +305,12 @@ double Ranker::tighten(std::size_t want, std::size_t cap, std::vector<std::uint3
     heap_.insert(heap_.end(), parked_.begin(), parked_.end());
     parked_.clear();
     if (stopped || count < want) phi = 0.0;
+    return prune(phi, cap, renumbered, removed, selected, phi_out);
+}
 
+double Ranker::prune(double phi, std::size_t cap, std::vector<std::uint32_t>& renumbered,
+                     std::vector<std::pair<std::uint32_t, double>>& removed,
+                     std::vector<std::uint32_t>& selected, double& phi_out) {
     // Remove what the selection says can never be written and, past the cap, the lower half.
     phi_out = phi;
     if (heap_.size() > cap) {

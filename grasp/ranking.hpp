@@ -33,7 +33,8 @@ inline bool cancelled(const PlanParams& params) {
 }
 
 /// When the run must stop: Ctrl-C, or the end of grasp.time_budget_s, which bounds the whole run
-/// (search or sampling get kSearchShare of it, ranking and refinement the rest).
+/// (search or sampling get kSearchShare of it, or kStreamingSearchShare when streaming; ranking and
+/// refinement the rest).
 struct StopRule {
     const PlanParams& params;
     Clock::time_point deadline;
@@ -42,6 +43,8 @@ struct StopRule {
     const char* reason() const { return cancelled(params) ? "interrupted" : "time_budget"; }
 };
 inline constexpr double kSearchShare = 0.75;
+/// The streaming search's share: its candidates' exact ranking is left for the end.
+inline constexpr double kStreamingSearchShare = 0.5;
 
 /// Ranked order: ε descending, ties by indices.
 inline bool better(const PlannedGrasp& a, const PlannedGrasp& b) {
@@ -132,14 +135,18 @@ class Ranker {
     /// ones), so removal is only safe with a check at the end (StreamingPool::unsettled_items).
     /// `selected` receives the selection's candidates (new indices), best first. When more than
     /// `cap` candidates are left, those below the median bound are removed too: the returned
-    /// threshold is then above the selection's value, which `phi` receives.
-    double tighten(std::size_t want, std::size_t cap, std::vector<std::uint32_t>& renumbered,
+    /// threshold is then above the selection's value, which `phi` receives. With `probe` > 0 the
+    /// selection is only estimated, cheaply: the exact ε of the `probe` best bounds not yet
+    /// exact, then the greedy diverse selection of the grasps whose exact ε is known. Its value
+    /// is usually below the true one, and when it is not, removal is undone at the end.
+    double tighten(std::size_t want, std::size_t cap, std::size_t probe,
+                   std::vector<std::uint32_t>& renumbered,
                    std::vector<std::pair<std::uint32_t, double>>& removed,
                    std::vector<std::uint32_t>& selected, double& phi);
-    /// After the deadline: appends to `selected` the diverse selection, in ε order, of the
-    /// candidates whose exact ε is known, computing it (past the deadline, a few ms) for up to 4
-    /// more candidates of the best bounds per missing grasp, in up to 3 rounds. Not the exact top
-    /// N: stats.ranking_exact is false.
+    /// After the deadline: completes `selected` (kept, best first) with the cheap selection of
+    /// tighten(probe): candidates by bound, those not similar to a chosen grasp given their exact
+    /// ε past the deadline (milliseconds: batches of 4 per missing grasp). Not the exact top N:
+    /// stats.ranking_exact is false.
     void fill_known(std::vector<PlannedGrasp>& selected, std::size_t want);
     /// While true, the parallel work runs in the caller's task arena, isolated: called from inside
     /// the streaming search, whose idle workers then help.
@@ -169,6 +176,14 @@ class Ranker {
     Order order() const { return Order{&candidates_}; }
 
     bool start(std::size_t want);
+    /// The cheap selection of tighten(probe) and fill_known; `taken` grasps are already chosen.
+    double estimate_selection(std::size_t want, std::size_t probe,
+                              std::vector<std::uint32_t>& selected,
+                              const std::vector<PlannedGrasp>* taken = nullptr);
+    /// The pruning and compaction of tighten().
+    double prune(double phi, std::size_t cap, std::vector<std::uint32_t>& renumbered,
+                 std::vector<std::pair<std::uint32_t, double>>& removed,
+                 std::vector<std::uint32_t>& selected, double& phi_out);
     bool evaluate(std::vector<Entry>& entries);
     /// Pops the top entries, refining them a level, until the top is exact; false if stopped.
     bool refine_top(std::vector<Entry>& batch);

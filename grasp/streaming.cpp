@@ -12,7 +12,7 @@ constexpr std::size_t kFlushAt = 4096;  // arrivals a worker buffers before it t
 // Arrivals a worker buffers at most (48 bytes each) while another holds the lock.
 constexpr std::size_t kMaxBuffered = std::size_t{1} << 18;
 // The first tightening, at this many candidates; then each time the heap has doubled since.
-constexpr std::size_t kFirstTighten = std::size_t{1} << 18;
+constexpr std::size_t kFirstTighten = std::size_t{1} << 16;
 }  // namespace
 
 StreamingPool::StreamingPool(const SurfacePoints& points, const PlanParams& params,
@@ -108,8 +108,10 @@ void StreamingPool::flush(Buffer& b, bool force) {
     const double tau = tau_.load(std::memory_order_relaxed);
     std::size_t polled = 0;
     for (const Arrival& a : b.fresh) {
-        if ((++polled & 1023) == 0 && cancelled(params_)) {  // Ctrl-C: the result is discarded
-            b.kept.clear();
+        if ((++polled & 255) == 0 && (cancelled(params_) || past_deadline())) {
+            // Ctrl-C (the result is discarded), or the search's share of the budget is over:
+            // the rest counts as not visited.
+            b.removed.dropped_at_deadline += b.fresh.size() - (polled - 1);
             break;
         }
         const ContactIndices& q = a.grasp.indices;
@@ -198,17 +200,19 @@ void StreamingPool::admit_locked(Buffer& b) {
     stats_.removed_unreachable += b.removed.removed_unreachable;
     stats_.ranking_pruned += b.removed.ranking_pruned;
     stats_.ranking_descent += b.removed.ranking_descent;
+    stats_.dropped_at_deadline += b.removed.dropped_at_deadline;
     b.removed = PlanStats{};
     stats_.pool_peak = std::max<std::uint64_t>(stats_.pool_peak, ranker_.size());
-    if (ranker_.size() >= next_tighten_) tighten_locked(params_.max_candidates);
+    // While the search runs, an estimate of the selection: cheap, and usually an underestimate.
+    if (ranker_.size() >= next_tighten_) tighten_locked(params_.max_candidates, 4 * want_);
 }
 
-double StreamingPool::tighten_locked(std::size_t cap) {
+double StreamingPool::tighten_locked(std::size_t cap, std::size_t probe) {
     const std::size_t before = ranker_.size();
     std::vector<std::uint32_t> renumbered;
     std::vector<std::pair<std::uint32_t, double>> removed;
     double phi = 0.0;
-    const double tau = ranker_.tighten(want_, cap, renumbered, removed, selected_, phi);
+    const double tau = ranker_.tighten(want_, cap, probe, renumbered, removed, selected_, phi);
     for (const auto& [id, bound] : removed) note_removed(items_[id], bound);
     std::vector<std::uint64_t> orders(candidates_.size());
     std::vector<std::uint32_t> items(candidates_.size());
@@ -226,7 +230,8 @@ double StreamingPool::tighten_locked(std::size_t cap) {
     ++stats_.ranking_tightenings;
     // The threshold of the moment: it may go down as well as up (see unsettled_items).
     tau_.store(tau, std::memory_order_relaxed);
-    next_tighten_ = std::max(next_tighten_, 2 * ranker_.size());
+    next_tighten_ = std::min(params_.max_candidates, std::max(next_tighten_, 2 * ranker_.size()));
+    if (next_tighten_ <= ranker_.size()) next_tighten_ = ranker_.size() + kFlushAt;
     return phi;
 }
 
@@ -236,7 +241,7 @@ void StreamingPool::end_pass() {
 
 double StreamingPool::unsettled_items(std::vector<std::uint32_t>& items) {
     // No cap here: what is removed now must stay removed.
-    const double phi = tighten_locked(std::numeric_limits<std::size_t>::max());
+    const double phi = tighten_locked(std::numeric_limits<std::size_t>::max(), 0);
     items.clear();
     for (std::size_t k = 0; k < removed_max_.size(); ++k)
         if (removed_max_[k] >= phi && removed_max_[k] >= 0.0)

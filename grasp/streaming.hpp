@@ -4,6 +4,7 @@
 /// the output stay, in the exact ranking's heap.
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <mutex>
 #include <unordered_map>
 #include <vector>
@@ -26,6 +27,9 @@ class StreamingPool final : public GraspSink {
                   const HandFilter& filter, Ranker& ranker, std::vector<PlannedGrasp>& candidates,
                   PlanStats& stats, double cos_theta, std::size_t want);
 
+    /// The end of the search's share of the time budget: arrivals not bounded by then are left
+    /// out (PlanStats::dropped_at_deadline).
+    void set_deadline(Clock::time_point deadline) { deadline_ = deadline, timed_ = true; }
     void start(int workers) override;
     void found(int worker, const FoundGrasp* grasps, std::size_t count, std::uint32_t item,
                std::uint64_t order) override;
@@ -45,7 +49,11 @@ class StreamingPool final : public GraspSink {
     /// when their bound is >= phi.
     void begin_revisit(double phi, const std::vector<std::uint32_t>& items);
     static constexpr std::uint32_t kNoItem = 0xFFFFFFFFu;  ///< refined grasps
-    /// The greedy diverse selection of the last check (unsettled_items), best first.
+    /// The cheap estimate of the selection (Ranker::tighten with a probe), for selection().
+    void estimate_selection() {
+        tighten_locked(std::numeric_limits<std::size_t>::max(), 4 * want_);
+    }
+    /// The greedy diverse selection of the last check or estimate, best first.
     std::vector<PlannedGrasp> selection() const;
     /// Adds a refined grasp (exact ε known) unless the candidates already hold it; true if added.
     bool add_refined(PlannedGrasp grasp);
@@ -78,7 +86,7 @@ class StreamingPool final : public GraspSink {
     bool lock_or_defer(std::unique_lock<std::mutex>& lock, const Buffer& b, bool force);
     void admit_locked(Buffer& b);
     /// Ranker::tighten, then the indexes renumbered; returns the selection's value φ.
-    double tighten_locked(std::size_t cap);
+    double tighten_locked(std::size_t cap, std::size_t probe);
     /// A grasp of `item` removed with this bound: the item's record of its largest.
     void note_removed(std::uint32_t item, double bound);
 
@@ -108,6 +116,9 @@ class StreamingPool final : public GraspSink {
     std::vector<std::uint32_t> selected_;  // the last tightening's selection
     std::vector<double> removed_max_;      // per work item, the largest bound of a removed grasp
     bool revisit_ = false;
+    bool timed_ = false;
+    Clock::time_point deadline_;
+    bool past_deadline() const { return timed_ && !revisit_ && Clock::now() >= deadline_; }
     std::size_t next_tighten_;
 };
 
