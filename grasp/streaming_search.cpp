@@ -4,6 +4,7 @@
 #include <tbb/task_group.h>
 
 #include <array>
+#include <cmath>
 #include <deque>
 #include <functional>
 #include <mutex>
@@ -186,7 +187,7 @@ SearchStats StreamingSearch::run(GraspSink& sink) {
             if (child.points.size() < kItemPoints) continue;
             Job job;
             job.cube = parent.cube.cell(child.index, params.subdivision);
-            job.score = cell_score(im.points, child.points, job.cube.center());
+            job.score = cell_score(im.points, child.points, job.cube.center(), im.initial.side);
             cells.push_back(child.index);
             job.item = im.new_item(cells);
             cells.pop_back();
@@ -252,7 +253,7 @@ SearchStats StreamingSearch::run(GraspSink& sink) {
         for (const CellPoints& cell : im.top) {
             Job job;
             job.cube = im.initial.cell(cell.index, params.subdivision);
-            job.score = cell_score(im.points, cell.points, job.cube.center());
+            job.score = cell_score(im.points, cell.points, job.cube.center(), im.initial.side);
             job.item = im.new_item({cell.index});
             job.path = child_path(im.root_path, cell.index);
             job.points = cell.points;
@@ -333,7 +334,7 @@ SearchStats StreamingSearch::revisit(const std::vector<std::uint32_t>& items, Gr
 }
 
 double cell_score(const SurfacePoints& points, const std::vector<std::uint32_t>& members,
-                  const Eigen::Vector3d& centre) {
+                  const Eigen::Vector3d& centre, double scale) {
     // The 26 directions of a cube's faces, edges and corners, unit length.
     static const std::vector<Eigen::Vector3d> kDirections = [] {
         std::vector<Eigen::Vector3d> d;
@@ -345,9 +346,11 @@ double cell_score(const SurfacePoints& points, const std::vector<std::uint32_t>&
     }();
     std::array<double, 26> best;
     best.fill(-1.0);
+    double arms = 0.0;
     for (const std::uint32_t s : members) {
         Eigen::Vector3d v = centre - points.positions[s];
         const double length = v.norm();
+        arms += length;
         if (!(length > 0.0)) {
             v = points.normals[s];
         } else {
@@ -357,7 +360,9 @@ double cell_score(const SurfacePoints& points, const std::vector<std::uint32_t>&
         for (std::size_t u = 0; u < kDirections.size(); ++u)
             best[u] = std::max(best[u], v.dot(kDirections[u]));
     }
-    return *std::min_element(best.begin(), best.end());
+    const double margin = *std::min_element(best.begin(), best.end());
+    if (!(margin > 0.0) || members.empty() || !(scale > 0.0)) return margin;
+    return margin * std::sqrt(arms / static_cast<double>(members.size()) / scale);
 }
 
 }  // namespace fcgrasp

@@ -69,13 +69,16 @@ class StreamingSearch {
     std::unique_ptr<Impl> impl_;
 };
 
-/// The best-first priority of a cell of the search (higher first): how well the axes crossing it
-/// can balance a force in any direction, the least over 26 directions u (the faces, edges and
-/// corners of a cube) of the largest v_s · u, with v_s the unit vector from point s to the cell's
-/// centre oriented into the object. 1 is ideal, <= 0 means no 4-set of these points is balanced
-/// near the centre in some direction. Concurrent grasps whose lines meet near the middle of many
-/// opposed axes have the largest ε (BENCHMARKS.md, "Streaming").
+/// The best-first priority of a cell of the search (higher first). Its margin is how well the
+/// axes crossing it can balance a force in any direction: the least over 26 directions u (the
+/// faces, edges and corners of a cube) of the largest v_s · u, with v_s the unit vector from point
+/// s to the cell's centre oriented into the object; <= 0 means no 4-set of these points is
+/// balanced near the centre in some direction, and is returned as it is. A positive margin is
+/// multiplied by sqrt(mean distance of the points from the centre / scale): lines of force that
+/// meet far from their contacts resist torques with their friction over a long arm. On the torus
+/// at 2400 points the margin alone gave an ε100 of 0.032 after 2 s, with the arms 0.080; on the
+/// duck at 4000 points 0.0747 and 0.0762 (BENCHMARKS.md, "Streaming").
 double cell_score(const SurfacePoints& points, const std::vector<std::uint32_t>& members,
-                  const Eigen::Vector3d& centre);
+                  const Eigen::Vector3d& centre, double scale);
 
 }  // namespace fcgrasp

@@ -87,8 +87,12 @@ TEST(StreamingSearch, VisitsTheBestScoredCellsFirst) {
         pts.normals.push_back(n);
     }
     const std::vector<std::uint32_t> all = {0, 1, 2, 3, 4, 5}, one_side = {0, 2, 4};
-    EXPECT_GT(cell_score(pts, all, Vec3::Zero()), 0.5);
-    EXPECT_LE(cell_score(pts, one_side, Vec3::Zero()), 0.0);
+    EXPECT_GT(cell_score(pts, all, Vec3::Zero(), 1.0), 0.5);
+    EXPECT_LE(cell_score(pts, one_side, Vec3::Zero(), 1.0), 0.0);
+    // Longer arms (the same directions, contacts twice as far) score higher.
+    SurfacePoints far = pts;
+    for (Vec3& x : far.positions) x *= 2.0;
+    EXPECT_GT(cell_score(far, all, Vec3::Zero(), 1.0), cell_score(pts, all, Vec3::Zero(), 1.0));
 }
 
 PlanParams base(bool diversity, std::size_t output, int threads) {
