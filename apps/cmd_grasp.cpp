@@ -80,7 +80,8 @@ Command add_grasp_command(CLI::App& app) {
                   "moved to neighbouring points while epsilon grows)");
     cmd->add_flag("--no-stream", o->no_stream,
                   "collect every grasp before ranking, in the canonical order (by default the "
-                  "grasps are ranked as they are found, best cells first, in bounded memory)");
+                  "grasps are ranked as they are found, best cells first, in bounded memory, "
+                  "when the run has a time budget or more than 1500 points)");
     cmd->add_flag("-q,--quiet", o->quiet, "no summary on stderr");
 
     return [o, mu]() {
@@ -92,7 +93,7 @@ Command add_grasp_command(CLI::App& app) {
         }
         if (o->no_diversity) plan.hand.diversity = false;
         if (o->no_refine) plan.refine.enabled = false;
-        if (o->no_stream) plan.stream = false;
+        if (o->no_stream) plan.stream = PlanParams::Stream::kNever;
         plan.method = parse_search_method(o->method);
         plan.search.enumeration = parse_enumeration_method(o->enumeration);
         plan.search.cancel = &g_interrupted;

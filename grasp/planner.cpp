@@ -205,6 +205,24 @@ const char* to_string(GraspOrigin origin) {
     }
 }
 
+const char* to_string(PlanParams::Stream stream) {
+    switch (stream) {
+        case PlanParams::Stream::kAlways:
+            return "true";
+        case PlanParams::Stream::kNever:
+            return "false";
+        default:
+            return "auto";
+    }
+}
+
+PlanParams::Stream parse_stream(const std::string& value) {
+    if (value == "auto") return PlanParams::Stream::kAuto;
+    if (value == "true") return PlanParams::Stream::kAlways;
+    if (value == "false") return PlanParams::Stream::kNever;
+    throw InputError("stream", "'" + value + "' is not a choice; use auto, true or false");
+}
+
 const char* to_string(SearchMethod method) {
     return method == SearchMethod::kPaper ? "paper" : "random";
 }
@@ -297,15 +315,20 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     SearchParams search = params.search;
     if (params.auto_time_budget && search.time_budget_s == 0.0)
         search.time_budget_s = auto_time_budget_s(points.size());
+    const bool streaming =
+        params.method == SearchMethod::kPaper && params.output_grasps > 0 &&
+        params.search.max_grasps == 0 &&
+        (params.stream == PlanParams::Stream::kAlways ||
+         (params.stream == PlanParams::Stream::kAuto &&
+          (search.time_budget_s > 0.0 || points.size() > PlanParams::kStreamAbovePoints)));
     stats.time_budget_s = search.time_budget_s;
-    const bool streaming = params.stream && params.method == SearchMethod::kPaper &&
-                           params.output_grasps > 0 && params.search.max_grasps == 0;
     if (search.time_budget_s > 0.0) {
         stop.timed = true;
         stop.deadline = start + std::chrono::duration_cast<Clock::duration>(
                                     std::chrono::duration<double>(search.time_budget_s));
         search.time_budget_s *= streaming ? detail::kStreamingSearchShare : detail::kSearchShare;
     }
+    stats.streamed = streaming;
     std::vector<PlannedGrasp> candidates;
     detail::Ranker ranker(points, result.frame, params, stop, candidates, stats);
     const auto interrupted = [&] {

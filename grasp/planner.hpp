@@ -43,12 +43,17 @@ struct PlanParams {
     std::uint64_t output_grasps = 1000;
     /// Edges of the inscribed linearized friction cones of both the exact test and ε, 16..64.
     int cone_edges = 16;
-    /// The paper's search streams its grasps into the ranking as it finds them, best cells first
-    /// (fc_grasp_search with a sink): memory is bounded by the candidates that can still reach
-    /// the output, not by the grasps found. false collects every grasp first (the canonical order;
-    /// always so for output_grasps = 0, max_grasps and the random method). The output is the same
-    /// either way for a search that runs to its end.
-    bool stream = true;
+    /// Whether the paper's search streams its grasps into the ranking as it finds them, best
+    /// cells first (StreamingSearch): memory is bounded by the candidates that can still reach
+    /// the output, not by the grasps found, and a time budget is spent on the best cells. The
+    /// collecting search (every grasp first, in the canonical order) is faster on complete runs
+    /// of small point sets (the 1200-point torus: 23 s against 45 s), so kAuto streams when the run
+    /// has a time budget or more than kStreamAbovePoints points. The output is the same either
+    /// way for a search that runs to its end. Never for output_grasps = 0, max_grasps or the
+    /// random method.
+    enum class Stream { kAuto, kAlways, kNever };
+    Stream stream = Stream::kAuto;
+    static constexpr std::size_t kStreamAbovePoints = 1500;
     /// Streaming: candidates held at most while the search runs (about 250 bytes each), >= 1000.
     /// Past it the lower half by bound is removed; the items they came from are visited again at
     /// the end if one of them could still be written, so the output stays exact.
@@ -63,7 +68,9 @@ struct PlanParams {
 
 /// Where a written grasp comes from.
 enum class GraspOrigin { kSearch, kRandom, kRefined };
-const char* to_string(GraspOrigin origin);  ///< "search", "random" or "refined"
+const char* to_string(GraspOrigin origin);                  ///< "search", "random" or "refined"
+const char* to_string(PlanParams::Stream stream);           ///< "auto", "true" or "false"
+PlanParams::Stream parse_stream(const std::string& value);  ///< throws InputError("stream", ...)
 
 struct PlannedGrasp {
     ContactIndices indices;                  ///< ascending
@@ -128,6 +135,7 @@ struct PlanStats {
     bool ranking_exact = true;
     double first_grasp_s = -1.0, search_s = 0.0, verify_s = 0.0, rank_s = 0.0, total_s = 0.0;
     double time_budget_s = 0.0;  ///< the budget used (auto resolved), 0 = none
+    bool streamed = false;       ///< the streaming search ran (PlanParams::stream)
 };
 
 struct PlanResult {

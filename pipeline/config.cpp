@@ -146,7 +146,7 @@ PlanParams parse_grasp(const YAML::Node& g) {
         } else if (key == "diversity_distance") {
             p.hand.diversity_distance = yaml_scalar<double>(v, where, "a distance in metres");
         } else if (key == "stream") {
-            p.stream = yaml_scalar<bool>(v, where, "true or false");
+            p.stream = parse_stream(yaml_scalar<std::string>(v, where, "auto, true or false"));
         } else if (key == "cone_edges") {
             p.cone_edges = yaml_scalar<int>(v, where, "an integer");
         } else if (key == "refine") {
@@ -193,7 +193,7 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["method"] = to_string(p.method);
     g["max_tests"] = p.max_tests;
     g["output_grasps"] = p.output_grasps;
-    g["stream"] = p.stream;
+    g["stream"] = to_string(p.stream);
     g["max_candidates"] = p.max_candidates;
     g["cone_edges"] = p.cone_edges;
     g["refine"] = p.refine.enabled;

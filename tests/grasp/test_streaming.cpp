@@ -11,6 +11,7 @@
 #include <set>
 #include <vector>
 
+#include "grasp/error.hpp"
 #include "grasp/grasp_keys.hpp"
 #include "grasp/numeric.hpp"
 #include "grasp/planner.hpp"
@@ -102,6 +103,7 @@ PlanParams base(bool diversity, std::size_t output, int threads) {
     p.hand.diversity = diversity;
     p.refine.enabled = false;
     p.output_grasps = output;
+    p.stream = PlanParams::Stream::kAlways;
     return p;
 }
 
@@ -121,7 +123,7 @@ TEST(StreamingPlan, TopNEqualsTheCollectedRanking) {
         for (bool diversity : {false, true})
             for (std::size_t output : {std::size_t{10}, std::size_t{100}}) {
                 PlanParams collect = base(diversity, output, 2);
-                collect.stream = false;
+                collect.stream = PlanParams::Stream::kNever;
                 const PlanResult expected = plan_grasps(*pts, collect);
                 // All of them, or as many diverse ones as there are.
                 ASSERT_GE(expected.grasps.size(), diversity ? output / 2 : output);
@@ -143,7 +145,7 @@ TEST(StreamingPlan, MemoryPruningIsUndoneByRevisitsAndStaysExact) {
     // end up in the top 100, so the items they came from must be visited again.
     const SurfacePoints pts = torus_points(400, 4);
     PlanParams collect = base(true, 100, 2);
-    collect.stream = false;
+    collect.stream = PlanParams::Stream::kNever;
     const PlanResult expected = plan_grasps(pts, collect);
     for (int threads : {1, 2}) {
         PlanParams p = base(true, 100, threads);
@@ -191,6 +193,23 @@ TEST(StreamingPlan, ATimeBudgetStillWritesTheRequestedGrasps) {
     EXPECT_EQ(r.grasps.size(), 100u);
     for (std::size_t i = 1; i < r.grasps.size(); ++i)
         EXPECT_GE(r.grasps[i - 1].epsilon, r.grasps[i].epsilon);
+}
+
+TEST(StreamingPlan, AutoStreamsWithABudgetOrManyPoints) {
+    EXPECT_EQ(auto_time_budget_s(2000), 0.0);
+    EXPECT_EQ(auto_time_budget_s(2001), 20.0);
+    const SurfacePoints pts = torus_points(300, 3);
+    PlanParams p = base(true, 10, 0);
+    p.stream = PlanParams::Stream::kAuto;
+    EXPECT_FALSE(plan_grasps(pts, p).stats.streamed);  // small, unbounded: collected
+    p.search.time_budget_s = 30.0;
+    const PlanResult bounded = plan_grasps(pts, p);
+    EXPECT_TRUE(bounded.stats.streamed);
+    EXPECT_EQ(bounded.stats.time_budget_s, 30.0);
+    p.stream = PlanParams::Stream::kNever;
+    EXPECT_FALSE(plan_grasps(pts, p).stats.streamed);
+    EXPECT_EQ(parse_stream("true"), PlanParams::Stream::kAlways);
+    EXPECT_THROW(parse_stream("yes please"), InputError);
 }
 
 TEST(DistinctCounter, EstimatesWithinItsErrorBoundAndIgnoresRepeats) {

@@ -79,6 +79,25 @@ void expect_same_numbers(const YAML::Node& written, const YAML::Node& read, cons
     }
 }
 
+TEST(ResolvedConfig, TimeBudgetIsAutoByDefaultAndStreamTakesAutoTrueFalse) {
+    const PipelineConfig c = parse_pipeline_config("source: {type: torus, count: 300}\n", "/tmp");
+    EXPECT_TRUE(c.grasp.auto_time_budget);
+    EXPECT_EQ(c.grasp.stream, PlanParams::Stream::kAuto);
+    std::ostringstream text;
+    text << c.resolved;
+    const YAML::Node read = YAML::Load(text.str());
+    EXPECT_EQ(read["grasp"]["time_budget_s"].as<std::string>(), "auto");
+    EXPECT_EQ(read["grasp"]["stream"].as<std::string>(), "auto");
+    const PipelineConfig fixed = parse_pipeline_config(
+        "source: {type: torus, count: 300}\ngrasp: {time_budget_s: 3, stream: false}\n", "/tmp");
+    EXPECT_FALSE(fixed.grasp.auto_time_budget);
+    EXPECT_EQ(fixed.grasp.search.time_budget_s, 3.0);
+    EXPECT_EQ(fixed.grasp.stream, PlanParams::Stream::kNever);
+    EXPECT_THROW(parse_pipeline_config(
+                     "source: {type: torus, count: 300}\ngrasp: {time_budget_s: soon}\n", "/tmp"),
+                 InputError);
+}
+
 TEST(ResolvedConfig, WritesShortestNumbersThatReParseToTheSameValues) {
     const PipelineConfig c = parse_pipeline_config(
         "source: {type: torus, count: 300}\n"
