@@ -155,6 +155,13 @@ struct PlanResult {
 /// one, and holds `output_grasps` whenever that many such grasps exist. Grasps with ε = 0 are
 /// never returned. Results do not depend on the thread count.
 ///
+/// Streaming (PlanParams::stream): the search's grasps are bounded as they are found, best cells
+/// first, and only candidates that may still be written are kept (StreamingPool, in
+/// grasp/streaming.hpp); a final check visits again the work items whose removed grasps could
+/// matter, so a run that is not stopped returns the same grasps as the collecting one. With a
+/// time budget the output is the exact top N of the grasps visited, or, when the budget ends
+/// during the ranking, completed from the exact ε known (stats.ranking_exact false).
+///
 /// `reachable`, when not empty, holds for each point whether a finger can approach it (see
 /// geometry/reachability.hpp); it is reported per finger and, with hand.require_reachable,
 /// filters. Throws InputError("grasp.require_reachable", ...) if that is set without it.

@@ -108,7 +108,7 @@ class HandFilter {
 ///
 /// Candidates come all at once (the constructor's vector, given the first bound by the first
 /// fill) or one by one with their first bound (add, the streaming plan), which may then prune the
-/// heap by a proven threshold (tighten).
+/// heap by a threshold (tighten) that the streaming pool's final check makes safe.
 class Ranker {
   public:
     Ranker(const SurfacePoints& points, const WrenchFrame& frame, const PlanParams& params,
