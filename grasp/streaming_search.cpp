@@ -51,7 +51,6 @@ struct StreamingSearch::Impl {
     };
     std::deque<Item> item_cells;
     std::mutex items_mutex;
-    std::uint64_t cells_searched = 0, cells_pruned = 0;
 
     std::uint32_t new_item(std::vector<std::uint32_t> cells, bool samples_only = false) {
         std::lock_guard<std::mutex> lock(items_mutex);

@@ -15,8 +15,8 @@
 #include "grasp/error.hpp"
 #include "grasp/force_closure.hpp"
 #include "grasp/quality.hpp"
-#include "tests/common/shapes.hpp"
 #include "grasp/search.hpp"
+#include "tests/common/shapes.hpp"
 
 namespace fcgrasp {
 namespace {
