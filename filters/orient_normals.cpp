@@ -10,9 +10,11 @@
 
 #include "geometry/knn_tree.hpp"
 #include "geometry/number_text.hpp"
+#include "geometry/orientation_graph.hpp"
 #include "geometry/raycast_scene.hpp"
 #include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "grasp/planner.hpp"
 #include "io/mesh_file.hpp"
 
 namespace fcgrasp {
@@ -26,6 +28,13 @@ constexpr int kSpacingNeighbours = 8;
 constexpr double kOwnSkinRadii = 1.0;
 constexpr double kMergeRadii = 1.0;
 constexpr std::size_t kMaxHitsPerRay = 1000;
+constexpr double kMaxSpacings = 3.0;
+// The viewpoint's evidence fades to 0 within this angle of a normal perpendicular to the line of
+// sight (and so does method viewpoint's confidence).
+constexpr double kGrazingDeg = kSensorGrazingDeg;
+// Points below this confidence are counted as doubtful: grasp.min_orientation_confidence's
+// default, so the count says how many points the grasp filter will set aside.
+constexpr float kDoubtful = static_cast<float>(HandParams::kDefaultMinOrientationConfidence);
 
 // SplitMix64 (Steele et al., OOPSLA 2014): a portable, seedable stream, so the jitter is the same
 // on every standard library.
@@ -110,19 +119,29 @@ bool faces_sensor(const Eigen::Vector3f& n, const Eigen::Vector3f& p,
     return n.dot(p - origin) < 0.0f;
 }
 
+/// True when n at p faces the sensor at `origin` by more than the grazing margin
+/// (kSensorGrazingDeg): nearer to grazing, noise in an estimated normal decides the test.
+bool faces_sensor_clearly(const Eigen::Vector3f& n, const Eigen::Vector3f& p,
+                          const Eigen::Vector3f& origin) {
+    const float c = n.normalized().dot((p - origin).normalized());
+    return c < -static_cast<float>(std::sin(kSensorGrazingDeg * M_PI / 180.0));
+}
+
 std::vector<Eigen::Vector3f> sensor_origins(const Cloud& in) {
     std::vector<Eigen::Vector3f> origins;
     for (const Sensor& s : in.sensors) origins.push_back(s.origin().cast<float>());
     return origins;
 }
 
-void orient_viewpoint(const Cloud& in, std::vector<Eigen::Vector3f>& normals, StageReport& report) {
+void orient_viewpoint(const Cloud& in, std::vector<Eigen::Vector3f>& normals,
+                      std::vector<float>& confidence, StageReport& report) {
     if (!in.has_sensors()) {
         throw InputError(kStage,
                          "method viewpoint needs the sensor position of each point; this source "
                          "has none: use method raycast");
     }
     const std::vector<Eigen::Vector3f> origins = sensor_origins(in);
+    const float full = static_cast<float>(std::sin(kGrazingDeg * M_PI / 180.0));
     std::size_t flipped = 0;
     for (std::size_t i = 0; i < in.size(); ++i) {
         const Eigen::Vector3f& o = origins[in.sensor_ids.empty() ? 0 : in.sensor_ids[i]];
@@ -130,39 +149,43 @@ void orient_viewpoint(const Cloud& in, std::vector<Eigen::Vector3f>& normals, St
             normals[i] = -normals[i];
             ++flipped;
         }
+        const float c = std::abs(normals[i].normalized().dot((in.positions[i] - o).normalized()));
+        confidence[i] = std::isfinite(c) ? std::min(1.0f, c / full) : 0.0f;
     }
     report.add("flipped", static_cast<double>(flipped));
 }
 
-void orient_raycast(const OrientNormalsParams& params, const Cloud& out,
-                    std::vector<Eigen::Vector3f>& normals, StageReport& report) {
+/// Per point, the evidence of the ray votes that its given normal is inward, in [−1, 1]: the
+/// share of the rays along +n that see the inside (an odd crossing count) minus the share along
+/// −n that do. 0 when both sides agree (both escape, as on open clouds, or both see walls).
+std::vector<float> ray_votes(const OrientNormalsParams& params, const Cloud& out,
+                             const std::vector<Eigen::Vector3f>& normals,
+                             const Neighbours& neighbours) {
     const std::size_t n = out.size();
-    if (n < 2) {
-        throw InputError(
-            kStage, "method raycast needs at least 2 points; the cloud has " + std::to_string(n));
-    }
-    const Neighbours neighbours = nearest_neighbours(out.positions, kSpacingNeighbours);
     // Coincident points have no spacing of their own; they borrow the cloud's median.
     std::vector<double> sorted = neighbours.mean_distance_m;
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n / 2),
                      sorted.end());
     const double median_spacing = sorted[n / 2];
     if (!(median_spacing > 0.0)) {
-        throw InputError(kStage, "method raycast: the points coincide (median spacing 0)");
+        throw InputError(kStage,
+                         "method " + params.method + ": the points coincide (median spacing 0)");
     }
+    // A stray point far from the surface has a large spacing, and its disc, left that large,
+    // would flip the parity of every ray through it; so no disc is wider than kMaxSpacings
+    // median spacings.
     std::vector<double> radii(n);
     for (std::size_t i = 0; i < n; ++i) {
         const double spacing =
             neighbours.mean_distance_m[i] > 0.0 ? neighbours.mean_distance_m[i] : median_spacing;
-        radii[i] = params.disc_radius_scale * spacing;
+        radii[i] = params.disc_radius_scale * std::min(spacing, kMaxSpacings * median_spacing);
     }
 
     RaycastScene scene;
     scene.add_discs(out.positions, normals, radii);
     scene.commit();
 
-    // sign[i] = +1 keeps the given normal, -1 flips it, 0 is undecided.
-    std::vector<int> sign(n, 0);
+    std::vector<float> votes(n, 0.0f);
     const double half_angle_rad = params.jitter_deg * M_PI / 180.0;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& range) {
         for (std::size_t i = range.begin(); i != range.end(); ++i) {
@@ -179,62 +202,93 @@ void orient_raycast(const OrientNormalsParams& params, const Cloud& out,
                     if (crossings % 2 == 1) ++inside_votes[side];
                 }
             }
-            const bool plus_inside = 2 * inside_votes[0] > params.rays;
-            const bool minus_inside = 2 * inside_votes[1] > params.rays;
-            if (plus_inside != minus_inside) sign[i] = plus_inside ? 1 : -1;
+            votes[i] = static_cast<float>(inside_votes[0] - inside_votes[1]) /
+                       static_cast<float>(params.rays);
         }
     });
+    return votes;
+}
 
-    const std::size_t undecided = static_cast<std::size_t>(std::count(sign.begin(), sign.end(), 0));
-    std::size_t from_viewpoint = 0, from_neighbours = 0, unresolved = 0;
-    if (undecided > 0 && out.has_sensors()) {
-        const std::vector<Eigen::Vector3f> origins = sensor_origins(out);
-        for (std::size_t i = 0; i < n; ++i) {
-            if (sign[i] != 0) continue;
-            const Eigen::Vector3f& o = origins[out.sensor_ids.empty() ? 0 : out.sensor_ids[i]];
-            sign[i] = faces_sensor(normals[i], out.positions[i], o) ? -1 : 1;
-            ++from_viewpoint;
-        }
-    } else if (undecided > 0) {
-        // Grow from the decided points, one ring of neighbours per round, so that a point is
-        // resolved by the closest decided points (Jacobi rounds keep it order independent).
-        std::vector<int> next = sign;
-        bool changed = true;
-        while (changed) {
-            changed = false;
-            for (std::size_t i = 0; i < n; ++i) {
-                if (sign[i] != 0) continue;
-                double agreement = 0.0;
-                for (const std::uint32_t j : neighbours.indices[i]) {
-                    if (sign[j] != 0) agreement += sign[j] * normals[j].dot(normals[i]);
-                }
-                if (agreement != 0.0) {
-                    next[i] = agreement > 0.0 ? 1 : -1;
-                    ++from_neighbours;
-                    changed = true;
-                }
-            }
-            sign = next;
-        }
-        unresolved = static_cast<std::size_t>(std::count(sign.begin(), sign.end(), 0));
+/// Per observed point whose sensor position is known, the viewpoint's evidence that its given
+/// normal is inward (a seen surface faces its sensor, so the inward normal points away from it):
+/// ±1, weakened towards 0 within kGrazingDeg of a normal perpendicular to the line of sight,
+/// where noise in the normal can flip the test. 0 elsewhere.
+std::vector<float> viewpoint_evidence(const Cloud& in,
+                                      const std::vector<Eigen::Vector3f>& normals) {
+    std::vector<float> evidence(in.size(), 0.0f);
+    if (!in.has_sensors()) return evidence;
+    const std::vector<float>* observed = in.field("observed");
+    const float full = static_cast<float>(std::sin(kGrazingDeg * M_PI / 180.0));
+    for (std::size_t i = 0; i < in.size(); ++i) {
+        if (observed && (*observed)[i] < 0.5f) continue;
+        if (!in.sensor_of(i).position_known) continue;
+        const Eigen::Vector3f ray =
+            (in.positions[i] - in.sensor_of(i).origin().cast<float>()).normalized();
+        const float c = normals[i].normalized().dot(ray);  // > 0: points away from the sensor
+        if (!std::isfinite(c)) continue;
+        evidence[i] = std::clamp(c / full, -1.0f, 1.0f);
     }
+    return evidence;
+}
 
-    std::size_t flipped = 0;
+/// raycast and consistent: the evidence (ray votes plus the viewpoint where it is known), then
+/// the signs decided jointly over the k-NN graph (geometry/orientation_graph.hpp).
+void orient_by_evidence(const OrientNormalsParams& params, const Cloud& out,
+                        std::vector<Eigen::Vector3f>& normals, std::vector<float>& confidence,
+                        StageReport& report) {
+    const std::size_t n = out.size();
+    if (n < 2) {
+        throw InputError(kStage, "method " + params.method +
+                                     " needs at least 2 points; the cloud has " +
+                                     std::to_string(n));
+    }
+    std::vector<float> evidence = viewpoint_evidence(out, normals);
+    const bool has_viewpoint =
+        std::any_of(evidence.begin(), evidence.end(), [](float e) { return e != 0.0f; });
+    // consistent takes its signs from the viewpoint alone when it has one (the classic method).
+    if (params.method == "raycast" || !has_viewpoint) {
+        const Neighbours neighbours = nearest_neighbours(out.positions, kSpacingNeighbours);
+        const std::vector<float> votes = ray_votes(params, out, normals, neighbours);
+        for (std::size_t i = 0; i < n; ++i) evidence[i] += votes[i];
+    }
+    OrientationGraphParams graph;
+    graph.k = params.k;
+    graph.smoothness =
+        params.method == "consistent" ? OrientationGraphParams::kConsistent : params.smoothness;
+    const OrientationGraphResult decided = orient_by_graph(out.positions, normals, evidence, graph);
+
+    std::size_t flipped = 0, by_evidence = 0, by_propagation = 0, overruled = 0, undecided = 0,
+                doubtful = 0;
     for (std::size_t i = 0; i < n; ++i) {
-        if (sign[i] < 0) {
+        const int s = decided.sign[i];
+        confidence[i] = decided.confidence[i];
+        if (s == 0) {
+            ++undecided;
+        } else if (evidence[i] * static_cast<float>(s) > 0.0f) {
+            ++by_evidence;
+        } else {
+            ++by_propagation;
+            overruled += evidence[i] != 0.0f;
+        }
+        doubtful += confidence[i] < kDoubtful;
+        if (s < 0) {
             normals[i] = -normals[i];
             ++flipped;
         }
     }
     report.add("flipped", static_cast<double>(flipped));
+    report.add("decided_by_votes", static_cast<double>(by_evidence));
+    report.add("decided_by_propagation", static_cast<double>(by_propagation));
+    report.add("votes_overruled", static_cast<double>(overruled));
     report.add("undecided", static_cast<double>(undecided));
-    report.add("resolved_from_neighbours", static_cast<double>(from_neighbours));
-    report.add("resolved_from_viewpoint", static_cast<double>(from_viewpoint));
-    report.add("unresolved", static_cast<double>(unresolved));
+    report.add("doubtful", static_cast<double>(doubtful));
+    report.add("components", static_cast<double>(decided.trees));
+    report.add("components_without_evidence", static_cast<double>(decided.trees_without_evidence));
+    report.add("broken_edges", static_cast<double>(decided.broken_edges));
 }
 
 void orient_mesh(const TriangleMesh& mesh, const Cloud& out, std::vector<Eigen::Vector3f>& normals,
-                 StageReport& report) {
+                 std::vector<float>& confidence, StageReport& report) {
     const double volume = mesh.signed_volume();
     // Face normals (v1 − v0) × (v2 − v0) point outward when the signed volume is positive.
     const double inward_sign = volume > 0.0 ? -1.0 : 1.0;
@@ -296,6 +350,8 @@ void orient_mesh(const TriangleMesh& mesh, const Cloud& out, std::vector<Eigen::
             normals[i] = -normals[i];
             ++flipped;
         }
+        // A face the ±n rays found is certain; the nearest centroid is a guess.
+        confidence[i] = by_centroid[i] ? 0.0f : 1.0f;
     }
     report.add("flipped", static_cast<double>(flipped));
     report.add("nearest_centroid",
@@ -305,8 +361,16 @@ void orient_mesh(const TriangleMesh& mesh, const Cloud& out, std::vector<Eigen::
 }  // namespace
 
 void OrientNormalsParams::validate() const {
-    if (method != "raycast" && method != "viewpoint" && method != "mesh") {
-        throw InputError(kStage, "method = \"" + method + "\" must be raycast, viewpoint or mesh");
+    if (method != "raycast" && method != "consistent" && method != "viewpoint" &&
+        method != "mesh") {
+        throw InputError(
+            kStage, "method = \"" + method + "\" must be raycast, consistent, viewpoint or mesh");
+    }
+    if (k < 1 || k > 256) {
+        throw InputError(kStage, "k = " + std::to_string(k) + " must be in [1, 256]");
+    }
+    if (!(smoothness > 0.0) || !std::isfinite(smoothness)) {
+        throw InputError(kStage, "smoothness = " + number_text(smoothness) + " must be > 0");
     }
     if (rays < 1 || rays % 2 == 0) {
         throw InputError(kStage, "rays = " + std::to_string(rays) + " must be odd and >= 1");
@@ -357,15 +421,17 @@ StageOutput OrientNormals::compute(const Cloud& in, PipelineContext&, StageRepor
         }
     }
     std::vector<Eigen::Vector3f> normals = in.normals;
+    std::vector<float> confidence(in.size(), 0.0f);
     if (params_.method == "viewpoint") {
-        orient_viewpoint(in, normals, report);
-    } else if (params_.method == "raycast") {
-        orient_raycast(params_, in, normals, report);
+        orient_viewpoint(in, normals, confidence, report);
+    } else if (params_.method == "mesh") {
+        orient_mesh(*mesh_, in, normals, confidence, report);
     } else {
-        orient_mesh(*mesh_, in, normals, report);
+        orient_by_evidence(params_, in, normals, confidence, report);
     }
     // Whatever the method, a surface a sensor saw faces that sensor, so the inward normal of an
-    // observed point points away from it; a method that says otherwise is overruled.
+    // observed point points away from it; a method that says otherwise is overruled, and the
+    // point's confidence is 0 (its neighbours or its mesh said otherwise).
     if (params_.method != "viewpoint") {
         std::size_t turned = 0;
         if (in.has_sensors()) {
@@ -375,15 +441,18 @@ StageOutput OrientNormals::compute(const Cloud& in, PipelineContext&, StageRepor
                 if (observed && (*observed)[i] < 0.5f) continue;
                 if (!in.sensor_of(i).position_known) continue;
                 const Eigen::Vector3f& o = origins[in.sensor_ids.empty() ? 0 : in.sensor_ids[i]];
-                if (faces_sensor(normals[i], in.positions[i], o)) {
+                if (faces_sensor_clearly(normals[i], in.positions[i], o)) {
                     normals[i] = -normals[i];
+                    confidence[i] = 0.0f;
                     ++turned;
                 }
             }
         }
         report.add("turned_away_from_sensor", static_cast<double>(turned));
     }
-    return StageOutput::new_normals(std::move(normals), true);
+    StageOutput output = StageOutput::new_normals(std::move(normals), true);
+    output.fields.push_back({kOrientationConfidenceField, std::move(confidence)});
+    return output;
 }
 
 }  // namespace fcgrasp

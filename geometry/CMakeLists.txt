@@ -9,6 +9,7 @@ add_library(geometry
     triangle_mesh.cpp
     render_depth.cpp
     reachability.cpp
+    orientation_graph.cpp
     number_text.cpp
 )
 target_include_directories(geometry PUBLIC ${PROJECT_SOURCE_DIR})

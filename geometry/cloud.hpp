@@ -45,12 +45,21 @@ struct Sensor {
     Eigen::Vector3d axis() const { return T_world_sensor.linear().col(2).normalized(); }
 };
 
+/// Within this angle (degrees) of a normal perpendicular to the line of sight, which side of a
+/// surface faces its sensor is decided by the noise of the estimated normal, not by the surface:
+/// the sensor rule (a seen surface faces its sensor) only acts beyond it.
+inline constexpr double kSensorGrazingDeg = 10.0;
+
 /// A named per-point scalar field (float32), e.g. "observed" (0 or 1) or
 /// "orientation_confidence" (0..1), carried through every stage.
 struct PointField {
     std::string name;
     std::vector<float> values;
 };
+
+/// The field orient_normals adds: per point, how sure its normal's sign is, in 0..1 (see
+/// geometry/orientation_graph.hpp); grasp.min_orientation_confidence filters on it.
+inline constexpr const char* kOrientationConfidenceField = "orientation_confidence";
 
 /// A point cloud in the world frame (metres). Every per-point array is either empty or has
 /// exactly size() entries, and every position is finite: sources drop the holes of organised

@@ -246,6 +246,10 @@ void HandParams::validate() const {
     if (max_span > 0.0 && min_contact_separation >= max_span)
         throw InputError("grasp.max_span", "= " + std::to_string(max_span) +
                                                " must be larger than min_contact_separation");
+    if (!(min_orientation_confidence >= 0.0 && min_orientation_confidence <= 1.0))
+        throw InputError(
+            "grasp.min_orientation_confidence",
+            "= " + std::to_string(min_orientation_confidence) + " must be in [0, 1] (0 = off)");
 }
 
 bool similar_grasps(const std::array<Eigen::Vector3d, 4>& a,
@@ -281,12 +285,12 @@ void PlanParams::validate() const {
 
 PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                        const std::vector<std::uint8_t>& reachable,
-                       const std::vector<std::uint8_t>& facing_sensor) {
+                       const std::vector<std::uint8_t>& point_flags) {
     params.validate();
-    if (!facing_sensor.empty() && facing_sensor.size() != points.size())
-        throw InputError("facing_sensor", "has " + std::to_string(facing_sensor.size()) +
-                                              " entries for " + std::to_string(points.size()) +
-                                              " points; expected one per point");
+    if (!point_flags.empty() && point_flags.size() != points.size())
+        throw InputError("point_flags", "has " + std::to_string(point_flags.size()) +
+                                            " entries for " + std::to_string(points.size()) +
+                                            " points; expected one per point");
     if (!reachable.empty() && reachable.size() != points.size())
         throw InputError("reachable", "has " + std::to_string(reachable.size()) + " entries for " +
                                           std::to_string(points.size()) + " points");
@@ -309,7 +313,7 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     stats.diversity_distance =
         hand.diversity ? (hand.diversity_distance > 0 ? hand.diversity_distance : 0.05 * diagonal)
                        : 0.0;
-    const HandFilter filter(points, hand, reachable, facing_sensor);
+    const HandFilter filter(points, hand, reachable, point_flags);
 
     StopRule stop{params, start, false};
     SearchParams search = params.search;

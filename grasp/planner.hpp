@@ -32,7 +32,13 @@ struct HandParams {
     /// choices: the greedy selection in exact ε order.
     bool diversity = true;
     double diversity_distance = 0.0;  ///< 0 = 5% of the diagonal of the points' bounding box
-    void validate() const;            ///< throws InputError naming the key
+    /// Drop grasps with a contact whose orientation_confidence (the per-point field of
+    /// orient_normals, 0..1) is below this: its normal's sign, and so the grasp, is in doubt.
+    /// In [0, 1]; 0 = off. Points without the field are never dropped. The caller marks the
+    /// points (plan_grasps' point flags).
+    double min_orientation_confidence = kDefaultMinOrientationConfidence;
+    static constexpr double kDefaultMinOrientationConfidence = 0.5;
+    void validate() const;  ///< throws InputError naming the key
 };
 
 struct PlanParams {
@@ -64,6 +70,15 @@ struct PlanParams {
     HandParams hand;        ///< filters a hand needs
     RefineParams refine;    ///< refinement of the best grasps past concurrency
     void validate() const;  ///< throws InputError naming the parameter
+};
+
+/// Per-point marks for plan_grasps, as bits; the caller computes them from the cloud.
+enum PointFlag : std::uint8_t {
+    /// Observed by a sensor whose position is known, with an inward normal facing it: a surface a
+    /// sensor saw faces it, so this normal points out of the object.
+    kPointFacingSensor = 1u << 0,
+    /// Its orientation_confidence is below hand.min_orientation_confidence.
+    kPointDoubtfulOrientation = 1u << 1,
 };
 
 /// Where a written grasp comes from.
@@ -105,6 +120,9 @@ struct PlanStats {
     /// Grasps with an observed contact whose inward normal faces the sensor that saw it: a
     /// surface the sensor saw faces it, so such a normal points out of the object (always on).
     std::uint64_t removed_facing_sensor = 0;
+    /// Grasps with a contact whose orientation confidence is below
+    /// hand.min_orientation_confidence (counted after facing_sensor).
+    std::uint64_t removed_doubtful_orientation = 0;
     std::uint64_t removed_diversity = 0;  ///< ranked grasps skipped as too close to a better one
     std::uint64_t zero_epsilon = 0;       ///< passed the exact test with ε = 0 (dropped)
     /// Work of the exact ranking: candidates given the bound after descent steps, the
@@ -165,11 +183,12 @@ struct PlanResult {
 /// `reachable`, when not empty, holds for each point whether a finger can approach it (see
 /// geometry/reachability.hpp); it is reported per finger and, with hand.require_reachable,
 /// filters. Throws InputError("grasp.require_reachable", ...) if that is set without it.
-/// `facing_sensor`, when not empty, marks (1) each observed point whose inward normal faces its
-/// sensor; grasps on such a point are removed first (stats.removed_facing_sensor).
+/// `point_flags`, when not empty, marks each point with PointFlag bits: grasps with a contact
+/// kPointFacingSensor are removed first (stats.removed_facing_sensor), then those with a contact
+/// kPointDoubtfulOrientation (stats.removed_doubtful_orientation).
 PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                        const std::vector<std::uint8_t>& reachable = {},
-                       const std::vector<std::uint8_t>& facing_sensor = {});
+                       const std::vector<std::uint8_t>& point_flags = {});
 
 /// grasp.time_budget_s: auto, in seconds: no limit (0) up to 2000 points, whose complete search and
 /// exact ranking take seconds to tens of seconds, 20 s above (the streaming search then visits the

@@ -57,17 +57,20 @@ std::size_t DiversityIndex::CellHash::operator()(const std::array<std::int64_t, 
 
 HandFilter::HandFilter(const SurfacePoints& points, const HandParams& hand,
                        const std::vector<std::uint8_t>& reachable,
-                       const std::vector<std::uint8_t>& facing_sensor)
+                       const std::vector<std::uint8_t>& point_flags)
     : points_(points),
       hand_(hand),
       reachable_(reachable),
-      facing_(facing_sensor),
+      flags_(point_flags),
       sep2_(hand.min_contact_separation * hand.min_contact_separation),
       span2_(hand.max_span * hand.max_span) {}
 
 HandFilter::Verdict HandFilter::operator()(const ContactIndices& q) const {
-    if (!facing_.empty() && (facing_[q[0]] || facing_[q[1]] || facing_[q[2]] || facing_[q[3]]))
-        return kFacingSensor;
+    if (!flags_.empty()) {
+        const std::uint8_t any = flags_[q[0]] | flags_[q[1]] | flags_[q[2]] | flags_[q[3]];
+        if (any & kPointFacingSensor) return kFacingSensor;
+        if (any & kPointDoubtfulOrientation) return kDoubtfulOrientation;
+    }
     const auto x = gather(points_.positions, q);
     double closest = std::numeric_limits<double>::infinity(), farthest = 0.0;
     for (int a = 0; a < 4; ++a)
@@ -94,6 +97,8 @@ std::uint64_t PlanStats::*HandFilter::counter(Verdict v) {
     switch (v) {
         case kFacingSensor:
             return &PlanStats::removed_facing_sensor;
+        case kDoubtfulOrientation:
+            return &PlanStats::removed_doubtful_orientation;
         case kSeparation:
             return &PlanStats::removed_min_contact_separation;
         case kSpan:

@@ -77,10 +77,10 @@ class DiversityIndex {
 /// The hand's hard filters (issue 4), for the search's grasps and for refined ones alike.
 class HandFilter {
   public:
-    enum Verdict { kKept, kFacingSensor, kSeparation, kSpan, kUnreachable };
+    enum Verdict { kKept, kFacingSensor, kDoubtfulOrientation, kSeparation, kSpan, kUnreachable };
     HandFilter(const SurfacePoints& points, const HandParams& hand,
                const std::vector<std::uint8_t>& reachable,
-               const std::vector<std::uint8_t>& facing_sensor);
+               const std::vector<std::uint8_t>& point_flags);
     /// The first filter the grasp fails, in the order the stats count them.
     Verdict operator()(const ContactIndices& q) const;
     std::optional<std::array<bool, 4>> reachability(const ContactIndices& q) const;
@@ -91,7 +91,7 @@ class HandFilter {
     const SurfacePoints& points_;
     const HandParams& hand_;
     const std::vector<std::uint8_t>& reachable_;
-    const std::vector<std::uint8_t>& facing_;
+    const std::vector<std::uint8_t>& flags_;
     double sep2_, span2_;
 };
 

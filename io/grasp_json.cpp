@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "geometry/number_text.hpp"
 #include "grasp/error.hpp"
 #include "io/atomic_file.hpp"
 
@@ -60,6 +61,17 @@ std::string describe_empty(const SurfacePoints& points, const PlanResult& r,
             most = st.removed_unreachable;
             name = "require_reachable";
             advice = "shorten finger_length or turn the filter off";
+        }
+        if (st.removed_doubtful_orientation > most &&
+            st.removed_doubtful_orientation >= st.removed_facing_sensor) {
+            return "all " + std::to_string(st.num_grasps) +
+                   " force-closure grasps found rest a contact on a point whose normal's sign is "
+                   "in "
+                   "doubt (" +
+                   std::to_string(st.removed_doubtful_orientation) +
+                   " below grasp.min_orientation_confidence = " +
+                   number_text(params.hand.min_orientation_confidence) +
+                   "): see orient_normals' counts in stages.json, or lower the threshold";
         }
         if (st.removed_facing_sensor > most) {
             return "all " + std::to_string(st.num_grasps) +
@@ -166,6 +178,9 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         {"num_output_candidates", st.num_output_candidates},
         {"filters",
          {{"facing_sensor", {{"value", true}, {"removed", st.removed_facing_sensor}}},
+          {"min_orientation_confidence",
+           {{"value", params.hand.min_orientation_confidence},
+            {"removed", st.removed_doubtful_orientation}}},
           {"min_contact_separation",
            {{"value", params.hand.min_contact_separation},
             {"removed", st.removed_min_contact_separation}}},

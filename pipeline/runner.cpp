@@ -270,7 +270,7 @@ class Run {
                 points.positions, points.normals,
                 context_.dense_positions.empty() ? cloud_.positions : context_.dense_positions,
                 context_.support_plane, reach);
-        result_.grasps = plan_grasps(points, plan, reachable, facing_sensor());
+        result_.grasps = plan_grasps(points, plan, reachable, point_flags(plan));
         const PlanStats& st = result_.grasps->stats;
         say("grasp", points.size(),
             "grasp: " + std::to_string(st.num_grasps) + " grasps found, " +
@@ -279,20 +279,33 @@ class Run {
         return grasps_document(points, plan, *result_.grasps);
     }
 
-    /// Per point, 1 when it was observed (no "observed" field, or observed = 1) by a sensor whose
-    /// position is known and its inward normal faces that sensor: impossible for a seen surface.
-    std::vector<std::uint8_t> facing_sensor() const {
-        std::vector<std::uint8_t> facing;
-        if (!cloud_.has_sensors() || !cloud_.has_normals()) return facing;
+    /// Per point, its PointFlag bits for plan_grasps: kPointFacingSensor when it was observed (no
+    /// "observed" field, or observed = 1) by a sensor whose position is known and its inward
+    /// normal faces that sensor by more than the grazing margin (impossible for a seen surface);
+    /// kPointDoubtfulOrientation when its orientation_confidence is below
+    /// grasp.min_orientation_confidence.
+    std::vector<std::uint8_t> point_flags(const PlanParams& plan) const {
+        std::vector<std::uint8_t> flags;
+        if (!cloud_.has_normals()) return flags;
+        const std::vector<float>* confidence = cloud_.field(kOrientationConfidenceField);
+        const float min_confidence = static_cast<float>(plan.hand.min_orientation_confidence);
+        if (!cloud_.has_sensors() && !(confidence && min_confidence > 0.0f)) return flags;
         const std::vector<float>* observed = cloud_.field("observed");
-        facing.assign(cloud_.size(), 0);
+        const float grazing = static_cast<float>(std::sin(kSensorGrazingDeg * M_PI / 180.0));
+        flags.assign(cloud_.size(), 0);
         for (std::size_t i = 0; i < cloud_.size(); ++i) {
+            if (confidence && min_confidence > 0.0f && (*confidence)[i] < min_confidence)
+                flags[i] |= kPointDoubtfulOrientation;
+            if (!cloud_.has_sensors()) continue;
             if (observed && (*observed)[i] < 0.5f) continue;
             if (!cloud_.sensor_of(i).position_known) continue;
+            // Beyond the grazing margin, as orient_normals' sensor rule (kSensorGrazingDeg).
             const Eigen::Vector3f o = cloud_.sensor_of(i).origin().cast<float>();
-            facing[i] = cloud_.normals[i].dot(cloud_.positions[i] - o) < 0.0f;
+            const float c =
+                cloud_.normals[i].normalized().dot((cloud_.positions[i] - o).normalized());
+            if (c < -grazing) flags[i] |= kPointFacingSensor;
         }
-        return facing;
+        return flags;
     }
 
     static std::string stopped_note(const PlanParams& plan, const PlanStats& st) {

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "filters/orient_normals.hpp"
 #include "geometry/triangle_mesh.hpp"
@@ -153,6 +154,15 @@ double orient_raycast(const SurfacePoints& truth, const std::string& shape,
         std::cout << "[ orient  ] " << shape << ": " << 100.0 * fraction << " % inward, undecided "
                   << counter(report, "undecided") << ", flipped " << counter(report, "flipped")
                   << "\n";
+        const std::vector<float>* confidence = out.field(kOrientationConfidenceField);
+        EXPECT_NE(confidence, nullptr);
+        if (confidence != nullptr) {
+            EXPECT_EQ(confidence->size(), out.size());
+            for (const float c : *confidence) {
+                EXPECT_GE(c, 0.0f);
+                EXPECT_LE(c, 1.0f);
+            }
+        }
         if (report_out != nullptr) *report_out = report;
         worst = std::min(worst, fraction);
     }
@@ -191,8 +201,8 @@ TEST(OrientNormalsRaycast, YcbBanana) {
               0.99);
 }
 
-// An open cloud: rays through the missing half escape on both sides, so most points are decided
-// only through their neighbours.
+// An open cloud: rays through the missing half escape on both sides, so most points have no
+// votes and are decided through their neighbours.
 TEST(OrientNormalsRaycast, OpenHemisphereIsResolvedFromNeighbours) {
     const SurfacePoints sphere = sample_sphere(0.05, 8);
     SurfacePoints hemisphere;
@@ -202,12 +212,14 @@ TEST(OrientNormalsRaycast, OpenHemisphereIsResolvedFromNeighbours) {
         hemisphere.normals.push_back(sphere.normals[i]);
     }
     StageReport report;
-    EXPECT_GE(orient_raycast(hemisphere, "open hemisphere r = 5 cm", &report), 0.95);
-    EXPECT_GT(counter(report, "undecided"), 0.0);
-    EXPECT_EQ(counter(report, "resolved_from_neighbours"), counter(report, "undecided"));
-    EXPECT_EQ(counter(report, "resolved_from_viewpoint"), 0.0);
+    EXPECT_GE(orient_raycast(hemisphere, "open hemisphere r = 5 cm", &report), 0.99);
+    EXPECT_GT(counter(report, "decided_by_propagation"), 0.0);
+    EXPECT_EQ(counter(report, "undecided"), 0.0);
+    EXPECT_EQ(counter(report, "components_without_evidence"), 0.0);
 }
 
+// One view of a sphere: the rays escape everywhere, so the votes say nothing and the known
+// sensor position decides, through the evidence and through the sensor rule.
 TEST(OrientNormalsRaycast, UndecidedPointsUseTheViewpointWhenOriginsExist) {
     const SurfacePoints sphere = sample_sphere(0.05, 9);
     const Eigen::Vector3d sensor(0.0, 0.0, 0.5);
@@ -215,31 +227,134 @@ TEST(OrientNormalsRaycast, UndecidedPointsUseTheViewpointWhenOriginsExist) {
     Cloud in = make_noisy_cloud(visible, kNoiseM, 3.0, 10);
     in.sensors.resize(1);
     in.sensors[0].T_world_sensor.translation() = sensor;
-    StageReport report;
-    const Cloud out = OrientNormals(OrientNormalsParams{}).run(in, report);
-    EXPECT_GE(fraction_inward(out, visible), 0.99);
-    EXPECT_GT(counter(report, "undecided"), 0.0);
-    EXPECT_EQ(counter(report, "resolved_from_viewpoint"), counter(report, "undecided"));
-    EXPECT_EQ(counter(report, "resolved_from_neighbours"), 0.0);
+    for (const std::string method : {"raycast", "consistent"}) {
+        SCOPED_TRACE(method);
+        OrientNormalsParams params;
+        params.method = method;
+        StageReport report;
+        const Cloud out = OrientNormals(params).run(in, report);
+        EXPECT_GE(fraction_inward(out, visible), 0.99);
+        EXPECT_EQ(counter(report, "undecided"), 0.0);
+        EXPECT_EQ(counter(report, "turned_away_from_sensor"), 0.0);
+    }
+}
+
+// The held-out shapes of the issue: holes cut out, noise, 1% stray points scattered through the
+// bounding box. Every surface point must come out inward at 99% or better, with both graph
+// methods, and the points the confidence vouches for (>= 0.5) at 99.5% or better.
+struct Corrupted {
+    Cloud cloud;
+    SurfacePoints truth;  ///< the surface points (the first truth.size() of the cloud)
+};
+
+Corrupted corrupt(const SurfacePoints& surface, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    Eigen::Vector3d lo = surface.positions[0], hi = lo;
+    for (const Eigen::Vector3d& p : surface.positions) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    const double hole_radius = 0.06 * (hi - lo).norm();
+    std::vector<Eigen::Vector3d> centres;
+    for (int h = 0; h < 6; ++h) centres.push_back(surface.positions[rng() % surface.size()]);
+    SurfacePoints kept;
+    for (std::size_t i = 0; i < surface.size(); ++i) {
+        bool in_hole = false;
+        for (const Eigen::Vector3d& c : centres)
+            in_hole |= (surface.positions[i] - c).norm() < hole_radius;
+        if (in_hole) continue;
+        kept.positions.push_back(surface.positions[i]);
+        kept.normals.push_back(surface.normals[i]);
+    }
+    Corrupted out;
+    out.truth = kept;
+    out.cloud = make_noisy_cloud(kept, kNoiseM, 3.0, seed + 1);
+    const std::size_t strays = kept.size() / 100;
+    for (std::size_t i = 0; i < strays; ++i) {
+        const Eigen::Vector3d p(lo.x() + unit(rng) * (hi.x() - lo.x()),
+                                lo.y() + unit(rng) * (hi.y() - lo.y()),
+                                lo.z() + unit(rng) * (hi.z() - lo.z()));
+        out.cloud.positions.push_back(p.cast<float>());
+        out.cloud.normals.push_back(random_unit(rng).cast<float>());
+    }
+    return out;
+}
+
+void expect_held_out_shape(const SurfacePoints& surface, const std::string& shape,
+                           const std::vector<std::string>& methods = {"raycast", "consistent"}) {
+    for (const std::string& method : methods) {
+        for (std::uint64_t seed = 31; seed < 34; ++seed) {
+            SCOPED_TRACE(method + " seed " + std::to_string(seed));
+            const Corrupted c = corrupt(surface, seed);
+            OrientNormalsParams params;
+            params.method = method;
+            StageReport report;
+            const Cloud out = OrientNormals(params).run(c.cloud, report);
+            const std::vector<float>* confidence = out.field(kOrientationConfidenceField);
+            ASSERT_NE(confidence, nullptr);
+            std::size_t inward = 0, sure = 0, sure_inward = 0;
+            for (std::size_t i = 0; i < c.truth.size(); ++i) {
+                const bool in = out.normals[i].cast<double>().dot(c.truth.normals[i]) > 0.0;
+                inward += in;
+                if ((*confidence)[i] >= 0.5f) {
+                    ++sure;
+                    sure_inward += in;
+                }
+            }
+            const double fraction = static_cast<double>(inward) / c.truth.size();
+            std::cout << "[ orient  ] " << shape << ", " << method << ", seed " << seed << ": "
+                      << 100.0 * fraction << " % inward, " << sure << " of " << c.truth.size()
+                      << " confident, doubtful " << counter(report, "doubtful") << "\n";
+            EXPECT_GE(fraction, 0.99);
+            EXPECT_GE(sure_inward, 0.995 * static_cast<double>(sure));
+            EXPECT_GE(sure, 0.9 * static_cast<double>(c.truth.size()));
+        }
+    }
+}
+
+TEST(OrientNormalsHeldOut, TorusWithHolesNoiseAndStrayPoints) {
+    TorusParams params;
+    params.major_radius_m = 0.06;
+    params.minor_radius_m = 0.025;
+    params.count = 3000;
+    params.seed = 41;
+    expect_held_out_shape(sample_torus(params), "torus R = 6 cm, r = 2.5 cm");
+}
+
+TEST(OrientNormalsHeldOut, EllipsoidWithHolesNoiseAndStrayPoints) {
+    SurfacePoints s = sample_ellipsoid({0.07, 0.05, 0.025}, 42);
+    expect_held_out_shape(s, "ellipsoid 14x10x5 cm");
+}
+
+// A thin box: the k-NN graph links its two large faces, whose inward normals point at each
+// other, so propagation alone (method consistent, which never breaks an edge) gives whole faces
+// the wrong sign (measured: 56% to 89% inward on these three draws); raycast's votes break those
+// links.
+TEST(OrientNormalsHeldOut, ThinBoxWithHolesNoiseAndStrayPoints) {
+    expect_held_out_shape(sample_box({0.10, 0.06, 0.012}, 43), "box 10x6x1.2 cm", {"raycast"});
 }
 
 TEST(OrientNormalsRaycast, ObservedNormalsEndUpFacingAwayFromTheirSensor) {
     // A closed sphere, which the ray votes orient inward, with a sensor whose position is known
-    // placed at its centre: "a seen surface faces its sensor" then overrules every vote, so each
-    // observed normal ends up pointing outward, away from the sensor.
+    // placed at its centre: "a seen surface faces its sensor" (as evidence, then as a rule) wins
+    // over every vote, so each observed normal ends up pointing outward, away from the sensor.
     const SurfacePoints sphere = sample_sphere(0.05, 21);
     Cloud in = make_noisy_cloud(sphere, 0.0, 0.0, 22);
     in.sensors.resize(1);  // at the origin, the centre
-    // A point marked unobserved (inferred, e.g. by completion) keeps what the votes gave it.
+    // A point marked unobserved (inferred, e.g. by completion) is left to the labelling.
     std::vector<float> observed(in.size(), 1.0f);
     observed[0] = 0.0f;
     in.fields.push_back({"observed", observed});
-    StageReport report;
-    const Cloud out = OrientNormals(OrientNormalsParams{}).run(in, report);
-    for (std::size_t i = 1; i < out.size(); ++i)
-        EXPECT_GT(out.normals[i].dot(out.positions[i]), 0.0f) << i;
-    EXPECT_LT(out.normals[0].dot(out.positions[0]), 0.0f);  // the votes' inward normal
-    EXPECT_GE(counter(report, "turned_away_from_sensor"), 0.99 * (in.size() - 1));
+    for (const std::string method : {"raycast", "consistent"}) {
+        SCOPED_TRACE(method);
+        OrientNormalsParams params;
+        params.method = method;
+        StageReport report;
+        const Cloud out = OrientNormals(params).run(in, report);
+        for (std::size_t i = 1; i < out.size(); ++i)
+            EXPECT_GT(out.normals[i].dot(out.positions[i]), 0.0f) << i;
+    }
 
     // A sensor whose position is only assumed (a scan's pose) overrules nothing: the votes stand.
     in.sensors[0].position_known = false;
@@ -344,7 +459,13 @@ TEST(OrientNormalsParams, ValidateRejectsBadValues) {
 
     params = {};
     params.method = "normals";
-    expect_rejected(params, "method = \"normals\" must be raycast, viewpoint or mesh");
+    expect_rejected(params, "method = \"normals\" must be raycast, consistent, viewpoint or mesh");
+    params = {};
+    params.k = 0;
+    expect_rejected(params, "k = 0 must be in [1, 256]");
+    params = {};
+    params.smoothness = 0;
+    expect_rejected(params, "smoothness = 0 must be > 0");
     params = {};
     params.rays = 4;
     expect_rejected(params, "rays = 4 must be odd and >= 1");

@@ -146,11 +146,12 @@ std::string read_text(const std::string& path) {
     return text.str();
 }
 
-// Measured (the config as of this writing): after orient_normals 9246 points, distance median
-// 0.079 mm, 99th percentile 0.90 mm, max 2.6 mm, 99.98% within 2 mm, 98.70% of the normals
-// agreeing with the nearest face's inward normal (98.63% with the stored winding); after the
-// sample stage 1200 points, median 0.078 mm, max 1.5 mm, 98.6% agreeing. The bounds leave a
-// margin.
+// Measured (the configs as of this writing): see the test's output. Before issue 14's
+// consistency step, samples/bunny_scans.yaml gave 98.70% of the normals agreeing with the
+// nearest face's inward normal after orient_normals and the issue's setup 94.2%. Of the points
+// that still disagree most are where the res2 reconstruction's nearest face belongs to the
+// other of two close sheets (against the full-resolution reconstruction the same normals agree
+// at 99.96%, scripts/bench_orient.py).
 TEST(BunnyReconstruction, FusedOrientedScansAgreeWithTheZipperedMesh) {
     const TriangleMesh zipper = load_mesh(kReconstruction);
     // The reconstruction is open (holes in the base), so its outward side comes from
@@ -169,39 +170,58 @@ TEST(BunnyReconstruction, FusedOrientedScansAgreeWithTheZipperedMesh) {
     const Reference reference(outward.mesh);
     const Reference stored(zipper);  // the winding as stored, for comparison
 
-    // samples/bunny_scans.yaml as it is, stopping before the grasp search.
-    const PipelineConfig config =
-        parse_pipeline_config(read_text(kSamples + "/bunny_scans.yaml"), kSamples);
-    // As the runner does: one context for the run, seeded by the source, the stages in place.
-    SourceResult source = load_source(config.source);
-    Cloud cloud = std::move(source.cloud);
-    PipelineContext context;
-    context.depth_images = std::move(source.depth_images);
-    Cloud oriented;
-    for (const auto& stage : config.stages) {
-        StageReport report;
-        stage->run(cloud, context, report);
-        if (stage->name() == "orient_normals") oriented = cloud;
-    }
-    ASSERT_GT(oriented.size(), 1000u);
-    ASSERT_TRUE(oriented.has_normals());
-    ASSERT_TRUE(oriented.normals_inward);
-    ASSERT_TRUE(cloud.normals_inward);
+    // samples/bunny_scans.yaml as it is (with outlier removal), and the issue's setup (voxel
+    // 3 mm, k 20, no outlier removal, orient_normals with its defaults), stopping before the
+    // grasp search.
+    const std::string issue_setup =
+        "source: { type: pcd, conf: ../tests/data/bunny_scans/bun_pcd.conf }\n"
+        "stages:\n"
+        "  - voxel_downsample: { leaf_size: 0.003 }\n"
+        "  - estimate_normals: { k: 20 }\n"
+        "  - orient_normals: {}\n";
+    for (const auto& [setup, text] :
+         {std::pair<std::string, std::string>{"samples/bunny_scans.yaml",
+                                              read_text(kSamples + "/bunny_scans.yaml")},
+          {"voxel 3 mm, k 20, no outlier removal", issue_setup}}) {
+        SCOPED_TRACE(setup);
+        const PipelineConfig config = parse_pipeline_config(text, kSamples);
+        // As the runner does: one context for the run, seeded by the source, the stages in place.
+        SourceResult source = load_source(config.source);
+        Cloud cloud = std::move(source.cloud);
+        PipelineContext context;
+        context.depth_images = std::move(source.depth_images);
+        Cloud oriented;
+        for (const auto& stage : config.stages) {
+            StageReport report;
+            stage->run(cloud, context, report);
+            if (stage->name() == "orient_normals") oriented = cloud;
+        }
+        ASSERT_GT(oriented.size(), 1000u);
+        ASSERT_TRUE(oriented.has_normals());
+        ASSERT_TRUE(oriented.normals_inward);
+        ASSERT_TRUE(cloud.normals_inward);
 
-    for (const auto& [name, points] :
-         {std::pair<const char*, const Cloud*>{"oriented", &oriented}, {"sampled", &cloud}}) {
-        SCOPED_TRACE(name);
-        const Agreement a = compare(*points, reference);
-        std::cout << name << ": " << points->size() << " points, distance to the reconstruction "
-                  << "median " << a.median_mm << " mm, 99% " << a.p99_mm << " mm, max " << a.max_mm
-                  << " mm, within 2 mm " << 100.0 * a.within_2mm << "%; normals agreeing "
-                  << 100.0 * a.normals_agree << "% (with the stored winding "
-                  << 100.0 * compare(*points, stored).normals_agree << "%)\n";
-        EXPECT_LT(a.median_mm, 0.25);
-        EXPECT_LT(a.p99_mm, 2.0);
-        EXPECT_LT(a.max_mm, 5.0);
-        EXPECT_GE(a.within_2mm, 0.995);
-        EXPECT_GE(a.normals_agree, 0.97);
+        std::vector<std::pair<const char*, const Cloud*>> clouds = {{"oriented", &oriented}};
+        if (cloud.size() != oriented.size()) clouds.emplace_back("sampled", &cloud);
+        for (const auto& [name, points] : clouds) {
+            SCOPED_TRACE(name);
+            const Agreement a = compare(*points, reference);
+            std::cout << setup << ", " << name << ": " << points->size()
+                      << " points, distance to the reconstruction median " << a.median_mm
+                      << " mm, 99% " << a.p99_mm << " mm, max " << a.max_mm << " mm, within 2 mm "
+                      << 100.0 * a.within_2mm << "%; normals agreeing " << 100.0 * a.normals_agree
+                      << "% (with the stored winding "
+                      << 100.0 * compare(*points, stored).normals_agree << "%)\n";
+            EXPECT_LT(a.median_mm, 0.25);
+            EXPECT_LT(a.p99_mm, 2.0);
+            // Without outlier removal a stray point 80 mm off is kept.
+            if (setup == "samples/bunny_scans.yaml") {
+                EXPECT_LT(a.max_mm, 5.0);
+            }
+            EXPECT_GE(a.within_2mm, 0.995);
+            // Issue 14's aim: 99.5% inward with the default orient_normals parameters.
+            EXPECT_GE(a.normals_agree, 0.995);
+        }
     }
 }
 

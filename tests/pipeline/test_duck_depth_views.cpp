@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <iostream>
 #include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -287,25 +288,51 @@ TEST_F(DuckDepthViews, RenderedThenBackProjectedPointsLieOnTheMesh) {
     EXPECT_LE(cv::countNonZero(difference), 20) << "pixels differ from the stored depth_03.png";
 }
 
+// The sample's method (viewpoint) and the two graph methods, which also take the cameras'
+// positions as evidence. Measured: viewpoint 98.8% of the 4238 fused points before sampling
+// (normals within 10° of grazing are a toss-up for it), raycast and consistent 100%.
 TEST_F(DuckDepthViews, TheSamplePipelineOrientsTheNormalsInward) {
     ASSERT_GT(duck_->mesh().signed_volume(), 0.0);
-    const PipelineConfig config = load_pipeline_config(kSamples + "/duck_depth_views.yaml");
-    RunOptions options;
-    options.grasp = false;
-    options.output_dir = (dir_ / "out").string();
-    const RunResult result = run_pipeline(config, options);
-    const Cloud& cloud = result.cloud;
-    ASSERT_EQ(cloud.size(), 1200u);
-    ASSERT_TRUE(cloud.normals_inward);
-    ASSERT_EQ(cloud.normals.size(), cloud.size());
-    int inward = 0;
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-        const DuckMesh::Nearest n = duck_->nearest(cloud.positions[i].cast<double>());
-        if (cloud.normals[i].cast<double>().dot(duck_->inward_normal(n.face)) > 0.0) ++inward;
+    for (const std::string method : {"viewpoint", "raycast", "consistent"}) {
+        SCOPED_TRACE(method);
+        const PipelineConfig config = load_pipeline_config(
+            kSamples + "/duck_depth_views.yaml", {"stages.orient_normals.method=" + method});
+        RunOptions options;
+        options.grasp = false;
+        options.output_dir = (dir_ / ("out_" + method)).string();
+        const RunResult result = run_pipeline(config, options);
+        const Cloud& cloud = result.cloud;
+        ASSERT_EQ(cloud.size(), 1200u);
+        ASSERT_TRUE(cloud.normals_inward);
+        ASSERT_EQ(cloud.normals.size(), cloud.size());
+        const std::vector<float>* confidence = cloud.field(kOrientationConfidenceField);
+        ASSERT_NE(confidence, nullptr);
+        int inward = 0, confident = 0, confident_inward = 0;
+        for (std::size_t i = 0; i < cloud.size(); ++i) {
+            const DuckMesh::Nearest n = duck_->nearest(cloud.positions[i].cast<double>());
+            const bool in = cloud.normals[i].cast<double>().dot(duck_->inward_normal(n.face)) > 0.0;
+            inward += in;
+            ASSERT_GE((*confidence)[i], 0.0f);
+            ASSERT_LE((*confidence)[i], 1.0f);
+            if ((*confidence)[i] >= 0.5f) {
+                ++confident;
+                confident_inward += in;
+            }
+        }
+        RecordProperty("inward_of_1200_" + method, inward);
+        std::cout << method << ": " << inward << " of 1200 inward; " << confident_inward << " of "
+                  << confident << " with confidence >= 0.5\n";
+        if (method == "viewpoint") {
+            EXPECT_GE(inward, 1164) << "of 1200 normals point into the duck (97% needed)";
+        } else {
+            EXPECT_GE(inward, 1194) << "of 1200 normals point into the duck (99.5% needed)";
+        }
+        // What the confidence promises: the points it vouches for are right (measured: viewpoint
+        // 1142 of 1146, raycast and consistent 1200 of 1200).
+        EXPECT_GE(confident, 1140);
+        EXPECT_GE(confident_inward, 0.995 * confident);
+        EXPECT_TRUE(fs::exists(dir_ / ("out_" + method) / "points.pcd"));
     }
-    RecordProperty("inward_of_1200", inward);
-    EXPECT_GE(inward, 1164) << "of 1200 normals point into the duck (97% needed)";
-    EXPECT_TRUE(fs::exists(dir_ / "out" / "points.pcd"));
 }
 
 struct CliRun {
