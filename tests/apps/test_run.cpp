@@ -1,9 +1,12 @@
 // End-to-end tests of `fcgrasp run` on the sample configs, and of its bad-input paths.
 #include <gtest/gtest.h>
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/io/pcd_io.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/core.hpp>
@@ -163,12 +166,54 @@ TEST_F(RunTest, DuckSample) {
     EXPECT_LE(grasps["grasps"].size(), 20u);
 }
 
+/// The named float field `name` of a PCD file, or empty when it has none.
+std::vector<float> pcd_field(const fs::path& path, const std::string& name) {
+    pcl::PCLPointCloud2 cloud;
+    if (pcl::io::loadPCDFile(path.string(), cloud) != 0) return {};
+    for (const pcl::PCLPointField& f : cloud.fields) {
+        if (f.name != name || f.datatype != pcl::PCLPointField::FLOAT32) continue;
+        std::vector<float> values(cloud.width * cloud.height);
+        for (std::size_t i = 0; i < values.size(); ++i)
+            std::memcpy(&values[i], &cloud.data[i * cloud.point_step + f.offset], sizeof(float));
+        return values;
+    }
+    return {};
+}
+
+// Issue 14: orient_normals' confidence reaches points.pcd, grasps.json counts the grasps its
+// filter removed, and no written contact is below grasp.min_orientation_confidence.
 TEST_F(RunTest, BunnyScansFusedAndOrientedByRayCasting) {
-    ASSERT_EQ(run("run " + sample("bunny_scans.yaml") + " -o " + out_.string() +
-                  " --set stages.sample.count=300" + kSmall),
-              0)
-        << last_line_;
-    EXPECT_GT(check_outputs(out_)["grasps"].size(), 0u);
+    for (const std::string threshold : {"0.5", "0.999"}) {
+        SCOPED_TRACE(threshold);
+        ASSERT_EQ(run("run " + sample("bunny_scans.yaml") + " -o " + out_.string() +
+                      " --set stages.sample.count=300 --set grasp.min_orientation_confidence=" +
+                      threshold + kSmall),
+                  0)
+            << last_line_;
+        const auto doc = check_outputs(out_);
+        EXPECT_GT(doc["grasps"].size(), 0u);
+        const auto& filter = doc["stats"]["filters"]["min_orientation_confidence"];
+        EXPECT_EQ(filter["value"].get<double>(), std::stod(threshold));
+        const std::vector<float> confidence =
+            pcd_field(out_ / "points.pcd", "orientation_confidence");
+        ASSERT_EQ(confidence.size(), 300u);
+        std::size_t below = 0;
+        for (const float c : confidence) {
+            EXPECT_GE(c, 0.0f);
+            EXPECT_LE(c, 1.0f);
+            below += c < std::stof(threshold);
+        }
+        for (const auto& g : doc["grasps"])
+            for (int k = 0; k < 4; ++k)
+                EXPECT_GE(confidence[g["indices"][k].get<std::size_t>()], std::stof(threshold));
+        // A threshold above some points' confidence removes the grasps resting on them.
+        if (below > 0) {
+            EXPECT_GT(filter["removed"].get<std::uint64_t>(), 0u);
+        }
+        if (threshold == "0.999") {
+            EXPECT_GT(below, 0u);
+        }
+    }
 }
 
 TEST_F(RunTest, SingleKinectViewGivesNoGraspAndSaysWhy) {

@@ -95,6 +95,42 @@ TEST(SearchProperty, GraspsOnNormalsFacingTheirSensorAreRemoved) {
     EXPECT_EQ(kept.grasps.size() + expected_removed, all.grasps.size());
 }
 
+// Doubtful orientations (kPointDoubtfulOrientation) are removed after facing-sensor points, each
+// grasp counted by the first flag it meets, and no written grasp touches a flagged point.
+TEST(SearchProperty, GraspsOnDoubtfulOrientationsAreRemovedAfterFacingSensor) {
+    const SurfacePoints points = random_ellipsoid(2, 100);
+    PlanParams plan;
+    plan.refine.enabled = false;
+    plan.hand.diversity = false;
+    plan.search.depth = 2;
+    plan.search.samples_per_cell = 4;
+    plan.search.seed = 1;
+    plan.search.max_grasps = 300;
+    plan.output_grasps = 0;
+    const PlanResult all = plan_grasps(points, plan);
+    ASSERT_GT(all.stats.num_grasps, 10u);
+    std::vector<std::uint8_t> flags(points.size(), 0);
+    for (std::size_t i = 0; i < flags.size(); i += 5) flags[i] |= kPointDoubtfulOrientation;
+    for (std::size_t i = 0; i < flags.size(); i += 7) flags[i] |= kPointFacingSensor;
+    const PlanResult kept = plan_grasps(points, plan, {}, flags);
+    std::uint64_t facing = 0, doubtful = 0;
+    for (const PlannedGrasp& g : all.grasps) {
+        std::uint8_t any = 0;
+        for (int f = 0; f < 4; ++f) any |= flags[g.indices[f]];
+        if (any & kPointFacingSensor) {
+            ++facing;
+        } else if (any & kPointDoubtfulOrientation) {
+            ++doubtful;
+        }
+    }
+    EXPECT_GT(doubtful, 0u);
+    EXPECT_EQ(kept.stats.removed_facing_sensor, facing);
+    EXPECT_EQ(kept.stats.removed_doubtful_orientation, doubtful);
+    for (const PlannedGrasp& g : kept.grasps)
+        for (int f = 0; f < 4; ++f) EXPECT_EQ(flags[g.indices[f]], 0);
+    EXPECT_EQ(kept.grasps.size() + facing + doubtful, all.grasps.size());
+}
+
 // The lazy ranking (bounds refined best first) must give exactly the first N of the complete
 // ranking (every grasp's exact ε, sorted), for any N and thread count, and say it is exact.
 TEST(SearchProperty, RankingOfTheTopFewIsTheExactTopByEpsilon) {

@@ -98,6 +98,27 @@ TEST(ResolvedConfig, TimeBudgetIsAutoByDefaultAndStreamTakesAutoTrueFalse) {
                  InputError);
 }
 
+TEST(ResolvedConfig, MinOrientationConfidenceDefaultsToHalfAndIsChecked) {
+    const PipelineConfig c = parse_pipeline_config("source: {type: torus, count: 300}\n", "/tmp");
+    EXPECT_EQ(c.grasp.hand.min_orientation_confidence, 0.5);
+    std::ostringstream text;
+    text << c.resolved;
+    EXPECT_EQ(YAML::Load(text.str())["grasp"]["min_orientation_confidence"].as<double>(), 0.5);
+    const PipelineConfig off = parse_pipeline_config(
+        "source: {type: torus, count: 300}\ngrasp: {min_orientation_confidence: 0}\n", "/tmp");
+    EXPECT_EQ(off.grasp.hand.min_orientation_confidence, 0.0);
+    try {
+        parse_pipeline_config(
+            "source: {type: torus, count: 300}\ngrasp: {min_orientation_confidence: 1.5}\n",
+            "/tmp");
+        ADD_FAILURE() << "expected InputError";
+    } catch (const InputError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("grasp.min_orientation_confidence"), std::string::npos) << what;
+        EXPECT_NE(what.find("must be in [0, 1]"), std::string::npos) << what;
+    }
+}
+
 TEST(ResolvedConfig, WritesShortestNumbersThatReParseToTheSameValues) {
     const PipelineConfig c = parse_pipeline_config(
         "source: {type: torus, count: 300}\n"
