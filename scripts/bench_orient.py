@@ -139,8 +139,8 @@ def ellipsoid(count, rng, axes=(0.06, 0.04, 0.03)):
     return np.concatenate(out_p)[:count], np.concatenate(out_n)[:count]
 
 
-def plate(count, rng, size=(0.10, 0.06, 0.008)):
-    """A thin box, sampled by area: its two large faces 8 mm apart, about two point spacings at
+def plate(count, rng, size=(0.10, 0.06, 0.003)):
+    """A thin box, sampled by area: its two large faces 3 mm apart, about two point spacings at
     6000 points, so the nearest neighbours of a point include points of the other face."""
     s = np.array(size)
     areas = np.array([s[1] * s[2], s[0] * s[2], s[0] * s[1]])
@@ -245,7 +245,7 @@ def inputs(tmp, rng):
     yield "duck, 12 depth views (samples/duck_depth_views.yaml)", \
         os.path.join(ROOT, "samples/duck_depth_views.yaml"), Truth(p, -n), 16
     shapes = [("torus R 8 cm r 3 cm", torus), ("ellipsoid 12x8x6 cm", ellipsoid),
-              ("plate 10x6x0.8 cm", plate)]
+              ("plate 10x6x0.3 cm", plate)]
     mustard = "/work/shared/data/ycb_meshes/YcbMustardBottle/textured_simple_reoriented.obj"
     if os.path.exists(mustard):  # the shared data, outside the repository
         mustard_v, mustard_t = read_mesh(mustard)
@@ -280,9 +280,14 @@ def main():
             if args.only and args.only not in name:
                 continue
             row = {"input": name}
+            before = None
             for method in args.methods:
-                s, before, after, orient = run_fcgrasp(args.build, cfg, method, tmp, args.runs,
-                                                       args.set)
+                try:
+                    s, before, after, orient = run_fcgrasp(args.build, cfg, method, tmp,
+                                                           args.runs, args.set)
+                except subprocess.CalledProcessError:
+                    row[method] = None  # e.g. viewpoint on a cloud without sensors
+                    continue
                 conf = after[2].get("orientation_confidence")
                 scores = truth.score(after[0], after[1], args.max_distance_mm / 1000, conf)
                 frac, scored = scores[0], scores[1]
@@ -304,7 +309,8 @@ def main():
           " | Open3D tangent plane, best sign, ms |")
     print("|---|" + "---|" * (len(args.methods) + 1))
     for r in rows:
-        cells = [f"{100 * r[m]['inward']:.2f}%, {1000 * r[m]['seconds']:.0f}" for m in args.methods]
+        cells = [f"{100 * r[m]['inward']:.2f}%, {1000 * r[m]['seconds']:.0f}" if r[m] else "-"
+                 for m in args.methods]
         o = r["open3d"]
         cells.append(f"{100 * o['consistent']:.2f}%, {1000 * o['seconds']:.0f}")
         print(f"| {r['input']} | " + " | ".join(cells) + " |")
