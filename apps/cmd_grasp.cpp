@@ -65,6 +65,11 @@ Command add_grasp_command(CLI::App& app) {
     cmd->add_option("--cone-edges", o->plan.cone_edges,
                     "edges of the inscribed friction cones of the exact test and epsilon, 16..64")
         ->capture_default_str();
+    cmd->add_option("--min-orientation-confidence", o->plan.hand.min_orientation_confidence,
+                    "drop grasps with a contact whose orientation_confidence field (as in the "
+                    "points.pcd of fcgrasp run) is below this, 0 = off; a file without the field "
+                    "is not filtered")
+        ->capture_default_str();
     cmd->add_flag("--no-diversity", o->no_diversity,
                   "write near-duplicates too (by default no two written grasps share three "
                   "contacts' neighbourhoods)");
@@ -98,11 +103,19 @@ Command add_grasp_command(CLI::App& app) {
         plan.search.enumeration = parse_enumeration_method(o->enumeration);
         plan.search.cancel = &g_interrupted;
         plan.validate();
-        const SurfacePoints points = read_surface_points_pcd(o->input);
+        std::vector<float> confidence;
+        const SurfacePoints points = read_surface_points_pcd(o->input, &confidence);
+        std::vector<std::uint8_t> flags;
+        if (!confidence.empty() && plan.hand.min_orientation_confidence > 0.0) {
+            flags.assign(points.size(), 0);
+            for (std::size_t i = 0; i < points.size(); ++i)
+                if (confidence[i] < plan.hand.min_orientation_confidence)
+                    flags[i] = kPointDoubtfulOrientation;
+        }
         // The search names what is wrong with the points ("points: ..."); the user knows the file.
         const PlanResult result = [&] {
             try {
-                return plan_grasps(points, plan);
+                return plan_grasps(points, plan, {}, flags);
             } catch (const InputError& e) {
                 if (e.subject() != "points" && e.subject() != "normals") throw;
                 throw InputError(o->input, e.subject() + ": " + e.message());

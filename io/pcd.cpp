@@ -20,6 +20,7 @@
 #include <system_error>
 #include <vector>
 
+#include "geometry/cloud.hpp"
 #include "grasp/error.hpp"
 #include "io/atomic_file.hpp"
 #include "io/pcd_header.hpp"
@@ -79,7 +80,8 @@ void check_grasp_fields(const std::string& path, const PcdHeader& header) {
 
 }  // namespace
 
-SurfacePoints read_surface_points_pcd(const std::string& path) {
+SurfacePoints read_surface_points_pcd(const std::string& path,
+                                      std::vector<float>* orientation_confidence) {
     std::error_code ec;
     const auto status = std::filesystem::status(path, ec);
     if (!std::filesystem::exists(status)) {
@@ -98,14 +100,22 @@ SurfacePoints read_surface_points_pcd(const std::string& path) {
     }
     const PcdHeader header = parse_pcd_header(path, in);
     check_grasp_fields(path, header);
+    const std::size_t confidence_field = header.find(kOrientationConfidenceField);
+    const bool has_confidence = confidence_field < header.fields.size();
+    if (has_confidence &&
+        (header.types[confidence_field] != 'F' || header.sizes[confidence_field] != 4 ||
+         header.counts[confidence_field] != 1)) {
+        throw InputError(path, std::string("field ") + kOrientationConfidenceField +
+                                   " must be one float32 (TYPE F, SIZE 4, COUNT 1)");
+    }
     check_pcd_data(path, header, in, file_size);
     in.close();
 
     pcl::PointCloud<pcl::PointNormal> cloud;
+    pcl::PCLPointCloud2 blob;
     {
         QuietPcl quiet;
         pcl::PCDReader reader;
-        pcl::PCLPointCloud2 blob;
         Eigen::Vector4f origin;
         Eigen::Quaternionf orientation;
         int version = 0;
@@ -115,7 +125,8 @@ SurfacePoints read_surface_points_pcd(const std::string& path) {
         try {
             result =
                 reader.readHeader(path, blob, origin, orientation, version, data_type, data_idx);
-            if (result == 0) result = reader.read(path, cloud);
+            if (result == 0) result = reader.read(path, blob);
+            if (result == 0) pcl::fromPCLPointCloud2(blob, cloud);
         } catch (const std::exception& e) {
             throw InputError(path, std::string("PCL could not read the file: ") + e.what());
         }
@@ -161,6 +172,18 @@ SurfacePoints read_surface_points_pcd(const std::string& path) {
         }
         out.positions.emplace_back(p.x, p.y, p.z);
         out.normals.push_back(normal / length);
+    }
+    if (orientation_confidence != nullptr) {
+        orientation_confidence->clear();
+        for (const pcl::PCLPointField& f : blob.fields) {
+            if (f.name != kOrientationConfidenceField || !has_confidence) continue;
+            orientation_confidence->resize(cloud.size());
+            for (std::size_t i = 0; i < cloud.size(); ++i) {
+                float c = 0.0f;
+                std::memcpy(&c, &blob.data[i * blob.point_step + f.offset], sizeof(float));
+                (*orientation_confidence)[i] = std::isfinite(c) ? c : 0.0f;
+            }
+        }
     }
     const Eigen::Vector3d& first = out.positions.front();
     if (std::all_of(out.positions.begin(), out.positions.end(),

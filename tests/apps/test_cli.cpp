@@ -118,6 +118,54 @@ TEST_F(CliTest, GraspWritesRankedVerifiedGrasps) {
     EXPECT_EQ(run_cli("verify " + path("g.json")).code, 0);
 }
 
+// A PCD with orient_normals' orientation_confidence field (as points.pcd of fcgrasp run): grasps
+// on points below --min-orientation-confidence are dropped and counted; 0 turns the filter off.
+TEST_F(CliTest, GraspHonoursTheOrientationConfidenceField) {
+    TorusParams tp;
+    tp.count = 300;
+    const SurfacePoints torus = sample_torus(tp);
+    std::ostringstream pcd;
+    pcd << "VERSION 0.7\nFIELDS x y z normal_x normal_y normal_z orientation_confidence\n"
+        << "SIZE 4 4 4 4 4 4 4\nTYPE F F F F F F F\nCOUNT 1 1 1 1 1 1 1\nWIDTH 300\nHEIGHT 1\n"
+        << "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 300\nDATA ascii\n";
+    pcd.precision(9);
+    for (std::size_t i = 0; i < torus.size(); ++i) {
+        const Eigen::Vector3d& p = torus.positions[i];
+        const Eigen::Vector3d& n = torus.normals[i];
+        pcd << p.x() << " " << p.y() << " " << p.z() << " " << n.x() << " " << n.y() << " " << n.z()
+            << " " << (i % 4 == 0 ? 0.2 : 0.9) << "\n";
+    }
+    write("confidence.pcd", pcd.str());
+    const std::string common = " --depth 2 --samples-per-cell 4 --output-grasps 30 -q";
+    ASSERT_EQ(run_cli("grasp " + path("confidence.pcd") + " -o " + path("kept.json") + common).code,
+              0);
+    ASSERT_EQ(run_cli("grasp " + path("confidence.pcd") + " -o " + path("all.json") + common +
+                      " --min-orientation-confidence 0")
+                  .code,
+              0);
+    const auto kept = read_json(path("kept.json"));
+    const auto all = read_json(path("all.json"));
+    EXPECT_EQ(kept["stats"]["filters"]["min_orientation_confidence"]["value"], 0.5);
+    EXPECT_GT(kept["stats"]["filters"]["min_orientation_confidence"]["removed"].get<int>(), 0);
+    EXPECT_EQ(all["stats"]["filters"]["min_orientation_confidence"]["removed"].get<int>(), 0);
+    ASSERT_GT(kept["grasps"].size(), 0u);
+    for (const auto& g : kept["grasps"])
+        for (int k = 0; k < 4; ++k) EXPECT_NE(g["indices"][k].get<int>() % 4, 0);
+    bool touches = false;
+    for (const auto& g : all["grasps"])
+        for (int k = 0; k < 4; ++k) touches |= g["indices"][k].get<int>() % 4 == 0;
+    EXPECT_TRUE(touches);
+    // A field of that name that is not one float32 is refused, naming it.
+    std::string bad = pcd.str();
+    bad.replace(bad.find("TYPE F F F F F F F"), 18, "TYPE F F F F F F U");
+    write("bad.pcd", bad);
+    const CliRun r = run_cli("grasp " + path("bad.pcd") + " -o " + path("bad.json") + common);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.last_line().find("orientation_confidence must be one float32"), std::string::npos)
+        << r.err;
+    EXPECT_FALSE(fs::exists(path("bad.json")));
+}
+
 TEST_F(CliTest, RandomMethodIsDeterministicForMaxTests) {
     const std::string common =
         "grasp " + path("torus.pcd") + " --method random --max-tests 20000 -q";
