@@ -32,7 +32,8 @@
 /// Every method adds the per-point field `orientation_confidence` in 0..1 (written to
 /// points.pcd): raycast and consistent from the labelling (geometry/orientation_graph.hpp: how
 /// much the best labelling loses when the point takes the other sign, times how many of its
-/// neighbours agree); viewpoint 1, falling to 0 within 10° of grazing; mesh 1 where a ray found
+/// neighbours agree, how strongly it is linked to them and how densely evidence covers its
+/// connected piece); viewpoint 1, falling to 0 within 10° of grazing; mesh 1 where a ray found
 /// the mesh and 0 where only the nearest centroid did; 0 for a normal the sensor rule turned.
 #include <cstdint>
 #include <memory>

@@ -18,6 +18,10 @@ namespace {
 // A point whose edges are this strong on average (or stronger) is fully supported by its
 // neighbours: on a smooth sheet sampled a few points per curvature radius the mean is over 0.8.
 constexpr double kFullSupport = 2.0;
+// A tree whose points' evidence is this strong on average (or stronger) is fully covered: on a
+// closed scan nearly every point's rays decide (mean |e| near 1), on one open range scan most
+// rays escape on both sides (mean |e| about 0.2) and its few votes are no basis for its sign.
+constexpr double kFullCoverage = 2.0;
 
 struct Edge {
     std::uint32_t a, b;
@@ -265,11 +269,20 @@ OrientationGraphResult orient_by_graph(const std::vector<Eigen::Vector3f>& posit
         linked[edge.a] += edge.weight;
         linked[edge.b] += edge.weight;
     }
+    // How densely the evidence covers each tree: the mean |e| over its points.
+    std::vector<double> tree_evidence(labelling.trees, 0.0), tree_points(labelling.trees, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+        tree_evidence[labelling.tree[i]] += std::abs(static_cast<double>(evidence[i]));
+        tree_points[labelling.tree[i]] += 1.0;
+    }
     for (std::size_t i = 0; i < n; ++i) {
         if (result.sign[i] == 0 || !(linked[i] > 0.0)) continue;
+        const std::uint32_t t = labelling.tree[i];
         const double share = std::clamp(agree[i] / linked[i], 0.0, 1.0);
         const double support = std::min(1.0, kFullSupport * linked[i] / incident[i]);
-        result.confidence[i] = static_cast<float>(std::tanh(0.5 * gap[i]) * share * support);
+        const double coverage = std::min(1.0, kFullCoverage * tree_evidence[t] / tree_points[t]);
+        result.confidence[i] =
+            static_cast<float>(std::tanh(0.5 * gap[i]) * share * support * coverage);
     }
     return result;
 }

@@ -22,13 +22,14 @@
 /// that joins it. With β = ∞ (kConsistent) no edge breaks: each tree takes the sign of its summed
 /// evidence, which is Hoppe's propagation with the sign decided by the evidence.
 ///
-/// Confidence per point, in 0..1: tanh(Δ_i / 2) · a_i · min(1, 2 w̄_i), where Δ_i is the
-/// max-marginal gap (how much the objective loses in the best labelling that gives i the other
-/// sign, alone or with its region), a_i the weighted share of its graph neighbours that agree
-/// minus those that disagree (clipped at 0), and w̄_i the mean strength of its graph edges. So a
-/// point with no evidence anywhere in its tree, a point its neighbours contradict, and a point
-/// barely linked to any neighbour (a stray point, a normal far off its neighbours') all get a
-/// low confidence.
+/// Confidence per point, in 0..1: tanh(Δ_i / 2) · a_i · min(1, 2 w̄_i) · min(1, 2 ē_T), where Δ_i
+/// is the max-marginal gap (how much the objective loses in the best labelling that gives i the
+/// other sign, alone or with its region), a_i the weighted share of its graph neighbours that
+/// agree minus those that disagree (clipped at 0), w̄_i the mean strength of its graph edges, and
+/// ē_T the mean |e| over its tree. So a point with no evidence anywhere in its tree, a point its
+/// neighbours contradict, a point barely linked to any neighbour (a stray point, a normal far off
+/// its neighbours'), and every point of a piece whose evidence is sparse (one open range scan
+/// without a known sensor, where most rays escape on both sides) get a low confidence.
 #include <Eigen/Core>
 #include <cstdint>
 #include <vector>

@@ -115,8 +115,9 @@ TEST(OrientByGraph, OneVoteFixesAWholeSmoothSheet) {
         EXPECT_EQ(r.broken_edges, 0u);
         for (std::size_t i = 0; i < s.positions.size(); ++i) {
             ASSERT_EQ(r.sign[i], s.truth[i]) << i;
+            // Right, but one weak vote among 400 points is no basis for trusting it.
             EXPECT_GE(r.confidence[i], 0.0f);
-            EXPECT_LE(r.confidence[i], 1.0f);
+            EXPECT_LT(r.confidence[i], 0.01f);
         }
     }
 }
@@ -161,7 +162,7 @@ TEST(OrientByGraph, APieceWithoutEvidenceIsUndecidedWithConfidenceZero) {
     s.positions.insert(s.positions.end(), far.positions.begin(), far.positions.end());
     s.normals.insert(s.normals.end(), far.normals.begin(), far.normals.end());
     std::vector<float> evidence(s.positions.size(), 0.0f);
-    evidence[0] = 1.0f * s.truth[0];
+    for (std::size_t i = 0; i < first_far; ++i) evidence[i] = 0.8f * s.truth[i];
     OrientationGraphParams params;
     params.k = 8;
     const OrientationGraphResult r = orient_by_graph(s.positions, s.normals, evidence, params);
@@ -188,7 +189,7 @@ TEST(OrientByGraph, PointsTheirNeighboursDoNotVouchForGetALowConfidence) {
     s.normals[tilted] = Eigen::Vector3f(std::sin(1.05f), 0.0f, std::cos(1.05f));
     s.normals[tangent] = Eigen::Vector3f(1.0f, 0.0f, 0.0f);
     std::vector<float> evidence(s.positions.size());
-    for (std::size_t i = 0; i < evidence.size(); ++i) evidence[i] = 0.3f * s.truth[i];
+    for (std::size_t i = 0; i < evidence.size(); ++i) evidence[i] = 0.6f * s.truth[i];
     evidence[tilted] = evidence[tangent] = 0.0f;
     const OrientationGraphResult r =
         orient_by_graph(s.positions, s.normals, evidence, OrientationGraphParams{});
