@@ -71,7 +71,10 @@ std::string describe_empty(const SurfacePoints& points, const PlanResult& r,
                    std::to_string(st.removed_doubtful_orientation) +
                    " below grasp.min_orientation_confidence = " +
                    number_text(params.hand.min_orientation_confidence) +
-                   "): see orient_normals' counts in stages.json, or lower the threshold";
+                   "): the evidence for the normals' signs is sparse or contradictory (see "
+                   "orient_normals' `doubtful` in stages.json); one open scan has no inside to "
+                   "orient by: fuse more views or give its sensor position (`viewpoint:`), or "
+                   "lower the threshold";
         }
         if (st.removed_facing_sensor > most) {
             return "all " + std::to_string(st.num_grasps) +

@@ -533,6 +533,27 @@ TEST_F(RunTest, UnorganisedSingleViewIsRecognisedByVisibility) {
     EXPECT_NE(doc["reason"].get<std::string>().find("half-space"), std::string::npos) << doc;
 }
 
+// One real range scan of the Stanford bunny, whose scanner position is unknown: an open sheet,
+// so no grasp exists on it, but grasps are found where normals are wrong (before issue 14, 100
+// were written). Its rays escape on both sides almost everywhere, so every point is doubtful and
+// the run says why instead.
+TEST_F(RunTest, OneOpenScanWithoutItsSensorGivesNoGraspAndSaysWhy) {
+    ASSERT_EQ(run("run " + std::string(FCGRASP_SOURCE_DIR) +
+                  "/tests/data/bunny_scans/bun045.pcd -o " + out_.string() + kSmall),
+              0)
+        << last_line_;
+    const auto doc = check_outputs(out_);
+    EXPECT_TRUE(doc["grasps"].empty());
+    EXPECT_GT(doc["stats"]["filters"]["min_orientation_confidence"]["removed"].get<std::uint64_t>(),
+              0u);
+    EXPECT_NE(doc["reason"].get<std::string>().find("in doubt"), std::string::npos) << doc;
+    const auto stages = read_json((out_ / "stages.json").string());
+    for (const auto& st : stages["stages"]) {
+        if (st["name"] != "orient_normals") continue;
+        EXPECT_GT(st["doubtful"].get<double>(), 0.9 * st["points_out"].get<double>());
+    }
+}
+
 TEST_F(RunTest, SmallScanKeepsEveryPointAndSaysSo) {
     ASSERT_EQ(run("run " + std::string(FCGRASP_SOURCE_DIR) + "/tests/data/pcl_scans/bun01.pcd -o " +
                   out_.string() + " --set grasp.depth=2 -q"),
