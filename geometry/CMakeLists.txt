@@ -10,6 +10,7 @@ add_library(geometry
     render_depth.cpp
     reachability.cpp
     orientation_graph.cpp
+    range_buffer.cpp
     number_text.cpp
 )
 target_include_directories(geometry PUBLIC ${PROJECT_SOURCE_DIR})

@@ -168,7 +168,11 @@ struct StageContract {
 /// Per-run numbers a stage reports besides points in/out, e.g. {"removed_outliers", 312}.
 struct StageReport {
     std::vector<std::pair<std::string, double>> counters;
+    /// Text a stage reports, e.g. {"symmetry", "mirror"}; a note named "summary" is also shown
+    /// in the run's progress line of the stage.
+    std::vector<std::pair<std::string, std::string>> notes;
     void add(const std::string& name, double value) { counters.emplace_back(name, value); }
+    void note(const std::string& name, const std::string& text) { notes.emplace_back(name, text); }
 };
 
 /// What one stage returns; apply_stage_output() turns it into the next cloud.

@@ -5,6 +5,7 @@
 #include <string>
 #include <type_traits>
 
+#include "filters/complete_symmetry.hpp"
 #include "filters/crop_box.hpp"
 #include "filters/depth_range.hpp"
 #include "filters/estimate_normals.hpp"
@@ -207,6 +208,7 @@ const std::vector<Entry>& registry() {
         entry<Sample>(),
         entry<EstimateNormals>(),
         entry<OrientNormals>(),
+        entry<CompleteSymmetry>(),
     };
     return entries;
 }

@@ -135,9 +135,12 @@ class Run {
             }
             rec.seconds = seconds_since(t);
             rec.points_out = cloud_.size();
+            std::string summary;
+            for (const auto& [k, v] : rec.report.notes)
+                if (k == "summary") summary = "; " + v;
             say(rec.name, rec.points_out,
                 rec.name + ": " + std::to_string(rec.points_in) + " -> " +
-                    std::to_string(rec.points_out) + " points");
+                    std::to_string(rec.points_out) + " points" + summary);
             if (options_.dump_stages) dump(i, rec.name);
             result_.stages.push_back(std::move(rec));
         }
@@ -361,6 +364,7 @@ class Run {
                                 {"points_out", rec.points_out},
                                 {"seconds", rec.seconds}};
             for (const auto& [k, v] : rec.report.counters) s[k] = v;
+            for (const auto& [k, v] : rec.report.notes) s[k] = v;
             stages.push_back(s);
         }
         return {{"run_id", run_id_},
