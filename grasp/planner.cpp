@@ -246,6 +246,9 @@ void HandParams::validate() const {
     if (max_span > 0.0 && min_contact_separation >= max_span)
         throw InputError("grasp.max_span", "= " + std::to_string(max_span) +
                                                " must be larger than min_contact_separation");
+    if (min_observed_contacts < 0 || min_observed_contacts > 4)
+        throw InputError("grasp.min_observed_contacts",
+                         "= " + std::to_string(min_observed_contacts) + " must be in 0..4");
     if (!(min_orientation_confidence >= 0.0 && min_orientation_confidence <= 1.0))
         throw InputError(
             "grasp.min_orientation_confidence",

@@ -38,6 +38,9 @@ struct HandParams {
     /// points (plan_grasps' point flags).
     double min_orientation_confidence = kDefaultMinOrientationConfidence;
     static constexpr double kDefaultMinOrientationConfidence = 0.5;
+    /// Drop grasps with fewer observed contacts than this (0..4): a grasp resting only on
+    /// inferred surface (kPointInferred) rests on a guess. Points are observed unless marked.
+    int min_observed_contacts = 1;
     void validate() const;  ///< throws InputError naming the key
 };
 
@@ -79,6 +82,8 @@ enum PointFlag : std::uint8_t {
     kPointFacingSensor = 1u << 0,
     /// Its orientation_confidence is below hand.min_orientation_confidence.
     kPointDoubtfulOrientation = 1u << 1,
+    /// Inferred, not observed (its `observed` field is 0: e.g. completed by complete_symmetry).
+    kPointInferred = 1u << 2,
 };
 
 /// Where a written grasp comes from.
@@ -123,6 +128,8 @@ struct PlanStats {
     /// Grasps with a contact whose orientation confidence is below
     /// hand.min_orientation_confidence (counted after facing_sensor).
     std::uint64_t removed_doubtful_orientation = 0;
+    /// Grasps with fewer observed contacts than hand.min_observed_contacts (counted after those).
+    std::uint64_t removed_too_few_observed = 0;
     std::uint64_t removed_diversity = 0;  ///< ranked grasps skipped as too close to a better one
     std::uint64_t zero_epsilon = 0;       ///< passed the exact test with ε = 0 (dropped)
     /// Work of the exact ranking: candidates given the bound after descent steps, the

@@ -70,6 +70,11 @@ HandFilter::Verdict HandFilter::operator()(const ContactIndices& q) const {
         const std::uint8_t any = flags_[q[0]] | flags_[q[1]] | flags_[q[2]] | flags_[q[3]];
         if (any & kPointFacingSensor) return kFacingSensor;
         if (any & kPointDoubtfulOrientation) return kDoubtfulOrientation;
+        if (any & kPointInferred) {
+            int observed = 0;
+            for (int k = 0; k < 4; ++k) observed += (flags_[q[k]] & kPointInferred) ? 0 : 1;
+            if (observed < hand_.min_observed_contacts) return kTooFewObserved;
+        }
     }
     const auto x = gather(points_.positions, q);
     double closest = std::numeric_limits<double>::infinity(), farthest = 0.0;
@@ -99,6 +104,8 @@ std::uint64_t PlanStats::*HandFilter::counter(Verdict v) {
             return &PlanStats::removed_facing_sensor;
         case kDoubtfulOrientation:
             return &PlanStats::removed_doubtful_orientation;
+        case kTooFewObserved:
+            return &PlanStats::removed_too_few_observed;
         case kSeparation:
             return &PlanStats::removed_min_contact_separation;
         case kSpan:

@@ -77,7 +77,15 @@ class DiversityIndex {
 /// The hand's hard filters (issue 4), for the search's grasps and for refined ones alike.
 class HandFilter {
   public:
-    enum Verdict { kKept, kFacingSensor, kDoubtfulOrientation, kSeparation, kSpan, kUnreachable };
+    enum Verdict {
+        kKept,
+        kFacingSensor,
+        kDoubtfulOrientation,
+        kTooFewObserved,
+        kSeparation,
+        kSpan,
+        kUnreachable
+    };
     HandFilter(const SurfacePoints& points, const HandParams& hand,
                const std::vector<std::uint8_t>& reachable,
                const std::vector<std::uint8_t>& point_flags);

@@ -1,6 +1,7 @@
 #include "io/grasp_json.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -114,7 +115,11 @@ std::string describe_empty(const SurfacePoints& points, const PlanResult& r,
 }  // namespace
 
 nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& params,
-                               const PlanResult& result) {
+                               const PlanResult& result,
+                               const std::vector<std::uint8_t>& point_flags) {
+    const bool any_inferred = point_flags.size() == points.size() &&
+                              std::any_of(point_flags.begin(), point_flags.end(),
+                                          [](std::uint8_t f) { return (f & kPointInferred) != 0; });
     using nlohmann::json;
     const PlanStats& st = result.stats;
     const SearchParams& sp = params.search;
@@ -184,6 +189,9 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
           {"min_orientation_confidence",
            {{"value", params.hand.min_orientation_confidence},
             {"removed", st.removed_doubtful_orientation}}},
+          {"min_observed_contacts",
+           {{"value", params.hand.min_observed_contacts},
+            {"removed", st.removed_too_few_observed}}},
           {"min_contact_separation",
            {{"value", params.hand.min_contact_separation},
             {"removed", st.removed_min_contact_separation}}},
@@ -248,6 +256,17 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         if (g.reachable)
             entry["reachable"] = {(*g.reachable)[0], (*g.reachable)[1], (*g.reachable)[2],
                                   (*g.reachable)[3]};
+        if (any_inferred) {
+            json observed = json::array();
+            int inferred = 0;
+            for (const std::uint32_t i : g.indices) {
+                const bool seen = (point_flags[i] & kPointInferred) == 0;
+                observed.push_back(seen);
+                inferred += seen ? 0 : 1;
+            }
+            entry["observed"] = observed;
+            entry["num_inferred"] = inferred;
+        }
         if (g.certificate) {
             const auto l = certificate_coefficients(points, g.indices, *g.certificate, cos_theta);
             if (l) entry["certificate_lambda"] = {(*l)[0], (*l)[1], (*l)[2], (*l)[3]};

@@ -145,6 +145,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.hand.diversity = yaml_scalar<bool>(v, where, "true or false");
         } else if (key == "diversity_distance") {
             p.hand.diversity_distance = yaml_scalar<double>(v, where, "a distance in metres");
+        } else if (key == "min_observed_contacts") {
+            p.hand.min_observed_contacts = yaml_scalar<int>(v, where, "an integer 0..4");
         } else if (key == "min_orientation_confidence") {
             p.hand.min_orientation_confidence = yaml_scalar<double>(v, where, "a number in [0, 1]");
         } else if (key == "stream") {
@@ -167,7 +169,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
                 "time_budget_s, max_grasps, max_grasps_in_memory, enumeration, method, max_tests, "
                 "output_grasps, stream, max_candidates, cone_edges, min_contact_separation, "
                 "max_span, require_reachable, "
-                "finger_length, diversity, diversity_distance, min_orientation_confidence, refine, "
+                "finger_length, diversity, diversity_distance, min_orientation_confidence, "
+                "min_observed_contacts, refine, "
                 "refine_seeds, "
                 "refine_neighbors, refine_rounds");
         }
@@ -210,6 +213,7 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["diversity"] = p.hand.diversity;
     g["diversity_distance"] = yaml_number(p.hand.diversity_distance);
     g["min_orientation_confidence"] = yaml_number(p.hand.min_orientation_confidence);
+    g["min_observed_contacts"] = p.hand.min_observed_contacts;
     return g;
 }
 

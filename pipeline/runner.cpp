@@ -273,34 +273,40 @@ class Run {
                 points.positions, points.normals,
                 context_.dense_positions.empty() ? cloud_.positions : context_.dense_positions,
                 context_.support_plane, reach);
-        result_.grasps = plan_grasps(points, plan, reachable, point_flags(plan));
+        const std::vector<std::uint8_t> flags = point_flags(plan);
+        result_.grasps = plan_grasps(points, plan, reachable, flags);
         const PlanStats& st = result_.grasps->stats;
         say("grasp", points.size(),
             "grasp: " + std::to_string(st.num_grasps) + " grasps found, " +
                 std::to_string(result_.grasps->grasps.size()) + " in the output" +
                 stopped_note(plan, st));
-        return grasps_document(points, plan, *result_.grasps);
+        return grasps_document(points, plan, *result_.grasps, flags);
     }
 
     /// Per point, its PointFlag bits for plan_grasps: kPointFacingSensor when it was observed (no
     /// "observed" field, or observed = 1) by a sensor whose position is known and its inward
     /// normal faces that sensor by more than the grazing margin (impossible for a seen surface);
     /// kPointDoubtfulOrientation when its orientation_confidence is below
-    /// grasp.min_orientation_confidence.
+    /// grasp.min_orientation_confidence; kPointInferred where its `observed` field is 0 (e.g.
+    /// completed by complete_symmetry).
     std::vector<std::uint8_t> point_flags(const PlanParams& plan) const {
         std::vector<std::uint8_t> flags;
         if (!cloud_.has_normals()) return flags;
         const std::vector<float>* confidence = cloud_.field(kOrientationConfidenceField);
         const float min_confidence = static_cast<float>(plan.hand.min_orientation_confidence);
-        if (!cloud_.has_sensors() && !(confidence && min_confidence > 0.0f)) return flags;
         const std::vector<float>* observed = cloud_.field("observed");
+        if (!cloud_.has_sensors() && !observed && !(confidence && min_confidence > 0.0f))
+            return flags;
         const float grazing = static_cast<float>(std::sin(kSensorGrazingDeg * M_PI / 180.0));
         flags.assign(cloud_.size(), 0);
         for (std::size_t i = 0; i < cloud_.size(); ++i) {
             if (confidence && min_confidence > 0.0f && (*confidence)[i] < min_confidence)
                 flags[i] |= kPointDoubtfulOrientation;
+            if (observed && (*observed)[i] < 0.5f) {
+                flags[i] |= kPointInferred;
+                continue;
+            }
             if (!cloud_.has_sensors()) continue;
-            if (observed && (*observed)[i] < 0.5f) continue;
             if (!cloud_.sensor_of(i).position_known) continue;
             // Beyond the grazing margin, as orient_normals' sensor rule (kSensorGrazingDeg).
             const Eigen::Vector3f o = cloud_.sensor_of(i).origin().cast<float>();

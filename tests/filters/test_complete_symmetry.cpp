@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
@@ -19,6 +20,8 @@
 #include "geometry/render_depth.hpp"
 #include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "grasp/force_closure.hpp"
+#include "io/grasp_json.hpp"
 #include "io/mesh_file.hpp"
 #include "pipeline/config.hpp"
 #include "pipeline/runner.hpp"
@@ -96,7 +99,53 @@ struct Measured {
     double inferred_near = 0.0;  ///< share of inferred points within 3 mm of the object
     double covered_before = 0.0, covered_after = 0.0;  ///< share of the object's area within 3 mm
     std::string symmetry;
+    // With grasp: the top 10 grasps, each contact moved to the nearest point of the object with
+    // the object's inward face normal there: how many still pass the exact test.
+    std::size_t top = 0, hold = 0, all_inferred = 0;
 };
+
+/// The nearest point of the mesh to p and the mesh's inward normal there (brute force: the
+/// test meshes have few faces).
+std::pair<Eigen::Vector3d, Eigen::Vector3d> nearest_on_mesh(const TriangleMesh& mesh,
+                                                            const Eigen::Vector3d& p) {
+    double best = std::numeric_limits<double>::infinity();
+    std::pair<Eigen::Vector3d, Eigen::Vector3d> out;
+    for (const auto& f : mesh.faces) {
+        const Eigen::Vector3d &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]],
+                              &c = mesh.vertices[f[2]];
+        const Eigen::Vector3d n = (b - a).cross(c - a);
+        if (!(n.norm() > 0.0)) continue;
+        // Closest point of the triangle (Ericson, Real-Time Collision Detection, 5.1.5).
+        const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+        const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+        Eigen::Vector3d q;
+        const Eigen::Vector3d bp = p - b, cp = p - c;
+        const double d3 = ab.dot(bp), d4 = ac.dot(bp), d5 = ab.dot(cp), d6 = ac.dot(cp);
+        const double vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
+        if (d1 <= 0 && d2 <= 0) {
+            q = a;
+        } else if (d3 >= 0 && d4 <= d3) {
+            q = b;
+        } else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+            q = a + d1 / (d1 - d3) * ab;
+        } else if (d6 >= 0 && d5 <= d6) {
+            q = c;
+        } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+            q = a + d2 / (d2 - d6) * ac;
+        } else if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+            q = b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+        } else {
+            const double denom = 1.0 / (va + vb + vc);
+            q = a + ab * (vb * denom) + ac * (vc * denom);
+        }
+        const double d = (q - p).squaredNorm();
+        if (d < best) {
+            best = d;
+            out = {q, -n.normalized()};  // the winding is outward
+        }
+    }
+    return out;
+}
 
 class CompleteSymmetryRender : public ::testing::Test {
   protected:
@@ -112,7 +161,8 @@ class CompleteSymmetryRender : public ::testing::Test {
 
     /// Renders `object` on a table from `eye`, runs the single-view pipeline with the stage and
     /// measures the completion against the object.
-    Measured run(const TriangleMesh& object, const Eigen::Vector3d& eye, double noise_m = 0.0) {
+    Measured run(const TriangleMesh& object, const Eigen::Vector3d& eye, double noise_m = 0.0,
+                 bool grasp = false) {
         CameraIntrinsics k;
         const Eigen::Isometry3d T = look_at(eye, {0, 0, 0.05});
         std::vector<float> z = render_depth(with_table(object), k, T);
@@ -142,9 +192,12 @@ class CompleteSymmetryRender : public ::testing::Test {
              << "  - estimate_normals: { k: 16 }\n"
              << "  - orient_normals: { method: viewpoint }\n"
              << "  - complete_symmetry: {}\n";
+        if (grasp)
+            yaml << "  - sample: { count: 400, seed: 1 }\n"
+                 << "grasp: { depth: 3, samples_per_cell: 4, output_grasps: 10 }\n";
         const PipelineConfig config = parse_pipeline_config(yaml.str(), dir_.string());
         RunOptions options;
-        options.grasp = false;
+        options.grasp = grasp;
         options.output_dir = (dir_ / "out").string();
         const RunResult result = run_pipeline(config, options);
         const Cloud& cloud = result.cloud;
@@ -192,6 +245,39 @@ class CompleteSymmetryRender : public ::testing::Test {
             for (const auto& [key, value] : rec.report.counters)
                 std::cout << "[ complete ] " << key << " = " << value << "\n";
         }
+        if (grasp && result.grasps) {
+            const std::vector<float>* obs = cloud.field("observed");
+            for (const PlannedGrasp& g : result.grasps->grasps) {
+                std::array<Eigen::Vector3d, 4> x, n;
+                int inferred = 0;
+                for (int c = 0; c < 4; ++c) {
+                    const auto [on_mesh, normal] =
+                        nearest_on_mesh(object, cloud.positions[g.indices[c]].cast<double>());
+                    x[c] = on_mesh;
+                    n[c] = normal;
+                    inferred += obs && (*obs)[g.indices[c]] < 0.5f;
+                }
+                ++m.top;
+                m.hold +=
+                    test_force_closure(x, n, WrenchFrame{}, ForceClosureParams{}).force_closure;
+                m.all_inferred += inferred == 4;
+            }
+            // grasps.json says which contacts each grasp rests on.
+            const nlohmann::json doc = read_json((dir_ / "out" / "grasps.json").string());
+            EXPECT_EQ(doc["grasps"].size(), result.grasps->grasps.size());
+            for (const auto& g : doc["grasps"]) {
+                int inferred = 0;
+                for (int c = 0; c < 4; ++c) {
+                    const bool contact_seen = (*obs)[g["indices"][c].get<std::size_t>()] > 0.5f;
+                    EXPECT_EQ(g["observed"][c].get<bool>(), contact_seen);
+                    inferred += contact_seen ? 0 : 1;
+                }
+                EXPECT_EQ(g["num_inferred"].get<int>(), inferred);
+            }
+            EXPECT_EQ(doc["stats"]["filters"]["min_observed_contacts"]["value"], 1);
+            std::cout << "[ complete ] top " << m.top << " grasps: " << m.hold
+                      << " hold on the object's mesh, " << m.all_inferred << " all inferred\n";
+        }
         std::cout << "[ complete ] " << m.seen << " seen, " << m.inferred << " inferred ("
                   << m.symmetry << "), " << 100.0 * m.inferred_near
                   << "% of them within 3 mm of the object; object covered "
@@ -218,6 +304,22 @@ TEST_F(CompleteSymmetryRender, UprightCylinderWithNoise) {
     EXPECT_GT(m.inferred, m.seen / 2);
     EXPECT_GE(m.inferred_near, 0.8);
     EXPECT_GT(m.covered_after, m.covered_before + 0.25);
+}
+
+// The aim: at least 80% of the top-10 grasps hold on the real mesh, and never a grasp
+// whose contacts are all inferred.
+TEST_F(CompleteSymmetryRender, TopGraspsOfACompletedBoxHoldOnTheBox) {
+    const Measured m = run(box({0.08, 0.06, 0.12}, 0.5, 0.0, 0.0), {0.0, -0.45, 0.40}, 0.0, true);
+    ASSERT_EQ(m.top, 10u);
+    EXPECT_GE(m.hold, 8u);
+    EXPECT_EQ(m.all_inferred, 0u);
+}
+
+TEST_F(CompleteSymmetryRender, TopGraspsOfACompletedCylinderHoldOnTheCylinder) {
+    const Measured m = run(cylinder(0.035, 0.12, 0.0, 0.0), {0.1, -0.45, 0.35}, 0.0005, true);
+    ASSERT_EQ(m.top, 10u);
+    EXPECT_GE(m.hold, 8u);
+    EXPECT_EQ(m.all_inferred, 0u);
 }
 
 TEST(CompleteSymmetry, SeveralSensorsAreLeftAsTheyWere) {

@@ -131,6 +131,45 @@ TEST(SearchProperty, GraspsOnDoubtfulOrientationsAreRemovedAfterFacingSensor) {
     EXPECT_EQ(kept.grasps.size() + facing + doubtful, all.grasps.size());
 }
 
+// Inferred points (kPointInferred): a grasp with fewer observed contacts than
+// hand.min_observed_contacts is removed and counted; 0 keeps them all.
+TEST(SearchProperty, GraspsWithTooFewObservedContactsAreRemoved) {
+    const SurfacePoints points = random_ellipsoid(3, 100);
+    PlanParams plan;
+    plan.refine.enabled = false;
+    plan.hand.diversity = false;
+    plan.search.depth = 2;
+    plan.search.samples_per_cell = 4;
+    plan.search.seed = 1;
+    plan.search.max_grasps = 300;
+    plan.output_grasps = 0;
+    std::vector<std::uint8_t> flags(points.size(), 0);
+    for (std::size_t i = 0; i < flags.size(); ++i)
+        if (i % 3 != 0) flags[i] = kPointInferred;  // two thirds inferred
+    for (const int min_observed : {0, 1, 2}) {
+        SCOPED_TRACE(min_observed);
+        plan.hand.min_observed_contacts = min_observed;
+        const PlanResult all = plan_grasps(points, plan);
+        const PlanResult kept = plan_grasps(points, plan, {}, flags);
+        std::uint64_t expected = 0;
+        for (const PlannedGrasp& g : all.grasps) {
+            int observed = 0;
+            for (int f = 0; f < 4; ++f) observed += flags[g.indices[f]] ? 0 : 1;
+            expected += observed < min_observed;
+        }
+        if (min_observed > 0) {
+            EXPECT_GT(expected, 0u);
+        }
+        EXPECT_EQ(kept.stats.removed_too_few_observed, expected);
+        EXPECT_EQ(kept.grasps.size() + expected, all.grasps.size());
+        for (const PlannedGrasp& g : kept.grasps) {
+            int observed = 0;
+            for (int f = 0; f < 4; ++f) observed += flags[g.indices[f]] ? 0 : 1;
+            EXPECT_GE(observed, min_observed);
+        }
+    }
+}
+
 // The lazy ranking (bounds refined best first) must give exactly the first N of the complete
 // ranking (every grasp's exact ε, sorted), for any N and thread count, and say it is exact.
 TEST(SearchProperty, RankingOfTheTopFewIsTheExactTopByEpsilon) {

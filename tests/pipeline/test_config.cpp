@@ -119,6 +119,23 @@ TEST(ResolvedConfig, MinOrientationConfidenceDefaultsToHalfAndIsChecked) {
     }
 }
 
+TEST(ResolvedConfig, MinObservedContactsDefaultsToOneAndIsChecked) {
+    const PipelineConfig c = parse_pipeline_config("source: {type: torus, count: 300}\n", "/tmp");
+    EXPECT_EQ(c.grasp.hand.min_observed_contacts, 1);
+    std::ostringstream text;
+    text << c.resolved;
+    EXPECT_EQ(YAML::Load(text.str())["grasp"]["min_observed_contacts"].as<int>(), 1);
+    try {
+        parse_pipeline_config(
+            "source: {type: torus, count: 300}\ngrasp: {min_observed_contacts: 5}\n", "/tmp");
+        ADD_FAILURE() << "expected InputError";
+    } catch (const InputError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("grasp.min_observed_contacts"), std::string::npos) << what;
+        EXPECT_NE(what.find("must be in 0..4"), std::string::npos) << what;
+    }
+}
+
 TEST(ResolvedConfig, WritesShortestNumbersThatReParseToTheSameValues) {
     const PipelineConfig c = parse_pipeline_config(
         "source: {type: torus, count: 300}\n"
