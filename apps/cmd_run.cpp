@@ -35,7 +35,7 @@ Command add_run_command(CLI::App& app) {
         std::vector<std::string> overrides;
         std::string until;
         bool dump_stages = false, quiet = false, json_progress = false, no_grasp = false;
-        bool no_diversity = false, no_refine = false, no_stream = false;
+        bool no_diversity = false, no_refine = false, no_stream = false, no_complete = false;
     };
     auto o = std::make_shared<Options>();
     CLI::App* cmd = app.add_subcommand(
@@ -58,6 +58,9 @@ Command add_run_command(CLI::App& app) {
                   "write near-duplicate grasps too (the same as --set grasp.diversity=false)");
     cmd->add_flag("--no-stream", o->no_stream,
                   "collect every grasp before ranking (the same as --set grasp.stream=false)");
+    cmd->add_flag("--no-complete", o->no_complete,
+                  "leave the unseen side of a single view as it is: no complete_symmetry stage "
+                  "in the default pipeline (and none in a config's)");
     cmd->add_option("--intrinsics", o->intrinsics,
                     "default pipeline of a depth image: the intrinsics file (ROS CameraInfo YAML "
                     "or JSON with fx, fy, cx, cy)");
@@ -81,12 +84,14 @@ Command add_run_command(CLI::App& app) {
         PipelineConfig config;
         if (is_config(o->input)) {
             config = load_pipeline_config(o->input, o->overrides);
+            if (o->no_complete) drop_stage(config, "complete_symmetry");
         } else {
             DefaultPipelineOptions d;
             d.intrinsics = o->intrinsics;
             d.units = o->units;
             d.count = o->count;
             d.depth_units_per_m = o->depth_scale;
+            d.complete = !o->no_complete;
             const DefaultPipeline p = default_pipeline(o->input, d);
             if (!o->quiet && !o->json_progress)
                 std::cerr << "fcgrasp run: no config given; " << o->input << " is " << p.note

@@ -1,5 +1,6 @@
 #include "pipeline/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -546,6 +547,20 @@ PipelineConfig parse_pipeline_config(const std::string& yaml_text, const std::st
         throw InputError(subject, "line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
     }
     return build_named(root, subject, base_dir, overrides);
+}
+
+std::size_t drop_stage(PipelineConfig& config, const std::string& name) {
+    const std::size_t before = config.stages.size();
+    config.stages.erase(std::remove_if(config.stages.begin(), config.stages.end(),
+                                       [&](const auto& stage) { return stage->name() == name; }),
+                        config.stages.end());
+    if (config.resolved["stages"] && config.resolved["stages"].IsSequence()) {
+        YAML::Node kept(YAML::NodeType::Sequence);
+        for (const YAML::Node& entry : config.resolved["stages"])
+            if (!(entry.IsMap() && entry[name])) kept.push_back(entry);
+        config.resolved["stages"] = kept;
+    }
+    return before - config.stages.size();
 }
 
 }  // namespace fcgrasp

@@ -44,6 +44,10 @@ PipelineConfig parse_pipeline_config(const std::string& yaml_text, const std::st
                                      const std::vector<std::string>& overrides = {},
                                      const std::string& subject = "config");
 
+/// Removes every stage called `name` from the config and from its resolved form (e.g.
+/// `fcgrasp run --no-complete` drops complete_symmetry); returns how many were removed.
+std::size_t drop_stage(PipelineConfig& config, const std::string& name);
+
 /// Fields the configured source provides (kFieldNormals, kFieldSensors, ...), from the files'
 /// headers. Throws InputError(path, ...) for a bad header.
 std::uint32_t source_fields(const YAML::Node& source);

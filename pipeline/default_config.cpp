@@ -189,6 +189,8 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
             d.note = "a single view (" + why +
                      "): treated like a depth image: up to 3 m from the sensor, table removed, "
                      "the largest object kept, normals oriented away from the sensor" +
+                     std::string(options.complete ? ", the unseen side completed by symmetry"
+                                                  : " (--no-complete: not completed)") +
                      units_note;
             y << "# Default pipeline for a single-view scan (fcgrasp run "
               << fs::path(scan_path).filename().string() << "): " << why << ".\n"
@@ -201,6 +203,7 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
               << "  - select_cluster: { tolerance: 0.02, pick: largest }\n"
               << "  - estimate_normals: { k: 20 }\n"
               << "  - orient_normals: { method: viewpoint }\n"
+              << (options.complete ? "  - complete_symmetry: {}\n" : "")
               << "  - sample: { count: " << options.count
               << ", method: random, seed: 1, allow_fewer: true }\n";
         } else {
@@ -241,7 +244,9 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
         d.note =
             "a depth image (a single view; depth in " + scale_note +
             "): 0.2 to 3 m, table removed, the largest object kept, normals oriented away from "
-            "the camera";
+            "the camera" +
+            std::string(options.complete ? ", the unseen side completed by symmetry"
+                                         : " (--no-complete: not completed)");
         y << "# Default pipeline for a depth image (fcgrasp run "
           << fs::path(scan_path).filename().string() << " --intrinsics ...).\n"
           << "source: { type: depth, depth: " << qpath << ", intrinsics: " << qi.c_str()
@@ -252,6 +257,7 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
           << "  - select_cluster: { tolerance: 0.02, pick: largest }\n"
           << "  - estimate_normals: { k: 20 }\n"
           << "  - orient_normals: { method: viewpoint }\n"
+          << (options.complete ? "  - complete_symmetry: {}\n" : "")
           << "  - sample: { count: " << options.count
           << ", method: random, seed: 1, allow_fewer: true }\n";
     } else {

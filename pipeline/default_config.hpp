@@ -13,6 +13,9 @@ struct DefaultPipelineOptions {
     /// intrinsics file (BOP camera.json depth_scale, PCL grabber XML), else millimetres.
     double depth_units_per_m = 0.0;
     std::string output_dir;  ///< output.dir of the config ("" = out/<file stem>)
+    /// Single views (depth images, single-view scans): complete the unseen side by symmetry
+    /// (complete_symmetry after orient_normals); `fcgrasp run --no-complete` sets it false.
+    bool complete = true;
 };
 
 struct DefaultPipeline {

@@ -1,6 +1,7 @@
 # A real Kinect depth frame from PCL's grabber tests (a laptop and a tissue box on the floor,
 # 640x480, millimetres): range cut, floor removed, the largest object kept. A single view shows
-# one side of the object, so the search usually finds no concurrent grasp and says why.
+# one side of the object; complete_symmetry infers the other side from the object's best mirror
+# or rotational symmetry (`fcgrasp run --no-complete` leaves it out: then no grasp, and why).
 source: { type: depth, depth: ../tests/data/kinect_depth/frame_20121214T142255.814212_depth.tiff,
           intrinsics: { fx: 525, fy: 525, cx: 320, cy: 240 }, depth_scale: 0.001 }
 stages:
@@ -10,6 +11,7 @@ stages:
   - select_cluster: { tolerance: 0.02, pick: largest }
   - estimate_normals: { k: 20 }
   - orient_normals: { method: viewpoint }
+  - complete_symmetry: {}
   - sample: { count: 1200, method: random, seed: 1 }
 grasp: { half_angle_deg: 10, depth: 4, subdivision: 10, samples_per_cell: 8, output_grasps: 100 }
 output: { dir: ../out/kinect_depth }

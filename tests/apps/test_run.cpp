@@ -143,6 +143,25 @@ class RunTest : public ::testing::Test {
     std::string last_line_;
 };
 
+/// The written grasps of a single-view run with the camera at the origin that rest an observed
+/// contact on an inward normal facing the camera (impossible for a surface the camera saw;
+/// inferred contacts, `observed: false`, lie on the unseen side, whose normals face it).
+int grasps_facing_the_camera(const nlohmann::json& doc) {
+    int facing = 0;
+    for (const auto& g : doc["grasps"]) {
+        bool any = false;
+        for (int f = 0; f < 4; ++f) {
+            if (g.contains("observed") && !g["observed"][f].get<bool>()) continue;
+            double dot = 0.0;
+            for (int a = 0; a < 3; ++a)
+                dot += g["positions"][f][a].get<double>() * g["normals"][f][a].get<double>();
+            any = any || dot < 0.0;
+        }
+        facing += any;
+    }
+    return facing;
+}
+
 constexpr const char* kSmall =
     " --set grasp.depth=2 --set grasp.output_grasps=20 --set grasp.samples_per_cell=4 -q";
 
@@ -216,14 +235,34 @@ TEST_F(RunTest, BunnyScansFusedAndOrientedByRayCasting) {
     }
 }
 
-TEST_F(RunTest, SingleKinectViewGivesNoGraspAndSaysWhy) {
+// Issue 10: one real depth frame gives grasps once its unseen side is completed by symmetry;
+// with --no-complete it gives none and says why.
+TEST_F(RunTest, SingleKinectViewIsCompletedAndGivesGrasps) {
     ASSERT_EQ(run("run " + sample("kinect_depth.yaml") + " -o " + out_.string() +
                   " --set stages.sample.count=300" + kSmall),
               0)
         << last_line_;
     const auto grasps = check_outputs(out_);
+    EXPECT_GT(grasps["grasps"].size(), 0u);
+    for (const auto& g : grasps["grasps"]) EXPECT_LT(g["num_inferred"].get<int>(), 4);
+    const auto stages = read_json((out_ / "stages.json").string());
+    bool completed = false;
+    for (const auto& st : stages["stages"])
+        completed |= st["name"] == "complete_symmetry" && st["completed"].get<double>() == 1.0;
+    EXPECT_TRUE(completed);
+    EXPECT_EQ(grasps_facing_the_camera(grasps), 0);
+}
+
+TEST_F(RunTest, SingleKinectViewWithoutCompletionGivesNoGraspAndSaysWhy) {
+    ASSERT_EQ(run("run " + sample("kinect_depth.yaml") + " -o " + out_.string() +
+                  " --no-complete --set stages.sample.count=300" + kSmall),
+              0)
+        << last_line_;
+    const auto grasps = check_outputs(out_);
     EXPECT_TRUE(grasps["grasps"].empty());
     EXPECT_NE(grasps["reason"].get<std::string>().find("fuse more views"), std::string::npos);
+    const std::string resolved = read_text(out_ / "config.resolved.yaml", 1 << 20);
+    EXPECT_EQ(resolved.find("complete_symmetry"), std::string::npos) << resolved;
 }
 
 TEST_F(RunTest, DuckDepthViewsFused) {
@@ -234,11 +273,21 @@ TEST_F(RunTest, DuckDepthViewsFused) {
     EXPECT_GT(check_outputs(out_)["grasps"].size(), 0u);
 }
 
-// The real single views: no concurrent grasp, and the reason says to fuse more views.
+// The real single views: completed, they give grasps, none resting only on inferred points;
+// with --no-complete no concurrent grasp, and the reason says to fuse more views.
 class SingleView : public RunTest, public ::testing::WithParamInterface<const char*> {};
-TEST_P(SingleView, GivesNoGraspAndSaysWhy) {
+TEST_P(SingleView, IsCompletedAndGivesGrasps) {
     ASSERT_EQ(run("run " + sample(GetParam()) + " -o " + out_.string() +
                   " --set stages.sample.count=300" + kSmall),
+              0)
+        << last_line_;
+    const auto grasps = check_outputs(out_);
+    EXPECT_GT(grasps["grasps"].size(), 0u) << grasps["reason"];
+    for (const auto& g : grasps["grasps"]) EXPECT_LT(g["num_inferred"].get<int>(), 4);
+}
+TEST_P(SingleView, WithoutCompletionGivesNoGraspAndSaysWhy) {
+    ASSERT_EQ(run("run " + sample(GetParam()) + " -o " + out_.string() +
+                  " --no-complete --set stages.sample.count=300" + kSmall),
               0)
         << last_line_;
     const auto grasps = check_outputs(out_);
@@ -436,23 +485,6 @@ TEST_F(RunTest, UntilTheLastStageStillSkipsTheSearch) {
     EXPECT_TRUE(fs::exists(out_ / "points.pcd"));
 }
 
-/// The written grasps of a single-view run with the camera at the origin that rest a contact
-/// on an inward normal facing the camera (impossible for a surface the camera saw).
-int grasps_facing_the_camera(const nlohmann::json& doc) {
-    int facing = 0;
-    for (const auto& g : doc["grasps"]) {
-        bool any = false;
-        for (int f = 0; f < 4; ++f) {
-            double dot = 0.0;
-            for (int a = 0; a < 3; ++a)
-                dot += g["positions"][f][a].get<double>() * g["normals"][f][a].get<double>();
-            any = any || dot < 0.0;
-        }
-        facing += any;
-    }
-    return facing;
-}
-
 /// `fcgrasp run FILE` with no config (intrinsics for depth images, nothing else) on every sample
 /// and test-data file: exit 0 with grasps or a reason, and no single view's grasp on a normal
 /// facing the camera. The search is kept small (D = 2, 200 points) for the test's time.
@@ -521,7 +553,7 @@ TEST_F(RunTest, OrganisedPcdIsASingleViewOrientedFromItsSensor) {
 
 TEST_F(RunTest, UnorganisedSingleViewIsRecognisedByVisibility) {
     ASSERT_EQ(run("run " + sample("pcl_scans/milk.pcd") + " -o " + out_.string() +
-                  " --count 300 --set grasp.depth=2 -q"),
+                  " --no-complete --count 300 --set grasp.depth=2 -q"),
               0)
         << last_line_;
     const std::string resolved = read_text(out_ / "config.resolved.yaml", 1 << 20);
@@ -556,7 +588,7 @@ TEST_F(RunTest, OneOpenScanWithoutItsSensorGivesNoGraspAndSaysWhy) {
 
 TEST_F(RunTest, SmallScanKeepsEveryPointAndSaysSo) {
     ASSERT_EQ(run("run " + std::string(FCGRASP_SOURCE_DIR) + "/tests/data/pcl_scans/bun01.pcd -o " +
-                  out_.string() + " --set grasp.depth=2 -q"),
+                  out_.string() + " --no-complete --set grasp.depth=2 -q"),
               0)
         << last_line_;
     const auto stages = read_json((out_ / "stages.json").string());
