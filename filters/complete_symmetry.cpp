@@ -331,7 +331,6 @@ StageOutput CompleteSymmetry::compute(const Cloud& in, PipelineContext& context,
 
     const bool mirrors = params_.kind != "rotational", rotations = params_.kind != "mirror";
     const float step = static_cast<float>(params_.angle_step_deg * M_PI / 180.0);
-    std::vector<Hypothesis> all;
     std::size_t tried = 0;
     std::optional<Hypothesis> best;
     const auto consider = [&](std::vector<Hypothesis>& hs) {

@@ -2,8 +2,9 @@
 # Runs `fcgrasp run FILE` with no config on every real scan, mesh and depth image in
 # ../shared/data (depth images get their intrinsics file, nothing else), and prints one line per
 # file: exit code, grasps written, whether the input was a single view, how many written grasps
-# rest a contact on a normal that faces the camera (impossible for a surface the camera saw; the
-# camera is at the origin of every single-view file here), and the reason or error.
+# rest an observed contact on a normal that faces the camera (impossible for a surface the camera
+# saw; the camera is at the origin of every single-view file here; inferred contacts of a
+# completed view lie on its unseen side), and the reason or error.
 # Usage: scripts/real_files.sh BUILD_DIR [DATA_DIR] [OUT_DIR]
 set -uo pipefail
 build=${1:?usage: real_files.sh BUILD_DIR [DATA_DIR] [OUT_DIR]}
@@ -55,7 +56,9 @@ if code == "0" and os.path.exists(g):
     kind = "single view" if "single view" in cfg else ("mesh" if "type: mesh" in cfg else "other")
     n = 0
     for gr in (doc["grasps"] if kind == "single view" else []):
-        if any(sum(p[i] * m[i] for i in range(3)) < 0 for p, m in zip(gr["positions"], gr["normals"])):
+        seen = gr.get("observed", [True] * 4)  # inferred contacts lie on the unseen side
+        if any(s and sum(p[i] * m[i] for i in range(3)) < 0
+               for p, m, s in zip(gr["positions"], gr["normals"], seen)):
             n += 1
     facing = str(n) if kind == "single view" else "-"
 else:
