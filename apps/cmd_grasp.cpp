@@ -65,6 +65,10 @@ Command add_grasp_command(CLI::App& app) {
     cmd->add_option("--cone-edges", o->plan.cone_edges,
                     "edges of the inscribed friction cones of the exact test and epsilon, 16..64")
         ->capture_default_str();
+    cmd->add_option("--min-observed-contacts", o->plan.hand.min_observed_contacts,
+                    "drop grasps with fewer contacts on observed points than this (0..4), when "
+                    "the file has an observed field (points.pcd of a completed single view)")
+        ->capture_default_str();
     cmd->add_option("--min-orientation-confidence", o->plan.hand.min_orientation_confidence,
                     "drop grasps with a contact whose orientation_confidence field (as in the "
                     "points.pcd of fcgrasp run) is below this, 0 = off; a file without the field "
@@ -103,14 +107,21 @@ Command add_grasp_command(CLI::App& app) {
         plan.search.enumeration = parse_enumeration_method(o->enumeration);
         plan.search.cancel = &g_interrupted;
         plan.validate();
-        std::vector<float> confidence;
-        const SurfacePoints points = read_surface_points_pcd(o->input, &confidence);
+        std::vector<PointField> fields;
+        const SurfacePoints points = read_surface_points_pcd(o->input, &fields);
+        // The point flags a run would give: doubtful orientations and inferred points.
         std::vector<std::uint8_t> flags;
-        if (!confidence.empty() && plan.hand.min_orientation_confidence > 0.0) {
-            flags.assign(points.size(), 0);
-            for (std::size_t i = 0; i < points.size(); ++i)
-                if (confidence[i] < plan.hand.min_orientation_confidence)
-                    flags[i] = kPointDoubtfulOrientation;
+        for (const PointField& f : fields) {
+            const bool doubt =
+                f.name == kOrientationConfidenceField && plan.hand.min_orientation_confidence > 0.0;
+            const bool inferred = f.name == "observed";
+            if (!doubt && !inferred) continue;
+            flags.resize(points.size(), 0);
+            for (std::size_t i = 0; i < points.size(); ++i) {
+                if (doubt && f.values[i] < plan.hand.min_orientation_confidence)
+                    flags[i] |= kPointDoubtfulOrientation;
+                if (inferred && f.values[i] < 0.5f) flags[i] |= kPointInferred;
+            }
         }
         // The search names what is wrong with the points ("points: ..."); the user knows the file.
         const PlanResult result = [&] {
@@ -126,7 +137,7 @@ Command add_grasp_command(CLI::App& app) {
                       << std::endl;
             return 130;
         }
-        write_json_atomically(o->output, grasps_document(points, plan, result));
+        write_json_atomically(o->output, grasps_document(points, plan, result, flags));
         if (!o->quiet) {
             const PlanStats& st = result.stats;
             std::cerr << "fcgrasp grasp: " << points.size() << " points, " << st.num_grasps

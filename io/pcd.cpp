@@ -80,8 +80,7 @@ void check_grasp_fields(const std::string& path, const PcdHeader& header) {
 
 }  // namespace
 
-SurfacePoints read_surface_points_pcd(const std::string& path,
-                                      std::vector<float>* orientation_confidence) {
+SurfacePoints read_surface_points_pcd(const std::string& path, std::vector<PointField>* fields) {
     std::error_code ec;
     const auto status = std::filesystem::status(path, ec);
     if (!std::filesystem::exists(status)) {
@@ -100,13 +99,15 @@ SurfacePoints read_surface_points_pcd(const std::string& path,
     }
     const PcdHeader header = parse_pcd_header(path, in);
     check_grasp_fields(path, header);
-    const std::size_t confidence_field = header.find(kOrientationConfidenceField);
-    const bool has_confidence = confidence_field < header.fields.size();
-    if (has_confidence &&
-        (header.types[confidence_field] != 'F' || header.sizes[confidence_field] != 4 ||
-         header.counts[confidence_field] != 1)) {
-        throw InputError(path, std::string("field ") + kOrientationConfidenceField +
-                                   " must be one float32 (TYPE F, SIZE 4, COUNT 1)");
+    // The per-point fields of points.pcd that the search uses.
+    const std::array<const char*, 2> kept_fields = {kOrientationConfidenceField, "observed"};
+    for (const char* name : kept_fields) {
+        const std::size_t f = header.find(name);
+        if (f < header.fields.size() &&
+            (header.types[f] != 'F' || header.sizes[f] != 4 || header.counts[f] != 1)) {
+            throw InputError(path, std::string("field ") + name +
+                                       " must be one float32 (TYPE F, SIZE 4, COUNT 1)");
+        }
     }
     check_pcd_data(path, header, in, file_size);
     in.close();
@@ -173,16 +174,19 @@ SurfacePoints read_surface_points_pcd(const std::string& path,
         out.positions.emplace_back(p.x, p.y, p.z);
         out.normals.push_back(normal / length);
     }
-    if (orientation_confidence != nullptr) {
-        orientation_confidence->clear();
+    if (fields != nullptr) {
+        fields->clear();
         for (const pcl::PCLPointField& f : blob.fields) {
-            if (f.name != kOrientationConfidenceField || !has_confidence) continue;
-            orientation_confidence->resize(cloud.size());
+            if (std::find_if(kept_fields.begin(), kept_fields.end(),
+                             [&](const char* name) { return f.name == name; }) == kept_fields.end())
+                continue;
+            PointField out_field{f.name, std::vector<float>(cloud.size())};
             for (std::size_t i = 0; i < cloud.size(); ++i) {
                 float c = 0.0f;
                 std::memcpy(&c, &blob.data[i * blob.point_step + f.offset], sizeof(float));
-                (*orientation_confidence)[i] = std::isfinite(c) ? c : 0.0f;
+                out_field.values[i] = std::isfinite(c) ? c : 0.0f;
             }
+            fields->push_back(std::move(out_field));
         }
     }
     const Eigen::Vector3d& first = out.positions.front();

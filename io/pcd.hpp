@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "geometry/cloud.hpp"
 #include "grasp/types.hpp"
 
 namespace fcgrasp {
@@ -12,11 +13,11 @@ namespace fcgrasp {
 /// `fcgrasp grasp`: throws InputError(path, ...) for a missing file, a malformed header, missing
 /// fields, a data section shorter than the header claims, any NaN/Inf coordinate or normal
 /// ("point 17 has a non-finite normal"), a normal of length < 1e-6, or fewer than 4 points.
-/// With `orientation_confidence`, also the field of that name when the file has it (as
-/// `fcgrasp run` writes points.pcd; a non-finite value reads as 0), else it is left empty; a field
-/// of that name that is not one float32 is an InputError.
+/// With `fields`, also the per-point fields `fcgrasp run` writes to points.pcd that the search
+/// uses, when the file has them: orientation_confidence and observed (a non-finite value reads as
+/// 0); one of those names that is not one float32 is an InputError.
 SurfacePoints read_surface_points_pcd(const std::string& path,
-                                      std::vector<float>* orientation_confidence = nullptr);
+                                      std::vector<PointField>* fields = nullptr);
 
 /// Writes points and normals as a binary PCD (lossless float32; the bytes PCL's
 /// savePCDFileBinary writes for PointNormal, curvature 0) with write_file_atomically(), so no

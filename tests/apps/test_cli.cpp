@@ -166,6 +166,49 @@ TEST_F(CliTest, GraspHonoursTheOrientationConfidenceField) {
     EXPECT_FALSE(fs::exists(path("bad.json")));
 }
 
+// A PCD with the observed field of a completed single view: grasps say which contacts are
+// observed, and --min-observed-contacts drops those resting on too few.
+TEST_F(CliTest, GraspKeepsTheObservedField) {
+    TorusParams tp;
+    tp.count = 300;
+    const SurfacePoints torus = sample_torus(tp);
+    std::ostringstream pcd;
+    pcd << "VERSION 0.7\nFIELDS x y z normal_x normal_y normal_z observed\n"
+        << "SIZE 4 4 4 4 4 4 4\nTYPE F F F F F F F\nCOUNT 1 1 1 1 1 1 1\nWIDTH 300\nHEIGHT 1\n"
+        << "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 300\nDATA ascii\n";
+    pcd.precision(9);
+    for (std::size_t i = 0; i < torus.size(); ++i) {
+        const Eigen::Vector3d& p = torus.positions[i];
+        const Eigen::Vector3d& n = torus.normals[i];
+        // The half with y < 0 "inferred".
+        pcd << p.x() << " " << p.y() << " " << p.z() << " " << n.x() << " " << n.y() << " " << n.z()
+            << " " << (p.y() < 0 ? 0 : 1) << "\n";
+    }
+    write("observed.pcd", pcd.str());
+    const std::string common = " --depth 2 --samples-per-cell 4 --output-grasps 30 -q";
+    for (const int min_observed : {1, 4}) {
+        SCOPED_TRACE(min_observed);
+        const std::string out = path("g" + std::to_string(min_observed) + ".json");
+        ASSERT_EQ(run_cli("grasp " + path("observed.pcd") + " -o " + out + common +
+                          " --min-observed-contacts " + std::to_string(min_observed))
+                      .code,
+                  0);
+        const auto doc = read_json(out);
+        ASSERT_GT(doc["grasps"].size(), 0u);
+        EXPECT_GT(doc["stats"]["filters"]["min_observed_contacts"]["removed"].get<int>(), 0);
+        for (const auto& g : doc["grasps"]) {
+            int inferred = 0;
+            for (int k = 0; k < 4; ++k) {
+                const bool seen = g["positions"][k][1].get<double>() >= 0;
+                EXPECT_EQ(g["observed"][k].get<bool>(), seen);
+                inferred += seen ? 0 : 1;
+            }
+            EXPECT_EQ(g["num_inferred"].get<int>(), inferred);
+            EXPECT_LE(inferred, 4 - min_observed);
+        }
+    }
+}
+
 TEST_F(CliTest, RandomMethodIsDeterministicForMaxTests) {
     const std::string common =
         "grasp " + path("torus.pcd") + " --method random --max-tests 20000 -q";
