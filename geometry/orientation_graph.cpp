@@ -243,11 +243,14 @@ OrientationGraphResult orient_by_graph(const std::vector<Eigen::Vector3f>& posit
     const ForestLabelling labelling = label_forest(n, forest, unary);
     result.sign = labelling.sign;
     result.trees = labelling.trees;
-    std::vector<char> tree_has_evidence(labelling.trees, 0);
-    for (std::size_t i = 0; i < n; ++i)
-        if (evidence[i] != 0.0f) tree_has_evidence[labelling.tree[i]] = 1;
+    // How densely the evidence covers each tree: the mean |e| over its points (0: none at all).
+    std::vector<double> tree_evidence(labelling.trees, 0.0), tree_points(labelling.trees, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+        tree_evidence[labelling.tree[i]] += std::abs(static_cast<double>(evidence[i]));
+        tree_points[labelling.tree[i]] += 1.0;
+    }
     for (std::size_t t = 0; t < labelling.trees; ++t)
-        result.trees_without_evidence += tree_has_evidence[t] ? 0 : 1;
+        result.trees_without_evidence += tree_evidence[t] > 0.0 ? 0 : 1;
     for (const ForestEdge& edge : forest) {
         if (result.sign[edge.a] != 0 && result.sign[edge.b] != 0 && edge.coupling != 0.0 &&
             edge.coupling * result.sign[edge.a] * result.sign[edge.b] < 0.0)
@@ -268,12 +271,6 @@ OrientationGraphResult orient_by_graph(const std::vector<Eigen::Vector3f>& posit
         agree[edge.b] += v;
         linked[edge.a] += edge.weight;
         linked[edge.b] += edge.weight;
-    }
-    // How densely the evidence covers each tree: the mean |e| over its points.
-    std::vector<double> tree_evidence(labelling.trees, 0.0), tree_points(labelling.trees, 0.0);
-    for (std::size_t i = 0; i < n; ++i) {
-        tree_evidence[labelling.tree[i]] += std::abs(static_cast<double>(evidence[i]));
-        tree_points[labelling.tree[i]] += 1.0;
     }
     for (std::size_t i = 0; i < n; ++i) {
         if (result.sign[i] == 0 || !(linked[i] > 0.0)) continue;

@@ -74,10 +74,4 @@ float RangeBuffer::margin(const Eigen::Vector3f& p_world) const {
     return measured - d.norm();
 }
 
-std::size_t RangeBuffer::measured_bins() const {
-    std::size_t n = 0;
-    for (const float r : range_) n += std::isfinite(r) ? 1 : 0;
-    return n;
-}
-
 }  // namespace fcgrasp

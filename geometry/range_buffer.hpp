@@ -37,8 +37,6 @@ class RangeBuffer {
     /// range minus p's; < 0 behind it), or NaN where nothing was measured in its direction.
     float margin(const Eigen::Vector3f& p_world) const;
 
-    std::size_t measured_bins() const;  ///< bins holding a range
-
   private:
     /// The bin of a direction in the sensor frame, or -1 for the zero vector.
     std::int64_t bin_of(const Eigen::Vector3f& d_sensor) const;

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include "grasp/force_closure.hpp"
@@ -118,14 +119,15 @@ TEST_F(CliTest, GraspWritesRankedVerifiedGrasps) {
     EXPECT_EQ(run_cli("verify " + path("g.json")).code, 0);
 }
 
-// A PCD with orient_normals' orientation_confidence field (as points.pcd of fcgrasp run): grasps
-// on points below --min-orientation-confidence are dropped and counted; 0 turns the filter off.
-TEST_F(CliTest, GraspHonoursTheOrientationConfidenceField) {
+/// A 300-point torus as an ASCII PCD with one more float field `field`, valued by `value(i, p)`.
+std::string torus_pcd_with(
+    const std::string& field,
+    const std::function<double(std::size_t, const Eigen::Vector3d&)>& value) {
     TorusParams tp;
     tp.count = 300;
     const SurfacePoints torus = sample_torus(tp);
     std::ostringstream pcd;
-    pcd << "VERSION 0.7\nFIELDS x y z normal_x normal_y normal_z orientation_confidence\n"
+    pcd << "VERSION 0.7\nFIELDS x y z normal_x normal_y normal_z " << field << "\n"
         << "SIZE 4 4 4 4 4 4 4\nTYPE F F F F F F F\nCOUNT 1 1 1 1 1 1 1\nWIDTH 300\nHEIGHT 1\n"
         << "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 300\nDATA ascii\n";
     pcd.precision(9);
@@ -133,9 +135,18 @@ TEST_F(CliTest, GraspHonoursTheOrientationConfidenceField) {
         const Eigen::Vector3d& p = torus.positions[i];
         const Eigen::Vector3d& n = torus.normals[i];
         pcd << p.x() << " " << p.y() << " " << p.z() << " " << n.x() << " " << n.y() << " " << n.z()
-            << " " << (i % 4 == 0 ? 0.2 : 0.9) << "\n";
+            << " " << value(i, p) << "\n";
     }
-    write("confidence.pcd", pcd.str());
+    return pcd.str();
+}
+
+// A PCD with orient_normals' orientation_confidence field (as points.pcd of fcgrasp run): grasps
+// on points below --min-orientation-confidence are dropped and counted; 0 turns the filter off.
+TEST_F(CliTest, GraspHonoursTheOrientationConfidenceField) {
+    const std::string pcd =
+        torus_pcd_with("orientation_confidence",
+                       [](std::size_t i, const auto&) { return i % 4 == 0 ? 0.2 : 0.9; });
+    write("confidence.pcd", pcd);
     const std::string common = " --depth 2 --samples-per-cell 4 --output-grasps 30 -q";
     ASSERT_EQ(run_cli("grasp " + path("confidence.pcd") + " -o " + path("kept.json") + common).code,
               0);
@@ -156,7 +167,7 @@ TEST_F(CliTest, GraspHonoursTheOrientationConfidenceField) {
         for (int k = 0; k < 4; ++k) touches |= g["indices"][k].get<int>() % 4 == 0;
     EXPECT_TRUE(touches);
     // A field of that name that is not one float32 is refused, naming it.
-    std::string bad = pcd.str();
+    std::string bad = pcd;
     bad.replace(bad.find("TYPE F F F F F F F"), 18, "TYPE F F F F F F U");
     write("bad.pcd", bad);
     const CliRun r = run_cli("grasp " + path("bad.pcd") + " -o " + path("bad.json") + common);
@@ -169,22 +180,10 @@ TEST_F(CliTest, GraspHonoursTheOrientationConfidenceField) {
 // A PCD with the observed field of a completed single view: grasps say which contacts are
 // observed, and --min-observed-contacts drops those resting on too few.
 TEST_F(CliTest, GraspKeepsTheObservedField) {
-    TorusParams tp;
-    tp.count = 300;
-    const SurfacePoints torus = sample_torus(tp);
-    std::ostringstream pcd;
-    pcd << "VERSION 0.7\nFIELDS x y z normal_x normal_y normal_z observed\n"
-        << "SIZE 4 4 4 4 4 4 4\nTYPE F F F F F F F\nCOUNT 1 1 1 1 1 1 1\nWIDTH 300\nHEIGHT 1\n"
-        << "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 300\nDATA ascii\n";
-    pcd.precision(9);
-    for (std::size_t i = 0; i < torus.size(); ++i) {
-        const Eigen::Vector3d& p = torus.positions[i];
-        const Eigen::Vector3d& n = torus.normals[i];
-        // The half with y < 0 "inferred".
-        pcd << p.x() << " " << p.y() << " " << p.z() << " " << n.x() << " " << n.y() << " " << n.z()
-            << " " << (p.y() < 0 ? 0 : 1) << "\n";
-    }
-    write("observed.pcd", pcd.str());
+    // The half with y < 0 "inferred".
+    write("observed.pcd", torus_pcd_with("observed", [](std::size_t, const Eigen::Vector3d& p) {
+              return p.y() < 0 ? 0.0 : 1.0;
+          }));
     const std::string common = " --depth 2 --samples-per-cell 4 --output-grasps 30 -q";
     for (const int min_observed : {1, 4}) {
         SCOPED_TRACE(min_observed);
