@@ -69,6 +69,10 @@ Command add_grasp_command(CLI::App& app) {
                     "drop grasps with fewer contacts on observed points than this (0..4), when "
                     "the file has an observed field (points.pcd of a completed single view)")
         ->capture_default_str();
+    cmd->add_option("--inferred-weight", o->plan.hand.inferred_weight,
+                    "rank by epsilon x this^(inferred contacts), in (0, 1], 1 = epsilon alone "
+                    "(with an observed field)")
+        ->capture_default_str();
     cmd->add_option("--min-orientation-confidence", o->plan.hand.min_orientation_confidence,
                     "drop grasps with a contact whose orientation_confidence field (as in the "
                     "points.pcd of fcgrasp run) is below this, 0 = off; a file without the field "

@@ -76,9 +76,17 @@ Command add_report_command(CLI::App& app) {
                     ")");
         // The format first, so that a document of another kind is named before its points.
         check_grasps_document(doc, o->grasps);
-        const SurfacePoints points = read_surface_points_pcd(points_path);
+        std::vector<PointField> fields;
+        const SurfacePoints points = read_surface_points_pcd(points_path, &fields);
         check_grasps_points(doc, points.positions, points_path);
-        write_report_png(o->output, points.positions, points.normals, doc, o->report);
+        // A completed view's points.pcd says which points are inferred: drawn apart.
+        std::vector<std::uint8_t> inferred;
+        for (const PointField& f : fields)
+            if (f.name == "observed") {
+                inferred.resize(points.size());
+                for (std::size_t i = 0; i < points.size(); ++i) inferred[i] = f.values[i] < 0.5f;
+            }
+        write_report_png(o->output, points.positions, points.normals, doc, o->report, inferred);
         if (!o->ply.empty())
             write_grasps_ply(o->ply, points.positions, points.normals, doc, o->ply_best);
         if (!o->quiet)

@@ -129,6 +129,7 @@ std::vector<PlannedGrasp> refined_grasps(const SurfacePoints& points, const Wren
         PlannedGrasp g;
         g.indices = r.indices;
         g.epsilon = r.epsilon;
+        g.weight = filter.weight(r.indices);
         g.origin = GraspOrigin::kRefined;
         g.reachable = filter.reachability(r.indices);
         out.push_back(std::move(g));
@@ -249,6 +250,11 @@ void HandParams::validate() const {
     if (min_observed_contacts < 0 || min_observed_contacts > 4)
         throw InputError("grasp.min_observed_contacts",
                          "= " + std::to_string(min_observed_contacts) + " must be in 0..4");
+    if (!(inferred_weight > 0.0 && inferred_weight <= 1.0))
+        throw InputError(
+            "grasp.inferred_weight",
+            "= " + std::to_string(inferred_weight) +
+                " must be in (0, 1] (1 = rank by ε alone, ignoring inferred contacts)");
     if (!(min_orientation_confidence >= 0.0 && min_orientation_confidence <= 1.0))
         throw InputError(
             "grasp.min_orientation_confidence",
@@ -428,6 +434,7 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                 continue;
             }
             g.reachable = filter.reachability(g.indices);
+            g.weight = filter.weight(g.indices);
             if (write != read) candidates[write] = std::move(g);
             ++write;
         }

@@ -41,6 +41,13 @@ struct HandParams {
     /// Drop grasps with fewer observed contacts than this (0..4): a grasp resting only on
     /// inferred surface (kPointInferred) rests on a guess. Points are observed unless marked.
     int min_observed_contacts = 1;
+    /// The ranking's one total order is ε × inferred_weight^num_inferred (PlannedGrasp::score):
+    /// an inferred contact rests on completed surface, a guess that may be off by millimetres, so
+    /// a grasp on seen surface is preferred unless an inferred one is clearly better. In (0, 1];
+    /// 1 = ε alone. 0.8 makes a grasp with two inferred contacts need 1.56× the ε of an observed
+    /// one to rank above it.
+    double inferred_weight = kDefaultInferredWeight;
+    static constexpr double kDefaultInferredWeight = 0.8;
     void validate() const;  ///< throws InputError naming the key
 };
 
@@ -96,6 +103,9 @@ struct PlannedGrasp {
     ContactIndices indices;                  ///< ascending
     std::optional<Certificate> certificate;  ///< the paper's search only
     double epsilon = 0.0;                    ///< Ferrari–Canny ε (L1, scaled torques)
+    /// hand.inferred_weight^num_inferred: the ranking's key is score() = ε × weight.
+    double weight = 1.0;
+    double score() const { return epsilon * weight; }
     /// Per finger, whether it can approach its contact (when reachability was given).
     std::optional<std::array<bool, 4>> reachable;
     GraspOrigin origin = GraspOrigin::kSearch;

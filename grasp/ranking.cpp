@@ -98,6 +98,14 @@ std::optional<std::array<bool, 4>> HandFilter::reachability(const ContactIndices
                                reachable_[q[3]] != 0};
 }
 
+double HandFilter::weight(const ContactIndices& q) const {
+    if (flags_.empty() || hand_.inferred_weight == 1.0) return 1.0;
+    double w = 1.0;
+    for (const std::uint32_t i : q)
+        if (flags_[i] & kPointInferred) w *= hand_.inferred_weight;
+    return w;
+}
+
 std::uint64_t PlanStats::*HandFilter::counter(Verdict v) {
     switch (v) {
         case kFacingSensor:
@@ -200,9 +208,9 @@ bool Ranker::fill(std::vector<PlannedGrasp>& selected, std::size_t want) {
 void Ranker::add_exact(PlannedGrasp candidate) {
     started_ = true;
     const auto id = static_cast<std::uint32_t>(candidates_.size());
-    const double epsilon = candidate.epsilon;
+    const double score = candidate.score();
     candidates_.push_back(std::move(candidate));
-    heap_.push_back(Entry{epsilon, kExact, id});
+    heap_.push_back(Entry{score, kExact, id});
     std::push_heap(heap_.begin(), heap_.end(), order());
 }
 
@@ -391,18 +399,21 @@ bool Ranker::evaluate(std::vector<Entry>& entries) {
             failed[k] = 3;
             return;
         }
+        // Every value is a bound of the score, ε × weight (weight > 0 is known for each grasp).
+        const double w = g.weight;
         if (e.level == kSupport) {
-            e.value = epsilon_upper_bound(x, n, frame_, qp_);
+            e.value = w * epsilon_upper_bound(x, n, frame_, qp_);
         } else if (e.level == kDescent) {
-            e.value = std::min(e.value, epsilon_upper_bound(x, n, frame_, qp_, kDescentSteps));
+            e.value = std::min(e.value, w * epsilon_upper_bound(x, n, frame_, qp_, kDescentSteps));
         } else if (e.level == kCircumscribed) {
-            e.value = std::min(e.value, epsilon_upper_bound_circumscribed(x, n, frame_, qp_, 4));
+            e.value =
+                std::min(e.value, w * epsilon_upper_bound_circumscribed(x, n, frame_, qp_, 4));
         } else {
             if (exact_test && !test_force_closure(x, n, frame_, fc_).force_closure) {
                 failed[k] = 1;
             } else {
                 g.epsilon = ferrari_canny_epsilon(x, n, frame_, qp_);
-                e.value = g.epsilon;
+                e.value = g.score();
                 // A ball of zero radius is not a grasp a user can take.
                 if (!(g.epsilon > 0.0)) failed[k] = 2;
             }

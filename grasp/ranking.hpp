@@ -46,9 +46,9 @@ inline constexpr double kSearchShare = 0.75;
 /// The streaming search's share: its candidates' exact ranking is left for the end.
 inline constexpr double kStreamingSearchShare = 0.5;
 
-/// Ranked order: ε descending, ties by indices.
+/// Ranked order: score (ε × inferred_weight^num_inferred) descending, ties by indices.
 inline bool better(const PlannedGrasp& a, const PlannedGrasp& b) {
-    if (a.epsilon != b.epsilon) return a.epsilon > b.epsilon;
+    if (a.score() != b.score()) return a.score() > b.score();
     return a.indices < b.indices;
 }
 
@@ -92,6 +92,8 @@ class HandFilter {
     /// The first filter the grasp fails, in the order the stats count them.
     Verdict operator()(const ContactIndices& q) const;
     std::optional<std::array<bool, 4>> reachability(const ContactIndices& q) const;
+    /// hand.inferred_weight^(inferred contacts of q): PlannedGrasp::weight.
+    double weight(const ContactIndices& q) const;
     /// The PlanStats counter of a filter.
     static std::uint64_t PlanStats::*counter(Verdict v);
 
@@ -127,8 +129,9 @@ class Ranker {
     /// with more grasps in `selected` (refined ones): diversity then holds against those too.
     bool fill(std::vector<PlannedGrasp>& selected, std::size_t want);
 
-    /// Adds a candidate whose first bound (epsilon_upper_bound) is `bound`, or with `descended`
-    /// its bound after the second level's descent steps (kDescentSteps).
+    /// Adds a candidate whose first bound (epsilon_upper_bound × its weight: a bound of its score)
+    /// is `bound`, or with `descended` its bound after the second level's descent steps
+    /// (kDescentSteps).
     void add(PlannedGrasp candidate, double bound, bool descended = false);
     static constexpr int kDescentSteps = 10;
     std::size_t size() const { return heap_.size(); }

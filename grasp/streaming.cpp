@@ -126,10 +126,13 @@ void StreamingPool::flush(Buffer& b, bool force) {
         }
         const auto x = gather(points_.positions, q);
         const auto n = gather(points_.normals, q);
-        double bound = epsilon_upper_bound(x, n, frame_, qp_);
+        // Bounds of the ranking's key, the score ε × weight.
+        const double weight = filter_.weight(q);
+        double bound = weight * epsilon_upper_bound(x, n, frame_, qp_);
         // Past the first bound, the second here too: in parallel, and half the candidates kept.
         if (tau > 0.0 && bound >= tau) {
-            bound = std::min(bound, epsilon_upper_bound(x, n, frame_, qp_, Ranker::kDescentSteps));
+            bound = std::min(
+                bound, weight * epsilon_upper_bound(x, n, frame_, qp_, Ranker::kDescentSteps));
             ++b.removed.ranking_descent;
         }
         if (bound < tau) {
@@ -144,6 +147,7 @@ void StreamingPool::flush(Buffer& b, bool force) {
         c.grasp.indices = q;
         c.grasp.certificate = a.grasp.certificate;
         c.grasp.reachable = filter_.reachability(q);
+        c.grasp.weight = weight;
         c.bound = bound;
         c.descended = tau > 0.0;
         c.order = a.order;

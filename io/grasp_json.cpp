@@ -148,7 +148,8 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                          {"refine_seeds", params.refine.seeds},
                          {"refine_neighbors", params.refine.neighbors},
                          {"refine_rounds", params.refine.rounds},
-                         {"diversity", params.hand.diversity}};
+                         {"diversity", params.hand.diversity},
+                         {"inferred_weight", params.hand.inferred_weight}};
     json stats = {
         {"num_points", points.size()},
         {"num_grasps", st.num_grasps},
@@ -266,6 +267,8 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
             }
             entry["observed"] = observed;
             entry["num_inferred"] = inferred;
+            // The ranking's key: the grasps are written in descending score.
+            entry["score"] = g.score();
         }
         if (g.certificate) {
             const auto l = certificate_coefficients(points, g.indices, *g.certificate, cos_theta);

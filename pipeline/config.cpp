@@ -148,6 +148,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.hand.diversity_distance = yaml_scalar<double>(v, where, "a distance in metres");
         } else if (key == "min_observed_contacts") {
             p.hand.min_observed_contacts = yaml_scalar<int>(v, where, "an integer 0..4");
+        } else if (key == "inferred_weight") {
+            p.hand.inferred_weight = yaml_scalar<double>(v, where, "a number in (0, 1]");
         } else if (key == "min_orientation_confidence") {
             p.hand.min_orientation_confidence = yaml_scalar<double>(v, where, "a number in [0, 1]");
         } else if (key == "stream") {
@@ -171,7 +173,7 @@ PlanParams parse_grasp(const YAML::Node& g) {
                 "output_grasps, stream, max_candidates, cone_edges, min_contact_separation, "
                 "max_span, require_reachable, "
                 "finger_length, diversity, diversity_distance, min_orientation_confidence, "
-                "min_observed_contacts, refine, "
+                "min_observed_contacts, inferred_weight, refine, "
                 "refine_seeds, "
                 "refine_neighbors, refine_rounds");
         }
@@ -215,6 +217,7 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["diversity_distance"] = yaml_number(p.hand.diversity_distance);
     g["min_orientation_confidence"] = yaml_number(p.hand.min_orientation_confidence);
     g["min_observed_contacts"] = p.hand.min_observed_contacts;
+    g["inferred_weight"] = yaml_number(p.hand.inferred_weight);
     return g;
 }
 

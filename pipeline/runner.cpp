@@ -178,7 +178,7 @@ class Run {
             if (write_optional_output("grasps.ply", ply, warnings)) written += ", grasps.ply";
             const auto picture = [&] {
                 write_report_png((staging() / "report.png").string(), points.positions,
-                                 points.normals, doc);
+                                 points.normals, doc, ReportOptions{}, inferred_mask());
             };
             if (write_optional_output("report.png", picture, warnings)) written += ", report.png";
         }
@@ -280,7 +280,27 @@ class Run {
             "grasp: " + std::to_string(st.num_grasps) + " grasps found, " +
                 std::to_string(result_.grasps->grasps.size()) + " in the output" +
                 stopped_note(plan, st));
-        return grasps_document(points, plan, *result_.grasps, flags);
+        nlohmann::json doc = grasps_document(points, plan, *result_.grasps, flags);
+        // The completion the grasps rest on (issue 10): what complete_symmetry said of this view.
+        for (const StageRecord& rec : result_.stages) {
+            if (rec.name != "complete_symmetry") continue;
+            nlohmann::json completion = nlohmann::json::object();
+            for (const auto& [k, v] : rec.report.counters) completion[k] = v;
+            for (const auto& [k, v] : rec.report.notes)
+                if (k != "summary") completion[k] = v;
+            doc["stats"]["completion"] = std::move(completion);
+        }
+        return doc;
+    }
+
+    /// Per point, 1 where its `observed` field is 0 (inferred); empty without the field.
+    std::vector<std::uint8_t> inferred_mask() const {
+        std::vector<std::uint8_t> mask;
+        if (const std::vector<float>* observed = cloud_.field("observed")) {
+            mask.resize(observed->size());
+            for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = (*observed)[i] < 0.5f;
+        }
+        return mask;
     }
 
     /// Per point, its PointFlag bits for plan_grasps: kPointFacingSensor when it was observed (no

@@ -56,7 +56,9 @@ cv::Point to_pixel(const Eigen::Vector3d& uvd) {
 }
 
 void draw_surface(Canvas& canvas, const View& view, const std::vector<Eigen::Vector3d>& points,
-                  const std::vector<Eigen::Vector3d>& normals, double radius_m) {
+                  const std::vector<Eigen::Vector3d>& normals, double radius_m,
+                  const std::vector<std::uint8_t>& inferred) {
+    const cv::Scalar tint = inferred_bgr();
     const Eigen::Vector3d light = Eigen::Vector3d(-0.3, 0.4, 1.0).normalized();
     const double r_px = std::max(1.5 * canvas.s, radius_m * view.scale);
     const double r_m = r_px / view.scale;
@@ -67,6 +69,10 @@ void draw_surface(Canvas& canvas, const View& view, const std::vector<Eigen::Vec
         // Clamped so discs seen edge-on do not grow without bound in depth.
         const double nz = std::max(n.z(), 0.25);
         const double shade = 0.35 + 0.65 * std::max(0.0, n.dot(light));
+        const bool guessed = i < inferred.size() && inferred[i] != 0;
+        // Grey for observed surface; inferred_bgr() (at full light) for completed surface.
+        const double b = guessed ? tint[0] / 215.0 : 1.02, gr = guessed ? tint[1] / 215.0 : 1.0,
+                     r = guessed ? tint[2] / 215.0 : 0.95;
         const int u0 = std::max(0, static_cast<int>(std::floor(c.x() - r_px)));
         const int u1 = std::min(canvas.colour.cols - 1, static_cast<int>(std::ceil(c.x() + r_px)));
         const int v0 = std::max(0, static_cast<int>(std::floor(c.y() - r_px)));
@@ -86,8 +92,8 @@ void draw_surface(Canvas& canvas, const View& view, const std::vector<Eigen::Vec
                 const double rim = rr > 0.7 ? 0.82 : 1.0;
                 const double g = 215.0 * shade * rim;
                 canvas.colour.at<cv::Vec3b>(v, u) = cv::Vec3b(
-                    cv::saturate_cast<std::uint8_t>(g * 1.02), cv::saturate_cast<std::uint8_t>(g),
-                    cv::saturate_cast<std::uint8_t>(g * 0.95));
+                    cv::saturate_cast<std::uint8_t>(g * b), cv::saturate_cast<std::uint8_t>(g * gr),
+                    cv::saturate_cast<std::uint8_t>(g * r));
             }
         }
     }

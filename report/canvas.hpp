@@ -3,6 +3,7 @@
 /// front of the surface and what is hidden behind it (drawn paler), at a supersampled resolution
 /// scaled down at the end.
 #include <Eigen/Core>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <string>
 #include <utility>
@@ -80,9 +81,10 @@ cv::Point to_pixel(const Eigen::Vector3d& uvd);
 /// Draws `points` (world, metres) as discs of radius `radius_m` (at least 1.5 final pixels)
 /// perpendicular to their `normals` (unit, inward, same size), z-buffered into the canvas's
 /// depth, shaded by the normal (two-sided Lambert) with a darker rim so single points stay
-/// visible.
+/// visible. Points with a nonzero `inferred` entry (empty = none) are tinted inferred_bgr().
 void draw_surface(Canvas& canvas, const View& view, const std::vector<Eigen::Vector3d>& points,
-                  const std::vector<Eigen::Vector3d>& normals, double radius_m);
+                  const std::vector<Eigen::Vector3d>& normals, double radius_m,
+                  const std::vector<std::uint8_t>& inferred = {});
 
 /// Draws the world segment a-b (metres) into `front` where it is visible on `canvas` and into
 /// `back` where the surface hides it.

@@ -22,6 +22,8 @@ cv::Scalar finger_bgr(int finger) {
     return {rgb[2] * 1.0, rgb[1] * 1.0, rgb[0] * 1.0};
 }
 
+cv::Scalar inferred_bgr() { return {200.0, 130.0, 170.0}; }  // lavender: no finger has it
+
 cv::Scalar viridis_bgr(double t) {
     // The map once, as a 256-entry table: applyColorMap works on images, not single values.
     static const cv::Mat table = [] {

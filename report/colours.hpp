@@ -16,6 +16,10 @@ std::array<std::uint8_t, 3> finger_colour_rgb(int finger);
 /// finger_colour_rgb() as an OpenCV BGR colour.
 cv::Scalar finger_bgr(int finger);
 
+/// The tint of inferred surface (points with observed = 0, completed by complete_symmetry), BGR:
+/// lavender, unlike the finger colours and the viridis map.
+cv::Scalar inferred_bgr();
+
 /// OpenCV's viridis map (cv::COLORMAP_VIRIDIS) at `t` in [0, 1] (clamped; NaN gives 0), BGR:
 /// 0 is its dark violet end, 1 its yellow end; `t` is quantised to the map's 256 entries.
 cv::Scalar viridis_bgr(double t);

@@ -79,21 +79,49 @@ void draw_forces(const Canvas& c, const ReportScene& scene, const DocGrasp& g, L
     }
 }
 
-/// The contacts: discs in the finger colours, numbered 1..4 (the numbers go on as texts).
+bool contact_observed(const DocGrasp& g, int k) { return !g.observed || (*g.observed)[k]; }
+
+/// The contacts: discs in the finger colours, numbered 1..4 (the numbers go on as texts); an
+/// inferred contact (on completed surface) is hollow: a thick ring in its finger colour around
+/// white, its number in the finger colour.
 void draw_contacts(Canvas& c, const View& view, const DocGrasp& g, Layer& front, Layer& back) {
     const int s = c.s;
     for (int k = 0; k < 4; ++k) {
         const Eigen::Vector3d p = view.project(g.positions[k]);
         Layer& layer = c.visible(p) ? front : back;
-        layer.draw(finger_bgr(k), [&](cv::Mat& m, const cv::Scalar& col) {
-            cv::circle(m, to_pixel(p), 11 * s, col, cv::FILLED, cv::LINE_8);
-        });
+        const bool seen = contact_observed(g, k);
+        layer.draw(seen ? finger_bgr(k) : cv::Scalar(255, 255, 255),
+                   [&](cv::Mat& m, const cv::Scalar& col) {
+                       cv::circle(m, to_pixel(p), 11 * s, col, cv::FILLED, cv::LINE_8);
+                   });
+        if (!seen)
+            layer.draw(finger_bgr(k), [&](cv::Mat& m, const cv::Scalar& col) {
+                cv::circle(m, to_pixel(p), 9 * s, col, 4 * s, cv::LINE_8);
+            });
         layer.draw(cv::Scalar(30, 30, 30), [&](cv::Mat& m, const cv::Scalar& col) {
             cv::circle(m, to_pixel(p), 11 * s, col, s, cv::LINE_8);
         });
-        c.texts.push_back(
-            {std::to_string(k + 1), {p.x(), p.y()}, cv::Scalar(255, 255, 255), 0.5, 2, true});
+        c.texts.push_back({std::to_string(k + 1),
+                           {p.x(), p.y()},
+                           seen ? cv::Scalar(255, 255, 255) : finger_bgr(k),
+                           0.5,
+                           2,
+                           true});
     }
+}
+
+/// The key of the contact discs, at the panel's bottom right: filled observed, hollow inferred.
+void draw_contact_legend(cv::Mat& panel) {
+    const cv::Scalar ink(40, 40, 40), colour = finger_bgr(0);
+    const int y = kPanelHeight - 40, x = kPanelWidth - 320;
+    cv::circle(panel, {x, y}, 8, colour, cv::FILLED, cv::LINE_AA);
+    cv::circle(panel, {x, y}, 8, ink, 1, cv::LINE_AA);
+    cv::putText(panel, "observed contact", {x + 14, y + 5}, kReportFont, 0.45, ink, 1, cv::LINE_AA);
+    cv::circle(panel, {x + 170, y}, 8, cv::Scalar(255, 255, 255), cv::FILLED, cv::LINE_AA);
+    cv::circle(panel, {x + 170, y}, 6, colour, 3, cv::LINE_AA);
+    cv::circle(panel, {x + 170, y}, 8, ink, 1, cv::LINE_AA);
+    cv::putText(panel, "inferred contact", {x + 184, y + 5}, kReportFont, 0.45, ink, 1,
+                cv::LINE_AA);
 }
 
 /// A grasp without a concurrency point: each finger's force (the exact test's equilibrium) as an
@@ -125,11 +153,16 @@ void caption_grasp(cv::Mat& panel, const DocGrasp& g, int which, double half_ang
                                  std::to_string(g.indices[2]) + ", " +
                                  std::to_string(g.indices[3]) + "; friction cones of " +
                                  format_fixed(half_angle_rad * 180.0 / kPi, 1) + " deg";
-    const std::string forces =
+    std::string forces =
         g.concurrency ? "arrows: finger forces in the cones; their lines meet at the ring"
         : g.forces    ? "arrows: the exact test's equilibrium; their lines do not meet"
                       : "no concurrency point in the document";
     const std::string epsilon = g.epsilon ? format_fixed(*g.epsilon, 3) : std::string("n/a");
+    if (g.observed) {
+        int inferred = 0;
+        for (int k = 0; k < 4; ++k) inferred += contact_observed(g, k) ? 0 : 1;
+        forces += "; " + std::to_string(inferred) + " of 4 contacts inferred";
+    }
     draw_caption(
         panel,
         std::string(which == 0 ? "(c) best grasp" : "(d) second best grasp") + ", eps = " + epsilon,
@@ -163,6 +196,10 @@ cv::Mat draw_grasp_panel(const ReportScene& scene, const std::vector<DocGrasp>& 
     if (g.concurrency) draw_concurrency_ring(c, scene.view, *g.concurrency);
     cv::Mat panel = finish(c);
     caption_grasp(panel, g, which, scene.half_angle_rad);
+    if (g.observed || scene.num_inferred > 0) {
+        draw_contact_legend(panel);
+        if (scene.num_inferred > 0) draw_surface_legend(panel);
+    }
     return panel;
 }
 

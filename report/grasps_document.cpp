@@ -119,6 +119,12 @@ std::vector<DocGrasp> read_grasps(const json& doc) {
             for (int k = 0; k < 4; ++k) f[k] = to_vector(g["forces"][k]);
             d.forces = f;
         }
+        if (g.contains("observed") && g["observed"].is_array() && g["observed"].size() == 4) {
+            std::array<bool, 4> seen{};
+            for (int k = 0; k < 4; ++k)
+                seen[k] = !g["observed"][k].is_boolean() || g["observed"][k].get<bool>();
+            d.observed = seen;
+        }
         out.push_back(d);
     }
     return out;

@@ -36,6 +36,9 @@ struct DocGrasp {
     std::optional<double> epsilon;
     /// The exact test's equilibrium forces (`forces`), when the document has them.
     std::optional<std::array<Eigen::Vector3d, 4>> forces;
+    /// Per contact, whether it lies on observed surface (`observed`, a completed view's grasps);
+    /// absent when the document does not say (every contact observed).
+    std::optional<std::array<bool, 4>> observed;
 };
 
 /// The grasps of a document that passed check_grasps_document(), in its order (best first).

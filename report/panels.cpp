@@ -80,9 +80,29 @@ void draw_epsilon_bar(cv::Mat& panel, const EpsilonRange& range) {
 
 cv::Mat draw_points_panel(const ReportScene& scene, std::size_t num_points) {
     cv::Mat panel = finish(scene.surface);
-    draw_caption(panel, "(a) " + std::to_string(num_points) + " sampled points",
+    if (scene.num_inferred == 0) {
+        draw_caption(panel, "(a) " + std::to_string(num_points) + " sampled points",
+                     "discs shaded by their normals; the same view in every panel");
+        return panel;
+    }
+    draw_caption(panel,
+                 "(a) " + std::to_string(num_points) + " sampled points, " +
+                     std::to_string(scene.num_inferred) + " of them inferred",
                  "discs shaded by their normals; the same view in every panel");
+    draw_surface_legend(panel);
     return panel;
+}
+
+void draw_surface_legend(cv::Mat& panel) {
+    const cv::Scalar ink(40, 40, 40);
+    const int y = kPanelHeight - 40;
+    cv::circle(panel, {30, y}, 8, cv::Scalar(200, 196, 186), cv::FILLED, cv::LINE_AA);
+    cv::circle(panel, {30, y}, 8, ink, 1, cv::LINE_AA);
+    cv::putText(panel, "observed surface", {44, y + 5}, kReportFont, 0.45, ink, 1, cv::LINE_AA);
+    cv::circle(panel, {200, y}, 8, inferred_bgr(), cv::FILLED, cv::LINE_AA);
+    cv::circle(panel, {200, y}, 8, ink, 1, cv::LINE_AA);
+    cv::putText(panel, "inferred surface (unseen)", {214, y + 5}, kReportFont, 0.45, ink, 1,
+                cv::LINE_AA);
 }
 
 cv::Mat draw_concurrency_panel(const ReportScene& scene, const std::vector<DocGrasp>& grasps,

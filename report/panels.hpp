@@ -11,8 +11,12 @@
 
 namespace fcgrasp {
 
-/// (a): the `num_points` sampled points of the scene, shaded by their normals.
+/// (a): the `num_points` sampled points of the scene, shaded by their normals; with inferred
+/// points, their count in the caption and draw_surface_legend().
 cv::Mat draw_points_panel(const ReportScene& scene, std::size_t num_points);
+
+/// The key of the surface's two colours, observed and inferred, at the panel's bottom left.
+void draw_surface_legend(cv::Mat& panel);
 
 /// (b): the concurrency points of `grasps` over the faded surface, far ones first, coloured by
 /// epsilon (viridis from the lowest to the highest, with a colour bar; grasps without epsilon at

@@ -83,14 +83,17 @@ void ReportOptions::validate() const {
 
 cv::Mat render_report(const std::vector<Eigen::Vector3d>& points,
                       const std::vector<Eigen::Vector3d>& normals, const json& grasps_doc,
-                      const ReportOptions& options) {
+                      const ReportOptions& options, const std::vector<std::uint8_t>& inferred) {
     options.validate();
     check_points(points, normals);
+    if (!inferred.empty() && inferred.size() != points.size())
+        throw InputError("report", std::to_string(points.size()) + " points but " +
+                                       std::to_string(inferred.size()) + " observed flags");
     check_grasps_document(grasps_doc, "report");
     check_grasps_points(grasps_doc, points, "report");
     const std::vector<DocGrasp> grasps = read_grasps(grasps_doc);
     const ReportScene scene =
-        make_scene(points, normals, grasps, half_angle_deg(grasps_doc), options);
+        make_scene(points, normals, grasps, half_angle_deg(grasps_doc), options, inferred);
 
     cv::Mat report(kReportHeight, kReportWidth, CV_8UC3, report_background());
     draw_points_panel(scene, points.size()).copyTo(report(report_panel(0)));
@@ -110,8 +113,8 @@ cv::Mat render_report(const std::vector<Eigen::Vector3d>& points,
 
 void write_report_png(const std::string& path, const std::vector<Eigen::Vector3d>& points,
                       const std::vector<Eigen::Vector3d>& normals, const json& grasps_doc,
-                      const ReportOptions& options) {
-    const cv::Mat image = render_report(points, normals, grasps_doc, options);
+                      const ReportOptions& options, const std::vector<std::uint8_t>& inferred) {
+    const cv::Mat image = render_report(points, normals, grasps_doc, options, inferred);
     std::vector<unsigned char> png;
     bool ok = false;
     try {

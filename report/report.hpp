@@ -16,6 +16,7 @@
 /// With no grasps (`grasps` empty) the bottom row is a banner (report_banner()) holding the
 /// document's `reason`, wrapped to fit, instead of (c) and (d).
 #include <Eigen/Core>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <string>
@@ -42,17 +43,22 @@ struct ReportOptions {
 };
 
 /// Draws the picture (kReportWidth x kReportHeight, 8-bit BGR). `normals` are unit and point into
-/// the object (as in SurfacePoints), same size as `points`. Throws InputError("report", ...) if
-/// `points` is empty or the sizes differ, and as check_grasps_document() and
+/// the object (as in SurfacePoints), same size as `points`. `inferred` marks, per point, the
+/// inferred ones (nonzero where the `observed` field is 0; empty = all observed): they are drawn
+/// in inferred_bgr() in every panel, and the contacts the document says are not observed are
+/// drawn hollow, each with a legend. Throws InputError("report", ...) if `points` is empty or
+/// the sizes differ (also of a non-empty `inferred`), and as check_grasps_document() and
 /// check_grasps_points() with subject "report".
 cv::Mat render_report(const std::vector<Eigen::Vector3d>& points,
                       const std::vector<Eigen::Vector3d>& normals, const nlohmann::json& grasps_doc,
-                      const ReportOptions& options = {});
+                      const ReportOptions& options = {},
+                      const std::vector<std::uint8_t>& inferred = {});
 
 /// Writes render_report() as a PNG to `path` with write_file_atomically(), so no half-written
 /// file is left. Throws like render_report() and InputError(path, ...) if it cannot be written.
 void write_report_png(const std::string& path, const std::vector<Eigen::Vector3d>& points,
                       const std::vector<Eigen::Vector3d>& normals, const nlohmann::json& grasps_doc,
-                      const ReportOptions& options = {});
+                      const ReportOptions& options = {},
+                      const std::vector<std::uint8_t>& inferred = {});
 
 }  // namespace fcgrasp

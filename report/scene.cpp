@@ -30,7 +30,7 @@ std::vector<Eigen::Vector3d> points_to_fit(const std::vector<Eigen::Vector3d>& p
 ReportScene make_scene(const std::vector<Eigen::Vector3d>& points,
                        const std::vector<Eigen::Vector3d>& normals,
                        const std::vector<DocGrasp>& grasps, double half_angle_deg,
-                       const ReportOptions& options) {
+                       const ReportOptions& options, const std::vector<std::uint8_t>& inferred) {
     Eigen::Vector3d lo = points.front(), hi = lo;
     for (const auto& p : points) {
         lo = lo.cwiseMin(p);
@@ -48,7 +48,9 @@ ReportScene make_scene(const std::vector<Eigen::Vector3d>& points,
     ReportScene scene{view, Canvas({kPanelWidth, kPanelHeight}, options.supersample), cone_height_m,
                       half_angle_deg * kPi / 180.0};
     const double disc_radius_m = 0.9 * median_spacing(points);
-    draw_surface(scene.surface, view, points, normals, disc_radius_m);
+    draw_surface(scene.surface, view, points, normals, disc_radius_m, inferred);
+    for (std::size_t i = 0; i < std::min(inferred.size(), points.size()); ++i)
+        scene.num_inferred += inferred[i] != 0;
     // Overlays on the discs must not be taken for hidden: the discs' own depth range, and two
     // render pixels of slack.
     scene.surface.depth_tolerance =

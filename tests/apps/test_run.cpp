@@ -6,6 +6,7 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -121,8 +122,19 @@ class RunTest : public ::testing::Test {
                 }
                 EXPECT_LT((points.positions[i] - x[k]).norm(), 1e-6);
             }
-            EXPECT_LE(g["epsilon"].get<double>(), previous);
-            previous = g["epsilon"].get<double>();
+            // One total order: by score = ε × inferred_weight^num_inferred where contacts are
+            // inferred (a completed view), else by ε.
+            double key = g["epsilon"].get<double>();
+            if (g.contains("num_inferred")) {
+                key = g["score"].get<double>();
+                EXPECT_NEAR(key,
+                            g["epsilon"].get<double>() *
+                                std::pow(grasps["parameters"]["inferred_weight"].get<double>(),
+                                         g["num_inferred"].get<int>()),
+                            1e-12);
+            }
+            EXPECT_LE(key, previous);
+            previous = key;
         }
         return grasps;
     }

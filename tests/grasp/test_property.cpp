@@ -170,6 +170,59 @@ TEST(SearchProperty, GraspsWithTooFewObservedContactsAreRemoved) {
     }
 }
 
+// One total order (issue 10): score = ε × inferred_weight^num_inferred. The exact top N by score
+// equals the first N of every grasp's score sorted, for the collecting and the streaming ranking,
+// and a weight below 1 changes the order (it is not ε's order).
+TEST(SearchProperty, RankingByScoreWeighsInferredContacts) {
+    const SurfacePoints points = random_ellipsoid(7, 150);
+    std::vector<std::uint8_t> flags(points.size(), 0);
+    for (std::size_t i = 0; i < flags.size(); ++i)
+        if (i % 2 == 1) flags[i] = kPointInferred;
+    PlanParams all;
+    all.refine.enabled = false;
+    all.hand.diversity = false;
+    all.hand.min_observed_contacts = 0;
+    all.hand.inferred_weight = 0.5;
+    all.search.depth = 2;
+    all.search.samples_per_cell = 4;
+    all.output_grasps = 0;
+    const PlanResult full = plan_grasps(points, all, {}, flags);
+    ASSERT_GT(full.grasps.size(), 500u);
+    const auto inferred = [&](const PlannedGrasp& g) {
+        int k = 0;
+        for (int f = 0; f < 4; ++f) k += flags[g.indices[f]] ? 1 : 0;
+        return k;
+    };
+    bool order_differs = false;
+    for (std::size_t i = 0; i < full.grasps.size(); ++i) {
+        const PlannedGrasp& g = full.grasps[i];
+        EXPECT_DOUBLE_EQ(g.weight, std::pow(0.5, inferred(g)));
+        if (i > 0) {
+            ASSERT_GE(full.grasps[i - 1].score(), g.score());
+            order_differs |= full.grasps[i - 1].epsilon < g.epsilon;
+        }
+    }
+    EXPECT_TRUE(order_differs);
+    for (const PlanParams::Stream stream :
+         {PlanParams::Stream::kNever, PlanParams::Stream::kAlways}) {
+        PlanParams top = all;
+        top.output_grasps = 20;
+        top.stream = stream;
+        const PlanResult best = plan_grasps(points, top, {}, flags);
+        EXPECT_TRUE(best.stats.ranking_exact);
+        ASSERT_EQ(best.grasps.size(), 20u);
+        for (std::size_t i = 0; i < 20; ++i) {
+            EXPECT_EQ(best.grasps[i].indices, full.grasps[i].indices) << i;
+            EXPECT_DOUBLE_EQ(best.grasps[i].score(), full.grasps[i].score()) << i;
+        }
+    }
+    // Weight 1 is ε's order.
+    all.hand.inferred_weight = 1.0;
+    const PlanResult plain = plan_grasps(points, all, {}, flags);
+    for (std::size_t i = 1; i < plain.grasps.size(); ++i)
+        ASSERT_GE(plain.grasps[i - 1].epsilon, plain.grasps[i].epsilon);
+}
+
 // The lazy ranking (bounds refined best first) must give exactly the first N of the complete
 // ranking (every grasp's exact ε, sorted), for any N and thread count, and say it is exact.
 TEST(SearchProperty, RankingOfTheTopFewIsTheExactTopByEpsilon) {

@@ -136,6 +136,27 @@ TEST(ResolvedConfig, MinObservedContactsDefaultsToOneAndIsChecked) {
     }
 }
 
+TEST(ResolvedConfig, InferredWeightDefaultsToPointEightAndIsChecked) {
+    const PipelineConfig c = parse_pipeline_config("source: {type: torus, count: 300}\n", "/tmp");
+    EXPECT_EQ(c.grasp.hand.inferred_weight, 0.8);
+    std::ostringstream text;
+    text << c.resolved;
+    EXPECT_EQ(YAML::Load(text.str())["grasp"]["inferred_weight"].as<double>(), 0.8);
+    for (const char* bad : {"0", "1.5", "-0.2"}) {
+        try {
+            parse_pipeline_config(std::string("source: {type: torus, count: 300}\ngrasp: "
+                                              "{inferred_weight: ") +
+                                      bad + "}\n",
+                                  "/tmp");
+            ADD_FAILURE() << "expected InputError for " << bad;
+        } catch (const InputError& e) {
+            const std::string what = e.what();
+            EXPECT_NE(what.find("grasp.inferred_weight"), std::string::npos) << what;
+            EXPECT_NE(what.find("must be in (0, 1]"), std::string::npos) << what;
+        }
+    }
+}
+
 TEST(ResolvedConfig, WritesShortestNumbersThatReParseToTheSameValues) {
     const PipelineConfig c = parse_pipeline_config(
         "source: {type: torus, count: 300}\n"

@@ -123,6 +123,43 @@ TEST(Report, BestGraspPanelsShowTheFourFingerColours) {
                 << "panel " << panel << " finger " << k;
 }
 
+/// Lavender pixels (inferred_bgr(), shaded or faded): blue over red over green.
+std::size_t inferred_pixels(const cv::Mat& image) {
+    return count_if_pixel(
+        image, [](cv::Vec3b c) { return c[0] - c[1] > 30 && c[2] - c[1] > 15 && c[0] >= c[2]; });
+}
+
+// Issue 10: inferred points are drawn in their own colour, with a legend, and a contact the
+// document says is not observed is hollow.
+TEST(Report, InferredPointsAndContactsAreDrawnApart) {
+    const Planned& p = planned();
+    const cv::Mat plain = render_report(p.points.positions, p.points.normals, p.doc);
+    std::vector<std::uint8_t> inferred(p.points.size(), 0);
+    for (std::size_t i = 0; i < inferred.size(); ++i) inferred[i] = p.points.positions[i].x() > 0;
+    nlohmann::json doc = p.doc;
+    doc["grasps"][0]["observed"] = {false, true, true, true};
+    const cv::Mat marked = render_report(p.points.positions, p.points.normals, doc, {}, inferred);
+    const cv::Rect a = report_panel(0);
+    const cv::Rect body(a.x, a.y + 90, a.width, a.height - 140);  // no caption, no legend
+    EXPECT_EQ(inferred_pixels(plain(body)), 0u);
+    EXPECT_GT(inferred_pixels(marked(body)), 2000u);
+    // The legend row of (a).
+    const cv::Rect legend(a.x, a.y + a.height - 52, 400, 24);
+    EXPECT_EQ(inferred_pixels(plain(legend)), 0u);
+    EXPECT_GT(inferred_pixels(marked(legend)), 50u);
+    // The hollow contact 1 of the best grasp: fewer red pixels above the legend, still many.
+    const cv::Rect cd = report_panel(2);
+    const cv::Rect above(cd.x, cd.y + 90, cd.width, cd.height - 140);
+    const std::size_t filled = finger_pixels(plain(above), 0),
+                      hollow = finger_pixels(marked(above), 0);
+    EXPECT_LT(hollow, filled);
+    EXPECT_GT(hollow, 100u);
+    // A mask that does not fit the points is an error.
+    EXPECT_THROW(render_report(p.points.positions, p.points.normals, doc, {},
+                               std::vector<std::uint8_t>(3, 0)),
+                 InputError);
+}
+
 TEST(Report, OneGraspLeavesPanelDWithoutFingers) {
     const Planned& p = planned();
     nlohmann::json doc = p.doc;
