@@ -15,6 +15,8 @@
 #include <sstream>
 #include <thread>
 
+#include "apps/bench_common.hpp"
+#include "apps/bench_completion.hpp"
 #include "apps/commands.hpp"
 #include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
@@ -46,20 +48,11 @@ const PaperRow kDuck[] = {{400, 0.261, 2.65, 145},
                           {1600, 0.833, 39.65, 1450},
                           {2000, 1.146, 46.49, 1903}};
 
-double median(std::vector<double> v) {
-    if (v.empty()) return std::nan("");
-    std::sort(v.begin(), v.end());
-    const std::size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 double median_epsilon(const PlanResult& r) {
     std::vector<double> e;
     for (const auto& g : r.grasps) e.push_back(g.epsilon);
     return median(e);
 }
-
-std::string fmt(double x, int precision = 3);
 
 /// " --rows A B C" unless the rows are the paper's five.
 std::string rows_option(const std::vector<int>& rows) {
@@ -75,45 +68,6 @@ std::string with_count(double eps, double written) {
     return written < 100 ? e + " (" + std::to_string(static_cast<long long>(written)) + ")" : e;
 }
 
-std::string fmt(double x, int precision) {
-    if (!std::isfinite(x)) return "-";
-    std::ostringstream s;
-    if (x != 0.0 && std::abs(x) < 0.01)
-        s << std::setprecision(2) << std::scientific << x;
-    else
-        s << std::setprecision(precision) << std::fixed << x;
-    return s.str();
-}
-
-std::string machine() {
-    std::ifstream cpu("/proc/cpuinfo");
-    std::string line, model = "unknown CPU";
-    while (std::getline(cpu, line))
-        if (line.rfind("model name", 0) == 0) {
-            model = line.substr(line.find(':') + 2);
-            break;
-        }
-    std::ifstream load("/proc/loadavg");
-    std::string one_minute = "?";
-    load >> one_minute;
-    return model + ", " + std::to_string(std::thread::hardware_concurrency()) +
-           " hardware threads (load average " + one_minute + " at the start)";
-}
-
-/// Replaces the text between the section's markers in `path` (appending the section if absent).
-void write_section(const std::string& path, const std::string& name, const std::string& body) {
-    const std::string begin = "<!-- BEGIN " + name + " -->", end = "<!-- END " + name + " -->";
-    std::string text;
-    if (std::ifstream in(path); in) text.assign(std::istreambuf_iterator<char>(in), {});
-    const std::string section = begin + "\n" + body + end;
-    const auto b = text.find(begin), e = text.find(end);
-    if (b != std::string::npos && e != std::string::npos && e > b)
-        text.replace(b, e + end.size() - b, section);
-    else
-        text += (text.empty() || text.back() == '\n' ? "" : "\n") + section + "\n";
-    write_file_atomically(path, text);
-}
-
 struct Options {
     std::string table, config, output = "BENCHMARKS.md", duck = "samples/duck.ply";
     int runs = 5, threads = 0;
@@ -121,6 +75,7 @@ struct Options {
     std::vector<std::string> objects{"torus", "duck"};
     std::vector<std::string> overrides;
     std::string until;
+    BenchCompletionOptions completion;
 };
 
 namespace fs = std::filesystem;
@@ -219,31 +174,57 @@ Command add_bench_command(CLI::App& app) {
         "bench",
         "Benchmarks; `bench paper-tables` reproduces Tables I and II of the paper and "
         "rewrites its section of BENCHMARKS.md; `bench pipeline CONFIG.yaml` prints the median "
-        "in-process time of the source and of each stage");
-    cmd->add_option("table", o->table, "paper-tables | pipeline")
+        "in-process time of the source and of each stage; `bench completion` measures single views "
+        "of objects on a table, completed, against their meshes, and rewrites its section");
+    cmd->add_option("table", o->table, "paper-tables | pipeline | completion")
         ->required()
-        ->check(CLI::IsMember({"paper-tables", "pipeline"}));
+        ->check(CLI::IsMember({"paper-tables", "pipeline", "completion"}));
     cmd->add_option("config", o->config, "pipeline YAML (bench pipeline)");
     cmd->add_option("--runs", o->runs,
                     "runs per row, each on a fresh sample (paper-tables); runs of the whole "
                     "pipeline (pipeline)")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
-    cmd->add_option("--set", o->overrides, "KEY=VALUE config override (bench pipeline)");
+    cmd->add_option("--set", o->overrides,
+                    "KEY=VALUE config override (bench pipeline; bench completion, replacing its "
+                    "grasp.time_budget_s=5)");
     cmd->add_option("--until", o->until,
                     "last stage to run, a name or an index (bench pipeline; default all)");
     cmd->add_option("--threads", o->threads, "worker threads, 0 = all cores")
         ->capture_default_str();
     cmd->add_option("--rows", o->rows, "point counts")->capture_default_str();
-    cmd->add_option("--objects", o->objects, "torus and/or duck")
-        ->capture_default_str()
-        ->check(CLI::IsMember({"torus", "duck"}));
+    cmd->add_option("--objects", o->objects,
+                    "paper-tables: torus and/or duck; completion: any of duck, banana, box, "
+                    "cylinder, bowl (default all five)");
+    cmd->add_option("--views", o->completion.views,
+                    "completion: azimuths around each object, evenly spread")
+        ->capture_default_str();
+    cmd->add_option("--noise-mm", o->completion.noise_mm,
+                    "completion: Gaussian depth noise, millimetres")
+        ->capture_default_str();
+    cmd->add_option("--banana", o->completion.banana, "completion: the banana mesh (OBJ, metres)")
+        ->capture_default_str();
+    cmd->add_option("--keep", o->completion.keep,
+                    "completion: keep each view's depth image and run outputs in this folder "
+                    "(OBJECT_VIEW/depth.png, OBJECT_VIEW/out/...)");
     cmd->add_option("--duck", o->duck, "the duck mesh (PLY, millimetres)")->capture_default_str();
     cmd->add_option("--output", o->output, "Markdown file whose section is rewritten")
         ->capture_default_str();
 
-    return [o]() {
+    auto* objects = cmd->get_option("--objects");
+    return [o, objects]() {
         if (o->table == "pipeline") return bench_pipeline(*o);
+        if (o->table == "completion") {
+            BenchCompletionOptions c = o->completion;
+            if (objects->count() > 0) c.objects = o->objects;
+            c.duck = o->duck;
+            if (!o->overrides.empty()) c.overrides = o->overrides;
+            c.output = o->output;
+            return bench_completion(c);
+        }
+        for (const std::string& object : o->objects)
+            if (object != "torus" && object != "duck")
+                throw InputError("--objects", "'" + object + "': paper-tables has torus and duck");
         if (!o->config.empty()) {
             throw InputError("bench paper-tables",
                              "takes no config argument, got '" + o->config + "'");

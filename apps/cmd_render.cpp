@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <random>
 #include <set>
 #include <sstream>
@@ -21,6 +22,7 @@
 
 #include "apps/commands.hpp"
 #include "geometry/render_depth.hpp"
+#include "geometry/table_scene.hpp"
 #include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
 #include "io/mesh_file.hpp"
@@ -38,22 +40,6 @@ std::string format_number(double value) {
     char buffer[32];
     const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
     return std::string(buffer, result.ptr);
-}
-
-/// T_world_camera of a camera at `position` looking at `target` (camera x right, y down, z
-/// forward). The world up is +z, or +y when the view is within about 8° of vertical.
-Eigen::Isometry3d look_at(const Eigen::Vector3d& position, const Eigen::Vector3d& target) {
-    const Eigen::Vector3d forward = (target - position).normalized();
-    const Eigen::Vector3d up =
-        std::abs(forward.z()) > 0.99 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
-    const Eigen::Vector3d right = forward.cross(up).normalized();
-    const Eigen::Vector3d down = forward.cross(right);
-    Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
-    T_world_camera.linear().col(0) = right;
-    T_world_camera.linear().col(1) = down;
-    T_world_camera.linear().col(2) = forward;
-    T_world_camera.translation() = position;
-    return T_world_camera;
 }
 
 /// `count` unit directions spread evenly over the sphere (a Fibonacci spiral: equal-area bands
@@ -124,6 +110,10 @@ Command add_render_command(CLI::App& app) {
         double fx = 300.0, fy = 300.0, distance_m = 0.25;
         std::uint64_t seed = 1;
         bool quiet = false;
+        // --table: the mesh stood on a table, cameras around it at a height.
+        bool table = false;
+        double camera_height_m = 0.35, azimuth_deg = 0.0;
+        std::optional<double> look_at_height_m;
     };
     auto o = std::make_shared<Options>();
     CLI::App* cmd = app.add_subcommand(
@@ -146,8 +136,24 @@ Command add_render_command(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--seed", o->seed, "seed of the azimuth offset of the camera layout")
         ->capture_default_str();
+    cmd->add_flag("--table", o->table,
+                  "stand the mesh on a table (the plane z = 0 under its lowest point, its +z up, "
+                  "its bounding box centred over the origin; a 1.2 m square table in the images) "
+                  "and place the --views cameras evenly around it, --distance from its vertical "
+                  "axis and --camera-height above the table, each looking at the axis at "
+                  "--look-at-height: single views of an object on a table");
+    CLI::Option* camera_height = cmd->add_option("--camera-height", o->camera_height_m,
+                                                 "--table: camera height above the table, metres")
+                                     ->capture_default_str();
+    cmd->add_option("--look-at-height", o->look_at_height_m,
+                    "--table: height of the point the cameras look at, metres (default: half "
+                    "the object's height)");
+    CLI::Option* azimuth =
+        cmd->add_option("--azimuth", o->azimuth_deg,
+                        "--table: azimuth of the first camera, degrees from +x towards +y")
+            ->capture_default_str();
     cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
-    return [o]() {
+    return [o, camera_height, azimuth]() {
         if (o->units != "m" && o->units != "mm")
             throw InputError("--units", "'" + o->units + "' must be m or mm");
         if (o->views < 1 || o->views > 1000)
@@ -173,21 +179,41 @@ Command add_render_command(CLI::App& app) {
         k.cx = (o->width - 1) / 2.0;
         k.cy = (o->height - 1) / 2.0;
 
-        const TriangleMesh mesh = load_mesh(o->mesh, o->units == "mm" ? 0.001 : 1.0);
-        Eigen::Vector3d lo = mesh.vertices.front(), hi = lo;
-        for (const Eigen::Vector3d& p : mesh.vertices) {
+        if (!o->table &&
+            (camera_height->count() > 0 || o->look_at_height_m || azimuth->count() > 0))
+            throw InputError("--camera-height",
+                             "--camera-height, --look-at-height and --azimuth "
+                             "place --table cameras: give --table too");
+        if (o->table && (!std::isfinite(o->camera_height_m) || o->camera_height_m <= 0.0))
+            throw InputError("--camera-height", "= " + format_number(o->camera_height_m) +
+                                                    " must be finite and > 0 (metres)");
+        if (o->table && (!std::isfinite(o->azimuth_deg)))
+            throw InputError("--azimuth", "must be finite (degrees)");
+        if (o->look_at_height_m && !std::isfinite(*o->look_at_height_m))
+            throw InputError("--look-at-height", "must be finite (metres)");
+        const TriangleMesh loaded = load_mesh(o->mesh, o->units == "mm" ? 0.001 : 1.0);
+        TableScene scene;
+        if (o->table) scene = stand_on_table(loaded);
+        const TriangleMesh& object = o->table ? scene.object : loaded;
+        const TriangleMesh& mesh = o->table ? scene.with_table : loaded;
+        Eigen::Vector3d lo = object.vertices.front(), hi = lo;
+        for (const Eigen::Vector3d& p : object.vertices) {
             lo = lo.cwiseMin(p);
             hi = hi.cwiseMax(p);
         }
         const Eigen::Vector3d centre = (lo + hi) / 2.0;
         double radius_m = 0.0;
-        for (const Eigen::Vector3d& p : mesh.vertices)
+        for (const Eigen::Vector3d& p : object.vertices)
             radius_m = std::max(radius_m, (p - centre).norm());
+        const double target_height_m = o->look_at_height_m.value_or(scene.height / 2.0);
+        // A table camera's distance to the object's centre, for the fit below.
+        const double view_distance_m =
+            o->table ? std::hypot(o->distance_m, o->camera_height_m - centre.z()) : o->distance_m;
         // The bounding sphere must fit in the narrower half field of view (to the outermost pixel
         // centres), so every view sees the whole object.
         const double half_fov_rad = std::min(std::atan(k.cx / k.fx), std::atan(k.cy / k.fy));
         const double min_distance_m = radius_m / std::sin(half_fov_rad);
-        if (!(o->distance_m >= min_distance_m)) {
+        if (!(view_distance_m >= min_distance_m)) {
             throw InputError("--distance",
                              "= " + format_number(o->distance_m) +
                                  " m: the mesh's bounding sphere (radius " +
@@ -200,8 +226,14 @@ Command add_render_command(CLI::App& app) {
         // The raw 53 bits of the generator, so the layout is the same on every standard library.
         std::mt19937_64 rng(o->seed);
         const double azimuth_offset_rad = 2.0 * kPi * static_cast<double>(rng() >> 11) * 0x1.0p-53;
-        const std::vector<Eigen::Vector3d> directions =
-            sphere_directions(o->views, azimuth_offset_rad);
+        std::vector<Eigen::Isometry3d> cameras;
+        if (o->table) {
+            cameras = table_cameras(o->views, o->distance_m, o->camera_height_m, target_height_m,
+                                    o->azimuth_deg * kPi / 180.0);
+        } else {
+            for (const Eigen::Vector3d& d : sphere_directions(o->views, azimuth_offset_rad))
+                cameras.push_back(look_at(centre + o->distance_m * d, centre));
+        }
 
         const fs::path out_dir(o->output);
         std::error_code ec;
@@ -221,7 +253,13 @@ Command add_render_command(CLI::App& app) {
         } cleanup{tmp};
 
         std::ostringstream trajectory;
-        trajectory << "# T_world_camera of each depth_NN.png, world = the mesh's frame, metres\n"
+        const std::string world =
+            o->table
+                ? "the table's frame (the mesh's frame moved by " +
+                      format_number(scene.offset.x()) + ", " + format_number(scene.offset.y()) +
+                      ", " + format_number(scene.offset.z()) + " m: lowest point on z = 0)"
+                : "the mesh's frame";
+        trajectory << "# T_world_camera of each depth_NN.png, world = " << world << ", metres\n"
                    << "# timestamp tx ty tz qx qy qz qw\n"
                    << std::fixed << std::setprecision(9);
         std::set<std::string> written;
@@ -232,8 +270,7 @@ Command add_render_command(CLI::App& app) {
                           << std::endl;
                 return 130;
             }
-            const Eigen::Isometry3d T_world_camera =
-                look_at(centre + o->distance_m * directions[i], centre);
+            const Eigen::Isometry3d& T_world_camera = cameras[static_cast<std::size_t>(i)];
             const std::vector<float> depth_m = render_depth(mesh, k, T_world_camera);
             const cv::Mat image = to_millimetre_png(depth_m, k);
             pixels_with_depth += static_cast<std::size_t>(cv::countNonZero(image));
@@ -258,24 +295,46 @@ Command add_render_command(CLI::App& app) {
         command << "fcgrasp render-depth " << o->mesh << " --units " << o->units << " -o "
                 << o->output << " --views " << o->views << " --width " << o->width << " --height "
                 << o->height << " --fx " << format_number(o->fx) << " --fy " << format_number(o->fy)
-                << " --distance " << format_number(o->distance_m) << " --seed " << o->seed;
+                << " --distance " << format_number(o->distance_m);
+        if (o->table)
+            command << " --table --camera-height " << format_number(o->camera_height_m)
+                    << " --look-at-height " << format_number(target_height_m) << " --azimuth "
+                    << format_number(o->azimuth_deg);
+        else
+            command << " --seed " << o->seed;
+        const std::string layout =
+            o->table
+                ? " cameras evenly spread around the mesh stood on a table (a 1.2 m square on "
+                  "z = 0; the mesh moved by (" +
+                      format_number(scene.offset.x()) + ", " + format_number(scene.offset.y()) +
+                      ", " + format_number(scene.offset.z()) +
+                      ") m so that its lowest point lies on the table and its bounding box is "
+                      "centred over the origin), " +
+                      format_number(o->distance_m) + " m from its vertical axis and " +
+                      format_number(o->camera_height_m) +
+                      " m above the table, each looking at the axis " +
+                      format_number(target_height_m) +
+                      " m above the table: each image is a single view of an object on a "
+                      "table, the table in it too.\n\n"
+                : " cameras spread over a sphere of radius " + format_number(o->distance_m) +
+                      " m around the mesh's bounding-box centre, each looking at that centre. "
+                      "The cameras follow a Fibonacci spiral (equal-area bands in z from near "
+                      "the top to near the bottom, golden-angle steps in azimuth, the azimuth "
+                      "offset drawn from the seed), so together they see the whole "
+                      "surface.\n\n";
         std::ostringstream readme;
         readme
             << "# " << out_dir.filename().string() << "\n\n"
             << "A synthetic posed depth sequence: `" << fs::path(o->mesh).filename().string()
-            << "` ray cast (Embree, exact first hits, no noise) from " << o->views
-            << " cameras spread over a sphere of radius " << format_number(o->distance_m)
-            << " m around the mesh's bounding-box centre, each looking at that centre. The cameras "
-               "follow "
-               "a Fibonacci spiral (equal-area bands in z from near the top to near the bottom, "
-               "golden-angle steps in azimuth, the azimuth offset drawn from the seed), so "
-               "together they see the whole surface.\n\n"
+            << "` ray cast (Embree, exact first hits, no noise) from " << o->views << layout
             << "- `depth_NN.png`: " << o->width << "x" << o->height
             << " 16-bit PNG, depth along the optical axis in millimetres (depth_scale "
             << format_number(kDepthScale) << "), rounded; 0 = no surface.\n"
             << "- `trajectory.txt`: TUM format `timestamp tx ty tz qx qy qz qw`, line N for "
                "`depth_NN.png` (timestamps 0, 1, 2, ...): T_world_camera, world = R·p + t, where "
-               "the world is the mesh's frame in metres and the camera looks along +z with x "
+               "the world is "
+            << world
+            << " in metres and the camera looks along +z with x "
                "right and y down.\n"
             << "- `intrinsics.json`: pinhole fx, fy, cx, cy (pixels; pixel (u, v) sees along "
                "((u - cx)/fx, (v - cy)/fy, 1)), width, height.\n\n"

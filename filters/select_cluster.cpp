@@ -6,6 +6,7 @@
 #include <numeric>
 #include <tuple>
 
+#include "filters/convex_parts.hpp"
 #include "filters/stages_common.hpp"
 #include "grasp/error.hpp"
 
@@ -190,6 +191,30 @@ StageOutput SelectCluster::compute(const Cloud& in, PipelineContext&, StageRepor
         if (cluster_of_point[j] == chosen) keep.push_back(static_cast<std::uint32_t>(j));
     }
     report.add("kept_cluster_size", static_cast<double>(keep.size()));
+    if (params_.warn_touching && keep.size() >= 100) {
+        std::vector<Eigen::Vector3f> kept;
+        kept.reserve(keep.size());
+        for (const std::uint32_t j : keep) kept.push_back(in.positions[j]);
+        const Eigen::Vector3d viewpoint =
+            in.has_sensors() ? in.sensors.front().origin() : Eigen::Vector3d::Zero();
+        std::vector<double> large;
+        for (const double share : convex_part_shares(kept, viewpoint))
+            if (share >= kTouchingShare) large.push_back(share);
+        report.add("convex_parts", static_cast<double>(large.size()));
+        if (large.size() >= 2) {
+            std::string listed;
+            for (const double share : large)
+                listed += (listed.empty() ? "" : ", ") +
+                          std::to_string(static_cast<int>(std::lround(100.0 * share))) + "%";
+            report.note("warning",
+                        "the kept cluster (" + std::to_string(keep.size()) +
+                            " points) falls apart into " + std::to_string(large.size()) +
+                            " large locally convex parts (" + listed +
+                            " of its surface) joined at concave creases: it may be several objects "
+                            "touching; isolate one (crop_box, or pick: nearest with a point "
+                            "on it, or a smaller tolerance)");
+        }
+    }
     return StageOutput::selection(std::move(keep));
 }
 

@@ -24,6 +24,9 @@ struct SelectClusterParams {
     ClusterPick pick = ClusterPick::kLargest;  ///< which cluster to keep (YAML: largest | nearest)
     std::array<double, 3> point = {0.0, 0.0, 0.0};  ///< world point for pick = nearest, metres
     int min_size = 10;  ///< clusters with fewer points are ignored, >= 1
+    /// Warn (stages.json and stderr) when the kept cluster falls apart into several large locally
+    /// convex parts (filters/convex_parts.hpp): it is likely several objects touching.
+    bool warn_touching = true;
     /// Throws InputError("select_cluster", ...) unless tolerance > 0 (finite), min_size >= 1,
     /// pick is a known value and point is finite.
     void validate() const;
@@ -35,6 +38,8 @@ struct SelectClusterParams {
         v.choice("pick", pick, cluster_pick_from_name, cluster_pick_name, "largest | nearest");
         v("point", point, "world point for pick = nearest, metres");
         v("min_size", min_size, "smallest cluster considered, >= 1");
+        v("warn_touching", warn_touching,
+          "warn when the kept cluster splits into several locally convex parts (objects touching)");
     }
 };
 
@@ -53,9 +58,14 @@ class SelectCluster : public Stage<SelectCluster> {
     /// density), ignores clusters smaller than min_size and keeps one:
     /// the largest (ties: the one with the lowest input index), or the one holding the point
     /// nearest to `point`. Kept points stay in input order. Counters "clusters",
-    /// "small_clusters_ignored", "kept_cluster_size". Throws InputError if no cluster has
-    /// min_size points, or if a coordinate / tolerance exceeds 2^62.
+    /// "small_clusters_ignored", "kept_cluster_size"; with warn_touching, "convex_parts" (parts
+    /// of at least kTouchingShare of the cluster) and, when there are several, a note "warning".
+    /// Throws InputError if no cluster has min_size points, or if a coordinate / tolerance exceeds
+    /// 2^62.
     StageOutput compute(const Cloud& in, PipelineContext& context, StageReport& report) const;
+
+    /// A part of at least this share of the kept cluster counts as a possible object of its own.
+    static constexpr double kTouchingShare = 0.15;
 
   private:
     Params params_;

@@ -11,6 +11,7 @@ add_library(geometry
     reachability.cpp
     orientation_graph.cpp
     range_buffer.cpp
+    table_scene.cpp
     number_text.cpp
 )
 target_include_directories(geometry PUBLIC ${PROJECT_SOURCE_DIR})

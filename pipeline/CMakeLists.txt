@@ -18,6 +18,7 @@ add_library(pipeline
     optional_output.cpp
     provenance.cpp
     default_config.cpp
+    ground_truth.cpp
 )
 target_include_directories(pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 # filters for the stages and geometry's Cloud; io for the file formats; report for the picture

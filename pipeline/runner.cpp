@@ -141,6 +141,9 @@ class Run {
             say(rec.name, rec.points_out,
                 rec.name + ": " + std::to_string(rec.points_in) + " -> " +
                     std::to_string(rec.points_out) + " points" + summary);
+            for (const auto& [k, v] : rec.report.notes)
+                if (k == "warning")
+                    say(rec.name, rec.points_out, "warning: " + rec.name + ": " + v);
             if (options_.dump_stages) dump(i, rec.name);
             result_.stages.push_back(std::move(rec));
         }

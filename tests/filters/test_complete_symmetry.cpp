@@ -18,6 +18,7 @@
 #include "filters/complete_symmetry.hpp"
 #include "geometry/knn_tree.hpp"
 #include "geometry/render_depth.hpp"
+#include "geometry/table_scene.hpp"
 #include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
 #include "grasp/force_closure.hpp"
@@ -31,69 +32,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void add_quad(TriangleMesh& m, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-              const Eigen::Vector3d& c, const Eigen::Vector3d& d) {
-    const auto i = static_cast<std::uint32_t>(m.vertices.size());
-    m.vertices.insert(m.vertices.end(), {a, b, c, d});
-    m.faces.push_back({i, i + 1, i + 2});
-    m.faces.push_back({i, i + 2, i + 3});
-}
-
-/// A box of `size` standing on z = 0, turned by `yaw` about z, centred on (x, y).
-TriangleMesh box(const Eigen::Vector3d& size, double yaw, double x, double y) {
-    TriangleMesh m;
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    const auto at = [&](double sx, double sy, double sz) -> Eigen::Vector3d {
-        return Eigen::Vector3d(x, y, 0) +
-               R * Eigen::Vector3d(sx * size.x() / 2, sy * size.y() / 2, (sz + 1) * size.z() / 2);
-    };
-    // Outward winding on each face.
-    add_quad(m, at(-1, -1, -1), at(-1, 1, -1), at(1, 1, -1), at(1, -1, -1));  // bottom
-    add_quad(m, at(-1, -1, 1), at(1, -1, 1), at(1, 1, 1), at(-1, 1, 1));      // top
-    add_quad(m, at(-1, -1, -1), at(1, -1, -1), at(1, -1, 1), at(-1, -1, 1));  // -y
-    add_quad(m, at(1, 1, -1), at(-1, 1, -1), at(-1, 1, 1), at(1, 1, 1));      // +y
-    add_quad(m, at(1, -1, -1), at(1, 1, -1), at(1, 1, 1), at(1, -1, 1));      // +x
-    add_quad(m, at(-1, 1, -1), at(-1, -1, -1), at(-1, -1, 1), at(-1, 1, 1));  // -x
-    return m;
-}
-
-/// A closed cylinder of radius r and height h standing on z = 0 at (x, y), 48 sides.
-TriangleMesh cylinder(double r, double h, double x, double y) {
-    TriangleMesh m;
-    const int n = 48;
-    for (int i = 0; i < n; ++i) {
-        const double a0 = 2 * M_PI * i / n, a1 = 2 * M_PI * (i + 1) / n;
-        const Eigen::Vector3d p0(x + r * std::cos(a0), y + r * std::sin(a0), 0),
-            p1(x + r * std::cos(a1), y + r * std::sin(a1), 0);
-        const Eigen::Vector3d up(0, 0, h), c0(x, y, 0), c1(x, y, h);
-        add_quad(m, p0, p1, p1 + up, p0 + up);
-        const auto i0 = static_cast<std::uint32_t>(m.vertices.size());
-        m.vertices.insert(m.vertices.end(), {c0, p1, p0, c1, p0 + up, p1 + up});
-        m.faces.push_back({i0, i0 + 1, i0 + 2});
-        m.faces.push_back({i0 + 3, i0 + 4, i0 + 5});
-    }
-    return m;
-}
-
-TriangleMesh with_table(TriangleMesh object) {
-    const double s = 0.6;
-    add_quad(object, {-s, -s, 0}, {s, -s, 0}, {s, s, 0}, {-s, s, 0});
-    return object;
-}
-
-/// A camera at `eye` looking at `target`, z up in the world (x right, y down, z forward).
-Eigen::Isometry3d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
-    const Eigen::Vector3d z = (target - eye).normalized();
-    const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-    const Eigen::Vector3d y = z.cross(x);
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear().col(0) = x;
-    T.linear().col(1) = y;
-    T.linear().col(2) = z;
-    T.translation() = eye;
-    return T;
-}
-
 struct Measured {
     std::size_t seen = 0, inferred = 0;
     double inferred_near = 0.0;  ///< share of inferred points within 3 mm of the object
@@ -103,49 +41,6 @@ struct Measured {
     // the object's inward face normal there: how many still pass the exact test.
     std::size_t top = 0, hold = 0, all_inferred = 0;
 };
-
-/// The nearest point of the mesh to p and the mesh's inward normal there (brute force: the
-/// test meshes have few faces).
-std::pair<Eigen::Vector3d, Eigen::Vector3d> nearest_on_mesh(const TriangleMesh& mesh,
-                                                            const Eigen::Vector3d& p) {
-    double best = std::numeric_limits<double>::infinity();
-    std::pair<Eigen::Vector3d, Eigen::Vector3d> out;
-    for (const auto& f : mesh.faces) {
-        const Eigen::Vector3d &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]],
-                              &c = mesh.vertices[f[2]];
-        const Eigen::Vector3d n = (b - a).cross(c - a);
-        if (!(n.norm() > 0.0)) continue;
-        // Closest point of the triangle (Ericson, Real-Time Collision Detection, 5.1.5).
-        const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-        const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-        Eigen::Vector3d q;
-        const Eigen::Vector3d bp = p - b, cp = p - c;
-        const double d3 = ab.dot(bp), d4 = ac.dot(bp), d5 = ab.dot(cp), d6 = ac.dot(cp);
-        const double vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
-        if (d1 <= 0 && d2 <= 0) {
-            q = a;
-        } else if (d3 >= 0 && d4 <= d3) {
-            q = b;
-        } else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-            q = a + d1 / (d1 - d3) * ab;
-        } else if (d6 >= 0 && d5 <= d6) {
-            q = c;
-        } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-            q = a + d2 / (d2 - d6) * ac;
-        } else if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-            q = b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
-        } else {
-            const double denom = 1.0 / (va + vb + vc);
-            q = a + ab * (vb * denom) + ac * (vc * denom);
-        }
-        const double d = (q - p).squaredNorm();
-        if (d < best) {
-            best = d;
-            out = {q, -n.normalized()};  // the winding is outward
-        }
-    }
-    return out;
-}
 
 class CompleteSymmetryRender : public ::testing::Test {
   protected:
@@ -165,7 +60,7 @@ class CompleteSymmetryRender : public ::testing::Test {
                  bool grasp = false) {
         CameraIntrinsics k;
         const Eigen::Isometry3d T = look_at(eye, {0, 0, 0.05});
-        std::vector<float> z = render_depth(with_table(object), k, T);
+        std::vector<float> z = render_depth(stand_on_table(object).with_table, k, T);
         std::mt19937_64 rng(3);
         std::normal_distribution<float> noise(0.0f, static_cast<float>(noise_m));
         cv::Mat image(static_cast<int>(k.height), static_cast<int>(k.width), CV_16UC1);
@@ -251,10 +146,10 @@ class CompleteSymmetryRender : public ::testing::Test {
                 std::array<Eigen::Vector3d, 4> x, n;
                 int inferred = 0;
                 for (int c = 0; c < 4; ++c) {
-                    const auto [on_mesh, normal] =
+                    const MeshPoint on_mesh =
                         nearest_on_mesh(object, cloud.positions[g.indices[c]].cast<double>());
-                    x[c] = on_mesh;
-                    n[c] = normal;
+                    x[c] = on_mesh.position;
+                    n[c] = on_mesh.inward_normal;
                     inferred += obs && (*obs)[g.indices[c]] < 0.5f;
                 }
                 ++m.top;
@@ -290,7 +185,7 @@ class CompleteSymmetryRender : public ::testing::Test {
 // Measured: two perpendicular mirror planes, 100% of the inferred points within 3 mm, coverage
 // 51% -> 87%.
 TEST_F(CompleteSymmetryRender, BoxSeenFromACorner) {
-    const Measured m = run(box({0.08, 0.06, 0.12}, 0.5, 0.0, 0.0), {0.0, -0.45, 0.40});
+    const Measured m = run(box_mesh({0.08, 0.06, 0.12}, 0.5), {0.0, -0.45, 0.40});
     EXPECT_GT(m.inferred, m.seen / 2);
     EXPECT_GE(m.inferred_near, 0.8);
     EXPECT_GT(m.covered_after, m.covered_before + 0.25);
@@ -300,7 +195,7 @@ TEST_F(CompleteSymmetryRender, BoxSeenFromACorner) {
 // 99.97% of the inferred points within 3 mm, coverage 47% -> 86%. (With 1 mm of noise the axis
 // lands 2.3 mm nearer the camera and 41% are within 3 mm: not reached yet.)
 TEST_F(CompleteSymmetryRender, UprightCylinderWithNoise) {
-    const Measured m = run(cylinder(0.035, 0.12, 0.0, 0.0), {0.1, -0.45, 0.35}, 0.0005);
+    const Measured m = run(cylinder_mesh(0.035, 0.12), {0.1, -0.45, 0.35}, 0.0005);
     EXPECT_GT(m.inferred, m.seen / 2);
     EXPECT_GE(m.inferred_near, 0.8);
     EXPECT_GT(m.covered_after, m.covered_before + 0.25);
@@ -309,14 +204,14 @@ TEST_F(CompleteSymmetryRender, UprightCylinderWithNoise) {
 // The aim: at least 80% of the top-10 grasps hold on the real mesh, and never a grasp
 // whose contacts are all inferred.
 TEST_F(CompleteSymmetryRender, TopGraspsOfACompletedBoxHoldOnTheBox) {
-    const Measured m = run(box({0.08, 0.06, 0.12}, 0.5, 0.0, 0.0), {0.0, -0.45, 0.40}, 0.0, true);
+    const Measured m = run(box_mesh({0.08, 0.06, 0.12}, 0.5), {0.0, -0.45, 0.40}, 0.0, true);
     ASSERT_EQ(m.top, 10u);
     EXPECT_GE(m.hold, 8u);
     EXPECT_EQ(m.all_inferred, 0u);
 }
 
 TEST_F(CompleteSymmetryRender, TopGraspsOfACompletedCylinderHoldOnTheCylinder) {
-    const Measured m = run(cylinder(0.035, 0.12, 0.0, 0.0), {0.1, -0.45, 0.35}, 0.0005, true);
+    const Measured m = run(cylinder_mesh(0.035, 0.12), {0.1, -0.45, 0.35}, 0.0005, true);
     ASSERT_EQ(m.top, 10u);
     EXPECT_GE(m.hold, 8u);
     EXPECT_EQ(m.all_inferred, 0u);

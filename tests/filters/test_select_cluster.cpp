@@ -10,6 +10,8 @@
 
 #include "filters/select_cluster.hpp"
 #include "filters/stages_common.hpp"
+#include "geometry/render_depth.hpp"
+#include "geometry/table_scene.hpp"
 #include "grasp/error.hpp"
 
 namespace fcgrasp {
@@ -50,10 +52,67 @@ TEST(SelectCluster, KeepsTheLargest) {
     ASSERT_EQ(out.size(), 300u);
     for (const Eigen::Vector3f& p : out.positions) EXPECT_NEAR(p.x(), 0.3, 0.011);
     EXPECT_EQ(out.normals.size(), 300u);
-    ASSERT_EQ(report.counters.size(), 3u);
+    ASSERT_EQ(report.counters.size(), 4u);
     EXPECT_EQ(report.counters[0], (std::pair<std::string, double>("clusters", 2.0)));
     EXPECT_EQ(report.counters[1], (std::pair<std::string, double>("small_clusters_ignored", 1.0)));
     EXPECT_EQ(report.counters[2], (std::pair<std::string, double>("kept_cluster_size", 300.0)));
+    EXPECT_EQ(report.counters[3].first, "convex_parts");
+}
+
+/// The points a camera at the origin looking along +z sees of `mesh` (camera frame, metres):
+/// the depth image of render_depth back-projected.
+Cloud seen_from_origin(const TriangleMesh& mesh, const Eigen::Isometry3d& T_world_camera) {
+    const CameraIntrinsics k;
+    const std::vector<float> z = render_depth(mesh, k, T_world_camera);
+    Cloud c;
+    for (std::uint32_t v = 0; v < k.height; ++v)
+        for (std::uint32_t u = 0; u < k.width; ++u) {
+            const float d = z[v * k.width + u];
+            if (!(d > 0.0f)) continue;
+            c.positions.emplace_back(static_cast<float>((u - k.cx) / k.fx) * d,
+                                     static_cast<float>((v - k.cy) / k.fy) * d, d);
+        }
+    return c;
+}
+
+/// A warning note of the report, or "".
+std::string warning_of(const StageReport& report) {
+    for (const auto& [key, text] : report.notes)
+        if (key == "warning") return text;
+    return "";
+}
+
+// Issue 10: a cluster of several objects touching (a tall box and a low one turned against its
+// side: the low box's top and front meet the tall box's side at concave creases) is kept, with a
+// warning; one box alone is one locally convex part, without one.
+TEST(SelectCluster, WarnsWhenTheClusterIsSeveralObjectsTouching) {
+    const Eigen::Isometry3d camera = look_at({0.1, -0.45, 0.35}, {0.02, 0, 0.05});
+    TriangleMesh two = box_mesh({0.08, 0.08, 0.14});
+    const TriangleMesh low = box_mesh({0.07, 0.07, 0.06}, 0.4);
+    const auto base = static_cast<std::uint32_t>(two.vertices.size());
+    for (const Eigen::Vector3d& p : low.vertices)
+        two.vertices.push_back(p + Eigen::Vector3d(0.085, 0.03, 0));
+    for (const auto& f : low.faces) two.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+    StageReport touching;
+    const Cloud kept =
+        SelectCluster(SelectCluster::Params{}).run(seen_from_origin(two, camera), touching);
+    EXPECT_GT(kept.size(), 1000u);
+    const std::string warning = warning_of(touching);
+    EXPECT_NE(warning.find("several objects touching"), std::string::npos) << warning;
+    EXPECT_GE(touching.counters.back().second, 2.0);
+
+    StageReport alone;
+    (void)SelectCluster(SelectCluster::Params{})
+        .run(seen_from_origin(box_mesh({0.08, 0.08, 0.14}), camera), alone);
+    EXPECT_EQ(warning_of(alone), "");
+    EXPECT_EQ(alone.counters.back(), (std::pair<std::string, double>("convex_parts", 1.0)));
+
+    SelectCluster::Params off;
+    off.warn_touching = false;
+    StageReport quiet;
+    (void)SelectCluster(off).run(seen_from_origin(two, camera), quiet);
+    EXPECT_EQ(warning_of(quiet), "");
+    EXPECT_EQ(quiet.counters.back().first, "kept_cluster_size");
 }
 
 TEST(SelectCluster, SelectionCarriesEveryPerPointArray) {

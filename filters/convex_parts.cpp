@@ -1,0 +1,70 @@
+#include "filters/convex_parts.hpp"
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/segmentation/lccp_segmentation.h>
+#include <pcl/segmentation/supervoxel_clustering.h>
+
+#include <algorithm>
+#include <functional>
+#include <map>
+#include <numeric>
+#include <set>
+
+namespace fcgrasp {
+
+std::vector<double> convex_part_shares(const std::vector<Eigen::Vector3f>& points,
+                                       const Eigen::Vector3d& viewpoint,
+                                       const ConvexPartsParams& params) {
+    if (points.size() < 30) return {1.0};
+    // Supervoxel normals are turned towards the origin: put the viewpoint there.
+    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+    cloud->reserve(points.size());
+    const Eigen::Vector3f o = viewpoint.cast<float>();
+    for (const Eigen::Vector3f& p : points) {
+        const Eigen::Vector3f q = p - o;
+        cloud->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+    }
+    pcl::SupervoxelClustering<pcl::PointXYZ> supervoxels(static_cast<float>(params.voxel),
+                                                         static_cast<float>(params.seed));
+    supervoxels.setUseSingleCameraTransform(false);
+    supervoxels.setInputCloud(cloud);
+    supervoxels.setColorImportance(0.0f);
+    supervoxels.setSpatialImportance(1.0f);
+    supervoxels.setNormalImportance(4.0f);
+    std::map<std::uint32_t, pcl::Supervoxel<pcl::PointXYZ>::Ptr> clusters;
+    supervoxels.extract(clusters);
+    if (clusters.size() < 2) return {1.0};
+    std::multimap<std::uint32_t, std::uint32_t> adjacency;
+    supervoxels.getSupervoxelAdjacency(adjacency);
+
+    pcl::LCCPSegmentation<pcl::PointXYZ> lccp;
+    lccp.setConcavityToleranceThreshold(static_cast<float>(params.concavity_deg));
+    // Measured on the LineMOD frame's merged cluster, the mug, a Kinect frame and rendered boxes,
+    // cylinders, bowls and the duck: the sanity check, the smoothness check and k = 1 only
+    // fragment single objects further; plain local convexity separates the merged objects.
+    lccp.setKFactor(0);
+    lccp.setInputSupervoxels(clusters, adjacency);
+    lccp.segment();
+    std::map<std::uint32_t, std::set<std::uint32_t>> parts;
+    lccp.getSegmentToSupervoxelMap(parts);
+    std::vector<std::size_t> sizes;
+    for (const auto& [part, members] : parts) {
+        std::size_t n = 0;
+        for (const std::uint32_t sv : members) {
+            const auto it = clusters.find(sv);
+            if (it != clusters.end()) n += it->second->voxels_->size();
+        }
+        sizes.push_back(n);
+    }
+    // Parts are counted in supervoxel voxels (an even sampling of the surface), not points.
+    const double total =
+        static_cast<double>(std::accumulate(sizes.begin(), sizes.end(), std::size_t{0}));
+    std::vector<double> shares;
+    for (const std::size_t n : sizes)
+        shares.push_back(total > 0 ? static_cast<double>(n) / total : 0.0);
+    std::sort(shares.begin(), shares.end(), std::greater<>());
+    return shares;
+}
+
+}  // namespace fcgrasp
