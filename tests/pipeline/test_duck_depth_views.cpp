@@ -370,6 +370,11 @@ TEST_F(DuckDepthViews, RenderDepthRejectsBadOptionsNamingThem) {
         {"--units mm --distance 0.1",
          "fcgrasp: error: --distance: = 0.1 m: the mesh's bounding sphere (radius 0.064 m) "
          "does not fit in the view; use >= 0.173 m or a smaller --fx/--fy"},
+        {"--units mm --camera-height 0.3",
+         "fcgrasp: error: --camera-height: --camera-height, --look-at-height and --azimuth place "
+         "--table cameras: give --table too"},
+        {"--units mm --table --camera-height 0",
+         "fcgrasp: error: --camera-height: = 0 must be finite and > 0 (metres)"},
     };
     for (const auto& [args, expected] : cases) {
         const CliRun run = run_cli(base + args, dir_);
@@ -377,6 +382,40 @@ TEST_F(DuckDepthViews, RenderDepthRejectsBadOptionsNamingThem) {
         EXPECT_EQ(run.err, expected + "\n") << args;
     }
     EXPECT_FALSE(fs::exists(dir_ / "bad"));
+}
+
+// Issue 10: --table stands the duck on a table and places the cameras around it at a height:
+// every view sees the table and the duck, each camera sits at the height and distance asked for,
+// looking down at the duck's mid-height, and the duck's lowest point lies on the table (z = 0).
+TEST_F(DuckDepthViews, RenderDepthOnATable) {
+    const fs::path out = dir_ / "table";
+    const CliRun run = run_cli("render-depth " + kSamples + "/duck.ply --units mm -o " +
+                                   out.string() +
+                                   " --table --views 4 --distance 0.45 --camera-height 0.35 "
+                                   "--width 320 --height 240 --fx 260 --fy 260 -q",
+                               dir_);
+    ASSERT_EQ(run.code, 0) << run.err;
+    const std::vector<TimedPose> poses = read_tum_trajectory((out / "trajectory.txt").string());
+    ASSERT_EQ(poses.size(), 4u);
+    const double half_height = 0.0428485;  // the LineMOD duck's bounding box: +-42.8485 mm in z
+    for (int i = 0; i < 4; ++i) {
+        const Eigen::Isometry3d& T = poses[static_cast<std::size_t>(i)].T_world_sensor;
+        EXPECT_NEAR(T.translation().z(), 0.35, 1e-6) << i;
+        EXPECT_NEAR(T.translation().head<2>().norm(), 0.45, 1e-6) << i;
+        const Eigen::Vector3d to = Eigen::Vector3d(0, 0, half_height) - T.translation();
+        EXPECT_NEAR(T.linear().col(2).dot(to.normalized()), 1.0, 1e-6) << i;
+        const cv::Mat depth = cv::imread(frame_path(out.string(), i), cv::IMREAD_UNCHANGED);
+        ASSERT_EQ(depth.type(), CV_16UC1);
+        // The table fills the bottom corners; the duck (nearer than the table behind it) the
+        // centre.
+        EXPECT_GT(depth.at<std::uint16_t>(depth.rows - 1, 0), 0) << i;
+        const std::uint16_t centre = depth.at<std::uint16_t>(depth.rows / 2, depth.cols / 2);
+        EXPECT_GT(centre, 0) << i;
+        EXPECT_LT(centre, 1000.0 * to.norm()) << i;
+    }
+    std::ifstream readme(out / "README.md");
+    const std::string text((std::istreambuf_iterator<char>(readme)), {});
+    EXPECT_NE(text.find("--table --camera-height 0.35"), std::string::npos) << text;
 }
 
 }  // namespace
