@@ -389,11 +389,11 @@ TEST_F(DuckDepthViews, RenderDepthRejectsBadOptionsNamingThem) {
 // looking down at the duck's mid-height, and the duck's lowest point lies on the table (z = 0).
 TEST_F(DuckDepthViews, RenderDepthOnATable) {
     const fs::path out = dir_ / "table";
-    const CliRun run = run_cli("render-depth " + kSamples + "/duck.ply --units mm -o " +
-                                   out.string() +
-                                   " --table --views 4 --distance 0.45 --camera-height 0.35 "
-                                   "--width 320 --height 240 --fx 260 --fy 260 -q",
-                               dir_);
+    const CliRun run =
+        run_cli("render-depth " + kSamples + "/duck.ply --units mm -o " + out.string() +
+                    " --table --views 4 --distance 0.45 --camera-height 0.35 "
+                    "--width 320 --height 240 --fx 260 --fy 260 -q",
+                dir_);
     ASSERT_EQ(run.code, 0) << run.err;
     const std::vector<TimedPose> poses = read_tum_trajectory((out / "trajectory.txt").string());
     ASSERT_EQ(poses.size(), 4u);
