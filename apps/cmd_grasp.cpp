@@ -73,6 +73,11 @@ Command add_grasp_command(CLI::App& app) {
                     "rank by epsilon x this^(inferred contacts), in (0, 1], 1 = epsilon alone "
                     "(with an observed field)")
         ->capture_default_str();
+    cmd->add_option("--max-surface-variation", o->plan.hand.max_surface_variation,
+                    "drop grasps with a contact whose surface_variation field (points.pcd of "
+                    "fcgrasp run) is above this or 4x the points' median, whichever is larger: "
+                    "an edge or a corner; 0 = off")
+        ->capture_default_str();
     cmd->add_option("--min-orientation-confidence", o->plan.hand.min_orientation_confidence,
                     "drop grasps with a contact whose orientation_confidence field (as in the "
                     "points.pcd of fcgrasp run) is below this, 0 = off; a file without the field "
@@ -113,18 +118,30 @@ Command add_grasp_command(CLI::App& app) {
         plan.validate();
         std::vector<PointField> fields;
         const SurfacePoints points = read_surface_points_pcd(o->input, &fields);
-        // The point flags a run would give: doubtful orientations and inferred points.
+        // The point flags a run would give: doubtful orientations, inferred points and edges
+        // (the edge limit raised to the points' noise floor, as `fcgrasp run` does).
         std::vector<std::uint8_t> flags;
         for (const PointField& f : fields) {
             const bool doubt =
                 f.name == kOrientationConfidenceField && plan.hand.min_orientation_confidence > 0.0;
             const bool inferred = f.name == "observed";
-            if (!doubt && !inferred) continue;
+            const bool edge =
+                f.name == kSurfaceVariationField && plan.hand.max_surface_variation > 0.0;
+            if (!doubt && !inferred && !edge) continue;
             flags.resize(points.size(), 0);
+            if (edge && !f.values.empty()) {
+                std::vector<float> v = f.values;
+                std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2),
+                                 v.end());
+                plan.hand.max_surface_variation =
+                    std::min(1.0 / 3.0, std::max(plan.hand.max_surface_variation,
+                                                 HandParams::kNoiseFloorFactor * v[v.size() / 2]));
+            }
             for (std::size_t i = 0; i < points.size(); ++i) {
                 if (doubt && f.values[i] < plan.hand.min_orientation_confidence)
                     flags[i] |= kPointDoubtfulOrientation;
                 if (inferred && f.values[i] < 0.5f) flags[i] |= kPointInferred;
+                if (edge && f.values[i] > plan.hand.max_surface_variation) flags[i] |= kPointOnEdge;
             }
         }
         // The search names what is wrong with the points ("points: ..."); the user knows the file.

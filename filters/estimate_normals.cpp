@@ -58,6 +58,7 @@ StageOutput EstimateNormals::compute(const Cloud& in, PipelineContext&, StageRep
     const KnnTree tree(positions);
 
     std::vector<Eigen::Vector3f> normals(n);
+    std::vector<float> variation(n, 0.0f);
     std::vector<NormalStatus> status(n, NormalStatus::kOk);
     // Queries in the tree's leaf order, so neighbouring queries share cache lines.
     const std::vector<std::uint32_t>& order = tree.leaf_order();
@@ -106,6 +107,8 @@ StageOutput EstimateNormals::compute(const Cloud& in, PipelineContext&, StageRep
                 continue;
             }
             normals[i] = solver.eigenvectors().col(0).normalized().cast<float>();
+            variation[i] = static_cast<float>(std::max(0.0, eigenvalues[0]) /
+                                              std::max(1e-300, eigenvalues.sum()));
         }
     });
 
@@ -113,6 +116,8 @@ StageOutput EstimateNormals::compute(const Cloud& in, PipelineContext&, StageRep
     keep.reserve(n);
     std::vector<Eigen::Vector3f> kept_normals;
     kept_normals.reserve(n);
+    PointField kept_variation{kSurfaceVariationField, {}};
+    kept_variation.values.reserve(n);
     std::size_t too_few = 0, degenerate = 0;
     for (std::size_t j = 0; j < n; ++j) {
         if (status[j] == NormalStatus::kTooFew) {
@@ -122,6 +127,7 @@ StageOutput EstimateNormals::compute(const Cloud& in, PipelineContext&, StageRep
         } else {
             keep.push_back(static_cast<std::uint32_t>(j));
             kept_normals.push_back(normals[j]);
+            kept_variation.values.push_back(variation[j]);
         }
     }
     report.add("too_few_neighbors_dropped", static_cast<double>(too_few));
@@ -133,6 +139,7 @@ StageOutput EstimateNormals::compute(const Cloud& in, PipelineContext&, StageRep
                                          " points is collinear; raise k");
     StageOutput out = StageOutput::selection(std::move(keep));
     out.normals = std::move(kept_normals);
+    out.fields.push_back(std::move(kept_variation));
     out.normals_inward = false;
     return out;
 }

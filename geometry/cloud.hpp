@@ -61,6 +61,12 @@ struct PointField {
 /// geometry/orientation_graph.hpp); grasp.min_orientation_confidence filters on it.
 inline constexpr const char* kOrientationConfidenceField = "orientation_confidence";
 
+/// The field estimate_normals adds: per point, the surface variation of its neighbourhood,
+/// λ0 / (λ0 + λ1 + λ2) of its covariance (Pauly, Gross and Kobbelt 2002; PCL's `curvature`): 0 on
+/// a plane, at most 1/3. Near an edge or a corner it is large, and the estimated normal there is
+/// a blur of the faces' normals; grasp.max_surface_variation filters on it.
+inline constexpr const char* kSurfaceVariationField = "surface_variation";
+
 /// A point cloud in the world frame (metres). Every per-point array is either empty or has
 /// exactly size() entries, and every position is finite: sources drop the holes of organised
 /// scans and depth images (and count them), so stages never re-scan for them.

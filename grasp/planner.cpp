@@ -250,6 +250,11 @@ void HandParams::validate() const {
     if (min_observed_contacts < 0 || min_observed_contacts > 4)
         throw InputError("grasp.min_observed_contacts",
                          "= " + std::to_string(min_observed_contacts) + " must be in 0..4");
+    if (!(max_surface_variation >= 0.0 && max_surface_variation <= 1.0 / 3.0))
+        throw InputError("grasp.max_surface_variation",
+                         "= " + std::to_string(max_surface_variation) +
+                             " must be in [0, 1/3] (0 = off; a plane has 0, an edge about 0.05 "
+                             "to 0.1)");
     if (!(inferred_weight > 0.0 && inferred_weight <= 1.0))
         throw InputError(
             "grasp.inferred_weight",

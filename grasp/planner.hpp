@@ -47,6 +47,15 @@ struct HandParams {
     /// 1 = ε alone. 0.8 makes a grasp with two inferred contacts need 1.56× the ε of an observed
     /// one to rank above it.
     double inferred_weight = kDefaultInferredWeight;
+    /// Drop grasps with a contact whose surface variation (the per-point field of
+    /// estimate_normals, kSurfaceVariationField) is above this: at an edge or a corner the
+    /// estimated normal is a blur of the faces' normals, which no face of the object has, and a
+    /// finger there rests on the edge. `fcgrasp run` raises it to kNoiseFloorFactor times the
+    /// points' median (sensor noise raises every point's variation; an edge stands out above
+    /// it). In [0, 1/3]; 0 = off. The caller marks the points (kPointOnEdge).
+    double max_surface_variation = kDefaultMaxSurfaceVariation;
+    static constexpr double kDefaultMaxSurfaceVariation = 0.04;
+    static constexpr double kNoiseFloorFactor = 4.0;
     static constexpr double kDefaultInferredWeight = 0.8;
     void validate() const;  ///< throws InputError naming the key
 };
@@ -91,6 +100,8 @@ enum PointFlag : std::uint8_t {
     kPointDoubtfulOrientation = 1u << 1,
     /// Inferred, not observed (its `observed` field is 0: e.g. completed by complete_symmetry).
     kPointInferred = 1u << 2,
+    /// Its surface_variation is above hand.max_surface_variation: an edge or a corner.
+    kPointOnEdge = 1u << 3,
 };
 
 /// Where a written grasp comes from.
@@ -140,6 +151,9 @@ struct PlanStats {
     std::uint64_t removed_doubtful_orientation = 0;
     /// Grasps with fewer observed contacts than hand.min_observed_contacts (counted after those).
     std::uint64_t removed_too_few_observed = 0;
+    /// Grasps with a contact on an edge (kPointOnEdge, hand.max_surface_variation; counted after
+    /// those).
+    std::uint64_t removed_on_edge = 0;
     std::uint64_t removed_diversity = 0;  ///< ranked grasps skipped as too close to a better one
     std::uint64_t zero_epsilon = 0;       ///< passed the exact test with ε = 0 (dropped)
     /// Work of the exact ranking: candidates given the bound after descent steps, the

@@ -75,6 +75,7 @@ HandFilter::Verdict HandFilter::operator()(const ContactIndices& q) const {
             for (int k = 0; k < 4; ++k) observed += (flags_[q[k]] & kPointInferred) ? 0 : 1;
             if (observed < hand_.min_observed_contacts) return kTooFewObserved;
         }
+        if (any & kPointOnEdge) return kOnEdge;
     }
     const auto x = gather(points_.positions, q);
     double closest = std::numeric_limits<double>::infinity(), farthest = 0.0;
@@ -114,6 +115,8 @@ std::uint64_t PlanStats::*HandFilter::counter(Verdict v) {
             return &PlanStats::removed_doubtful_orientation;
         case kTooFewObserved:
             return &PlanStats::removed_too_few_observed;
+        case kOnEdge:
+            return &PlanStats::removed_on_edge;
         case kSeparation:
             return &PlanStats::removed_min_contact_separation;
         case kSpan:

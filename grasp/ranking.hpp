@@ -82,6 +82,7 @@ class HandFilter {
         kFacingSensor,
         kDoubtfulOrientation,
         kTooFewObserved,
+        kOnEdge,
         kSeparation,
         kSpan,
         kUnreachable

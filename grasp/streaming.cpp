@@ -201,6 +201,7 @@ void StreamingPool::admit_locked(Buffer& b) {
     stats_.removed_facing_sensor += b.removed.removed_facing_sensor;
     stats_.removed_doubtful_orientation += b.removed.removed_doubtful_orientation;
     stats_.removed_too_few_observed += b.removed.removed_too_few_observed;
+    stats_.removed_on_edge += b.removed.removed_on_edge;
     stats_.removed_min_contact_separation += b.removed.removed_min_contact_separation;
     stats_.removed_max_span += b.removed.removed_max_span;
     stats_.removed_unreachable += b.removed.removed_unreachable;
@@ -291,10 +292,11 @@ void StreamingPool::finish() {
     }
     stats_.search.num_grasps = distinct;
     stats_.num_grasps = distinct - std::min(distinct, stats_.failed_certificate);
-    const std::uint64_t removed =
-        stats_.removed_facing_sensor + stats_.removed_doubtful_orientation +
-        stats_.removed_too_few_observed + stats_.removed_min_contact_separation +
-        stats_.removed_max_span + stats_.removed_unreachable;
+    const std::uint64_t removed = stats_.removed_facing_sensor +
+                                  stats_.removed_doubtful_orientation +
+                                  stats_.removed_too_few_observed + stats_.removed_on_edge +
+                                  stats_.removed_min_contact_separation + stats_.removed_max_span +
+                                  stats_.removed_unreachable;
     stats_.num_output_candidates = stats_.num_grasps - std::min(stats_.num_grasps, removed);
     seen_.clear();
     pooled_.clear();

@@ -77,6 +77,16 @@ std::string describe_empty(const SurfacePoints& points, const PlanResult& r,
                    "orient by: fuse more views or give its sensor position (`viewpoint:`), or "
                    "lower the threshold";
         }
+        if (st.removed_on_edge > most && st.removed_on_edge >= st.removed_facing_sensor &&
+            st.removed_on_edge >= st.removed_doubtful_orientation) {
+            return "all " + std::to_string(st.num_grasps) +
+                   " force-closure grasps found rest a contact on an edge or a corner (" +
+                   std::to_string(st.removed_on_edge) +
+                   " with a surface variation above grasp.max_surface_variation = " +
+                   number_text(params.hand.max_surface_variation) +
+                   "), where the estimated normal is a blur of the faces' normals: sample more "
+                   "points, estimate normals from fewer neighbours, or raise the limit";
+        }
         if (st.removed_facing_sensor > most) {
             return "all " + std::to_string(st.num_grasps) +
                    " force-closure grasps found rest a contact on a normal that faces the sensor "
@@ -193,6 +203,8 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
           {"min_observed_contacts",
            {{"value", params.hand.min_observed_contacts},
             {"removed", st.removed_too_few_observed}}},
+          {"max_surface_variation",
+           {{"value", params.hand.max_surface_variation}, {"removed", st.removed_on_edge}}},
           {"min_contact_separation",
            {{"value", params.hand.min_contact_separation},
             {"removed", st.removed_min_contact_separation}}},

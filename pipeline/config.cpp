@@ -148,6 +148,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.hand.diversity_distance = yaml_scalar<double>(v, where, "a distance in metres");
         } else if (key == "min_observed_contacts") {
             p.hand.min_observed_contacts = yaml_scalar<int>(v, where, "an integer 0..4");
+        } else if (key == "max_surface_variation") {
+            p.hand.max_surface_variation = yaml_scalar<double>(v, where, "a number in [0, 1/3]");
         } else if (key == "inferred_weight") {
             p.hand.inferred_weight = yaml_scalar<double>(v, where, "a number in (0, 1]");
         } else if (key == "min_orientation_confidence") {
@@ -173,7 +175,7 @@ PlanParams parse_grasp(const YAML::Node& g) {
                 "output_grasps, stream, max_candidates, cone_edges, min_contact_separation, "
                 "max_span, require_reachable, "
                 "finger_length, diversity, diversity_distance, min_orientation_confidence, "
-                "min_observed_contacts, inferred_weight, refine, "
+                "min_observed_contacts, inferred_weight, max_surface_variation, refine, "
                 "refine_seeds, "
                 "refine_neighbors, refine_rounds");
         }
@@ -218,6 +220,7 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["min_orientation_confidence"] = yaml_number(p.hand.min_orientation_confidence);
     g["min_observed_contacts"] = p.hand.min_observed_contacts;
     g["inferred_weight"] = yaml_number(p.hand.inferred_weight);
+    g["max_surface_variation"] = yaml_number(p.hand.max_surface_variation);
     return g;
 }
 

@@ -276,6 +276,16 @@ class Run {
                 points.positions, points.normals,
                 context_.dense_positions.empty() ? cloud_.positions : context_.dense_positions,
                 context_.support_plane, reach);
+        // The edge limit above the points' noise floor (HandParams::max_surface_variation).
+        if (const std::vector<float>* variation = cloud_.field(kSurfaceVariationField);
+            variation && !variation->empty() && plan.hand.max_surface_variation > 0.0) {
+            std::vector<float> v = *variation;
+            std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2),
+                             v.end());
+            plan.hand.max_surface_variation =
+                std::min(1.0 / 3.0, std::max(plan.hand.max_surface_variation,
+                                             HandParams::kNoiseFloorFactor * v[v.size() / 2]));
+        }
         const std::vector<std::uint8_t> flags = point_flags(plan);
         result_.grasps = plan_grasps(points, plan, reachable, flags);
         const PlanStats& st = result_.grasps->stats;
@@ -311,20 +321,27 @@ class Run {
     /// normal faces that sensor by more than the grazing margin (impossible for a seen surface);
     /// kPointDoubtfulOrientation when its orientation_confidence is below
     /// grasp.min_orientation_confidence; kPointInferred where its `observed` field is 0 (e.g.
-    /// completed by complete_symmetry).
+    /// completed by complete_symmetry); kPointOnEdge where its surface_variation is above
+    /// grasp.max_surface_variation (as resolved by search()).
     std::vector<std::uint8_t> point_flags(const PlanParams& plan) const {
         std::vector<std::uint8_t> flags;
         if (!cloud_.has_normals()) return flags;
         const std::vector<float>* confidence = cloud_.field(kOrientationConfidenceField);
         const float min_confidence = static_cast<float>(plan.hand.min_orientation_confidence);
         const std::vector<float>* observed = cloud_.field("observed");
-        if (!cloud_.has_sensors() && !observed && !(confidence && min_confidence > 0.0f))
+        const bool edges =
+            cloud_.field(kSurfaceVariationField) && plan.hand.max_surface_variation > 0.0;
+        if (!cloud_.has_sensors() && !observed && !(confidence && min_confidence > 0.0f) && !edges)
             return flags;
         const float grazing = static_cast<float>(std::sin(kSensorGrazingDeg * M_PI / 180.0));
         flags.assign(cloud_.size(), 0);
+        const std::vector<float>* variation = cloud_.field(kSurfaceVariationField);
+        const float max_variation = static_cast<float>(plan.hand.max_surface_variation);
         for (std::size_t i = 0; i < cloud_.size(); ++i) {
             if (confidence && min_confidence > 0.0f && (*confidence)[i] < min_confidence)
                 flags[i] |= kPointDoubtfulOrientation;
+            if (variation && max_variation > 0.0f && (*variation)[i] > max_variation)
+                flags[i] |= kPointOnEdge;
             if (observed && (*observed)[i] < 0.5f) {
                 flags[i] |= kPointInferred;
                 continue;

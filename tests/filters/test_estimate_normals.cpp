@@ -10,6 +10,7 @@
 #include "filters/estimate_normals.hpp"
 #include "filters/stages_common.hpp"
 #include "grasp/error.hpp"
+#include "grasp/planner.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -111,6 +112,38 @@ TEST(EstimateNormals, SameNormalsAsPcl) {
     for (std::size_t i = 0; i < out.size(); ++i) {
         const Eigen::Vector3d e(expected[i].normal_x, expected[i].normal_y, expected[i].normal_z);
         EXPECT_NEAR(std::abs(out.normals[i].cast<double>().dot(e)), 1.0, 1e-5) << "point " << i;
+    }
+    // The surface variation is PCL's `curvature`: λ0 / (λ0 + λ1 + λ2) of the same covariance.
+    const std::vector<float>* variation = out.field(kSurfaceVariationField);
+    ASSERT_NE(variation, nullptr);
+    for (std::size_t i = 0; i < out.size(); ++i)
+        EXPECT_NEAR((*variation)[i], expected[i].curvature, 1e-5 + 1e-3 * expected[i].curvature)
+            << "point " << i;
+}
+
+// Issue 10: the surface variation tells an edge from a face. Two perpendicular faces on a 2 mm
+// grid: along their crease it is far above grasp.max_surface_variation's default, on the faces
+// away from it 0.
+TEST(EstimateNormals, SurfaceVariationMarksEdges) {
+    Cloud in;
+    for (int i = 0; i < 30; ++i)
+        for (int j = 0; j < 30; ++j) {
+            in.positions.emplace_back(0.002f * i, 0.002f * j, 0.0f);             // z = 0, x >= 0
+            if (i > 0) in.positions.emplace_back(0.0f, 0.002f * j, 0.002f * i);  // x = 0, z > 0
+        }
+    EstimateNormals::Params p;
+    p.k = 20;
+    StageReport report;
+    const Cloud out = EstimateNormals(p).run(in, report);
+    const std::vector<float>& v = *out.field(kSurfaceVariationField);
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        const Eigen::Vector3f& q = out.positions[i];
+        if (q.y() < 0.01f || q.y() > 0.048f) continue;  // away from the open ends
+        if (q.x() + q.z() < 1e-6f) {
+            EXPECT_GT(v[i], HandParams::kDefaultMaxSurfaceVariation) << q.transpose();
+        } else if (q.x() + q.z() > 0.012f) {
+            EXPECT_LT(v[i], 1e-6f) << q.transpose();
+        }
     }
 }
 

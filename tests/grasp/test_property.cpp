@@ -170,6 +170,35 @@ TEST(SearchProperty, GraspsWithTooFewObservedContactsAreRemoved) {
     }
 }
 
+// Contacts on edges (kPointOnEdge, hand.max_surface_variation): a grasp with one is removed and
+// counted, after the inferred-contact filter; the rest are kept.
+TEST(SearchProperty, GraspsWithAContactOnAnEdgeAreRemoved) {
+    const SurfacePoints points = random_ellipsoid(2, 100);
+    PlanParams plan;
+    plan.refine.enabled = false;
+    plan.hand.diversity = false;
+    plan.search.depth = 2;
+    plan.search.samples_per_cell = 4;
+    plan.search.seed = 1;
+    plan.search.max_grasps = 300;
+    plan.output_grasps = 0;
+    const PlanResult all = plan_grasps(points, plan);
+    std::vector<std::uint8_t> flags(points.size(), 0);
+    for (std::size_t i = 0; i < flags.size(); i += 6) flags[i] |= kPointOnEdge;
+    const PlanResult kept = plan_grasps(points, plan, {}, flags);
+    std::uint64_t on_edge = 0;
+    for (const PlannedGrasp& g : all.grasps) {
+        bool edge = false;
+        for (int f = 0; f < 4; ++f) edge |= (flags[g.indices[f]] & kPointOnEdge) != 0;
+        on_edge += edge;
+    }
+    EXPECT_GT(on_edge, 0u);
+    EXPECT_EQ(kept.stats.removed_on_edge, on_edge);
+    EXPECT_EQ(kept.grasps.size() + on_edge, all.grasps.size());
+    for (const PlannedGrasp& g : kept.grasps)
+        for (int f = 0; f < 4; ++f) EXPECT_EQ(flags[g.indices[f]], 0);
+}
+
 // One total order (issue 10): score = ε × inferred_weight^num_inferred. The exact top N by score
 // equals the first N of every grasp's score sorted, for the collecting and the streaming ranking,
 // and a weight below 1 changes the order (it is not ε's order).

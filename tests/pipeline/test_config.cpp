@@ -157,6 +157,23 @@ TEST(ResolvedConfig, InferredWeightDefaultsToPointEightAndIsChecked) {
     }
 }
 
+TEST(ResolvedConfig, MaxSurfaceVariationDefaultsAndIsChecked) {
+    const PipelineConfig c = parse_pipeline_config("source: {type: torus, count: 300}\n", "/tmp");
+    EXPECT_EQ(c.grasp.hand.max_surface_variation, 0.04);
+    std::ostringstream text;
+    text << c.resolved;
+    EXPECT_EQ(YAML::Load(text.str())["grasp"]["max_surface_variation"].as<double>(), 0.04);
+    try {
+        parse_pipeline_config(
+            "source: {type: torus, count: 300}\ngrasp: {max_surface_variation: 0.5}\n", "/tmp");
+        ADD_FAILURE() << "expected InputError";
+    } catch (const InputError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("grasp.max_surface_variation"), std::string::npos) << what;
+        EXPECT_NE(what.find("must be in [0, 1/3]"), std::string::npos) << what;
+    }
+}
+
 TEST(ResolvedConfig, WritesShortestNumbersThatReParseToTheSameValues) {
     const PipelineConfig c = parse_pipeline_config(
         "source: {type: torus, count: 300}\n"
