@@ -129,14 +129,9 @@ Command add_grasp_command(CLI::App& app) {
                 f.name == kSurfaceVariationField && plan.hand.max_surface_variation > 0.0;
             if (!doubt && !inferred && !edge) continue;
             flags.resize(points.size(), 0);
-            if (edge && !f.values.empty()) {
-                std::vector<float> v = f.values;
-                std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2),
-                                 v.end());
+            if (edge)
                 plan.hand.max_surface_variation =
-                    std::min(1.0 / 3.0, std::max(plan.hand.max_surface_variation,
-                                                 HandParams::kNoiseFloorFactor * v[v.size() / 2]));
-            }
+                    edge_limit(plan.hand.max_surface_variation, f.values);
             for (std::size_t i = 0; i < points.size(); ++i) {
                 if (doubt && f.values[i] < plan.hand.min_orientation_confidence)
                     flags[i] |= kPointDoubtfulOrientation;

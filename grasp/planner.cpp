@@ -266,6 +266,14 @@ void HandParams::validate() const {
             "= " + std::to_string(min_orientation_confidence) + " must be in [0, 1] (0 = off)");
 }
 
+double edge_limit(double max_surface_variation, std::vector<float> variation) {
+    if (!(max_surface_variation > 0.0) || variation.empty()) return max_surface_variation;
+    const auto middle = variation.begin() + static_cast<std::ptrdiff_t>(variation.size() / 2);
+    std::nth_element(variation.begin(), middle, variation.end());
+    return std::min(1.0 / 3.0, std::max(max_surface_variation, HandParams::kNoiseFloorFactor *
+                                                                   static_cast<double>(*middle)));
+}
+
 bool similar_grasps(const std::array<Eigen::Vector3d, 4>& a,
                     const std::array<Eigen::Vector3d, 4>& b, double distance, int pairs) {
     const double d2 = distance * distance;

@@ -60,6 +60,10 @@ struct HandParams {
     void validate() const;  ///< throws InputError naming the key
 };
 
+/// The edge limit a run uses: `max_surface_variation` (HandParams), raised to kNoiseFloorFactor
+/// times the median of the points' surface variations (at most 1/3); 0 stays 0 (off).
+double edge_limit(double max_surface_variation, std::vector<float> variation);
+
 struct PlanParams {
     SearchMethod method = SearchMethod::kPaper;
     SearchParams search;  ///< θ, seed, threads, time budget, max_grasps apply to both methods

@@ -277,15 +277,9 @@ class Run {
                 context_.dense_positions.empty() ? cloud_.positions : context_.dense_positions,
                 context_.support_plane, reach);
         // The edge limit above the points' noise floor (HandParams::max_surface_variation).
-        if (const std::vector<float>* variation = cloud_.field(kSurfaceVariationField);
-            variation && !variation->empty() && plan.hand.max_surface_variation > 0.0) {
-            std::vector<float> v = *variation;
-            std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2),
-                             v.end());
+        if (const std::vector<float>* variation = cloud_.field(kSurfaceVariationField))
             plan.hand.max_surface_variation =
-                std::min(1.0 / 3.0, std::max(plan.hand.max_surface_variation,
-                                             HandParams::kNoiseFloorFactor * v[v.size() / 2]));
-        }
+                edge_limit(plan.hand.max_surface_variation, *variation);
         const std::vector<std::uint8_t> flags = point_flags(plan);
         result_.grasps = plan_grasps(points, plan, reachable, flags);
         const PlanStats& st = result_.grasps->stats;

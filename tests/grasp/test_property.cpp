@@ -199,6 +199,15 @@ TEST(SearchProperty, GraspsWithAContactOnAnEdgeAreRemoved) {
         for (int f = 0; f < 4; ++f) EXPECT_EQ(flags[g.indices[f]], 0);
 }
 
+// The edge limit rises with the points' noise floor: 4 times their median variation.
+TEST(EdgeLimit, IsTheLimitOrFourTimesTheMedian) {
+    EXPECT_EQ(edge_limit(0.04, {0.001f, 0.002f, 0.0f, 0.2f, 0.003f}), 0.04);
+    EXPECT_NEAR(edge_limit(0.04, {0.02f, 0.03f, 0.01f, 0.3f, 0.025f}), 4 * 0.025, 1e-7);
+    EXPECT_NEAR(edge_limit(0.04, {0.2f, 0.2f, 0.2f}), 1.0 / 3.0, 1e-12);
+    EXPECT_EQ(edge_limit(0.0, {0.2f, 0.2f}), 0.0);  // off stays off
+    EXPECT_EQ(edge_limit(0.04, {}), 0.04);
+}
+
 // One total order (issue 10): score = ε × inferred_weight^num_inferred. The exact top N by score
 // equals the first N of every grasp's score sorted, for the collecting and the streaming ranking,
 // and a weight below 1 changes the order (it is not ε's order).
