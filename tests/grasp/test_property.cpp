@@ -65,16 +65,23 @@ TEST(SearchProperty, EveryReturnedGraspPassesTheExactTestOnRandomEllipsoids) {
     }
 }
 
-TEST(SearchProperty, GraspsOnNormalsFacingTheirSensorAreRemoved) {
-    const SurfacePoints points = random_ellipsoid(1, 100);
+/// The plan of the hand-filter tests: the search's own first 300 grasps of a shallow search, every
+/// one returned (no refinement, no diversity), so that a filter's removals can be counted.
+PlanParams filter_test_plan() {
     PlanParams plan;
-    plan.refine.enabled = false;  // the search's own grasps
+    plan.refine.enabled = false;
     plan.hand.diversity = false;
     plan.search.depth = 2;
     plan.search.samples_per_cell = 4;
     plan.search.seed = 1;
     plan.search.max_grasps = 300;
     plan.output_grasps = 0;
+    return plan;
+}
+
+TEST(SearchProperty, GraspsOnNormalsFacingTheirSensorAreRemoved) {
+    const SurfacePoints points = random_ellipsoid(1, 100);
+    PlanParams plan = filter_test_plan();
     const PlanResult all = plan_grasps(points, plan);
     ASSERT_GT(all.stats.num_grasps, 10u);
     // Mark every third point as observed with a normal facing its sensor.
@@ -99,14 +106,7 @@ TEST(SearchProperty, GraspsOnNormalsFacingTheirSensorAreRemoved) {
 // grasp counted by the first flag it meets, and no written grasp touches a flagged point.
 TEST(SearchProperty, GraspsOnDoubtfulOrientationsAreRemovedAfterFacingSensor) {
     const SurfacePoints points = random_ellipsoid(2, 100);
-    PlanParams plan;
-    plan.refine.enabled = false;
-    plan.hand.diversity = false;
-    plan.search.depth = 2;
-    plan.search.samples_per_cell = 4;
-    plan.search.seed = 1;
-    plan.search.max_grasps = 300;
-    plan.output_grasps = 0;
+    PlanParams plan = filter_test_plan();
     const PlanResult all = plan_grasps(points, plan);
     ASSERT_GT(all.stats.num_grasps, 10u);
     std::vector<std::uint8_t> flags(points.size(), 0);
@@ -135,14 +135,7 @@ TEST(SearchProperty, GraspsOnDoubtfulOrientationsAreRemovedAfterFacingSensor) {
 // hand.min_observed_contacts is removed and counted; 0 keeps them all.
 TEST(SearchProperty, GraspsWithTooFewObservedContactsAreRemoved) {
     const SurfacePoints points = random_ellipsoid(3, 100);
-    PlanParams plan;
-    plan.refine.enabled = false;
-    plan.hand.diversity = false;
-    plan.search.depth = 2;
-    plan.search.samples_per_cell = 4;
-    plan.search.seed = 1;
-    plan.search.max_grasps = 300;
-    plan.output_grasps = 0;
+    PlanParams plan = filter_test_plan();
     std::vector<std::uint8_t> flags(points.size(), 0);
     for (std::size_t i = 0; i < flags.size(); ++i)
         if (i % 3 != 0) flags[i] = kPointInferred;  // two thirds inferred
@@ -174,14 +167,7 @@ TEST(SearchProperty, GraspsWithTooFewObservedContactsAreRemoved) {
 // counted, after the inferred-contact filter; the rest are kept.
 TEST(SearchProperty, GraspsWithAContactOnAnEdgeAreRemoved) {
     const SurfacePoints points = random_ellipsoid(2, 100);
-    PlanParams plan;
-    plan.refine.enabled = false;
-    plan.hand.diversity = false;
-    plan.search.depth = 2;
-    plan.search.samples_per_cell = 4;
-    plan.search.seed = 1;
-    plan.search.max_grasps = 300;
-    plan.output_grasps = 0;
+    PlanParams plan = filter_test_plan();
     const PlanResult all = plan_grasps(points, plan);
     std::vector<std::uint8_t> flags(points.size(), 0);
     for (std::size_t i = 0; i < flags.size(); i += 6) flags[i] |= kPointOnEdge;
