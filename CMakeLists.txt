@@ -16,6 +16,7 @@ option(FCGRASP_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(FCGRASP_BUILD_BENCHMARKS "Build the Google Benchmark kernels" ON)
 option(FCGRASP_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FCGRASP_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
+option(FCGRASP_BUILD_PYTHON "Build the Python module (needs pybind11; never with sanitizers or fuzzing)" ON)
 
 if(FCGRASP_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
@@ -46,6 +47,9 @@ add_subdirectory(filters)
 add_subdirectory(report)
 add_subdirectory(pipeline)
 add_subdirectory(apps)
+if(FCGRASP_BUILD_PYTHON AND NOT FCGRASP_SANITIZE AND NOT FCGRASP_FUZZ)
+    add_subdirectory(python)
+endif()
 
 if(FCGRASP_BUILD_TESTS)
     enable_testing()

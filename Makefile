@@ -2,7 +2,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 
-.PHONY: deps build build-app demo test test-sanitize fuzz bench format clean
+.PHONY: deps build build-app demo test test-sanitize fuzz bench format clean python
 ASAN_BUILD ?= build-asan
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 60
@@ -25,6 +25,11 @@ demo: build-app
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
+
+# The Python module into /usr/local/lib/python3.X/dist-packages (no pip: Debian's Python is
+# externally managed); or use it in place with PYTHONPATH=build/python.
+python: build
+	cmake --install $(BUILD) --component python
 
 # AddressSanitizer + UndefinedBehaviorSanitizer (gcc) over the tests of our own input handling and
 # of the search on small cases (few points, D <= 2): the CLI bad-input corpus, the degenerate

@@ -118,27 +118,8 @@ Command add_grasp_command(CLI::App& app) {
         plan.validate();
         std::vector<PointField> fields;
         const SurfacePoints points = read_surface_points_pcd(o->input, &fields);
-        // The point flags a run would give: doubtful orientations, inferred points and edges
-        // (the edge limit raised to the points' noise floor, as `fcgrasp run` does).
-        std::vector<std::uint8_t> flags;
-        for (const PointField& f : fields) {
-            const bool doubt =
-                f.name == kOrientationConfidenceField && plan.hand.min_orientation_confidence > 0.0;
-            const bool inferred = f.name == "observed";
-            const bool edge =
-                f.name == kSurfaceVariationField && plan.hand.max_surface_variation > 0.0;
-            if (!doubt && !inferred && !edge) continue;
-            flags.resize(points.size(), 0);
-            if (edge)
-                plan.hand.max_surface_variation =
-                    edge_limit(plan.hand.max_surface_variation, f.values);
-            for (std::size_t i = 0; i < points.size(); ++i) {
-                if (doubt && f.values[i] < plan.hand.min_orientation_confidence)
-                    flags[i] |= kPointDoubtfulOrientation;
-                if (inferred && f.values[i] < 0.5f) flags[i] |= kPointInferred;
-                if (edge && f.values[i] > plan.hand.max_surface_variation) flags[i] |= kPointOnEdge;
-            }
-        }
+        const std::vector<std::uint8_t> flags =
+            point_flags_from_fields(fields, points.size(), plan);
         // The search names what is wrong with the points ("points: ..."); the user knows the file.
         const PlanResult result = [&] {
             try {

@@ -20,11 +20,6 @@ namespace {
 
 std::string json_escape(const std::string& s) { return nlohmann::json(s).dump(); }
 
-bool is_config(const std::string& path) {
-    const std::string e = text::lower_extension(path);
-    return e == ".yaml" || e == ".yml";
-}
-
 }  // namespace
 
 Command add_run_command(CLI::App& app) {
@@ -81,26 +76,17 @@ Command add_run_command(CLI::App& app) {
         if (o->no_diversity) o->overrides.push_back("grasp.diversity=false");
         if (o->no_refine) o->overrides.push_back("grasp.refine=false");
         if (o->no_stream) o->overrides.push_back("grasp.stream=false");
-        PipelineConfig config;
-        if (is_config(o->input)) {
-            config = load_pipeline_config(o->input, o->overrides);
-            if (o->no_complete) drop_stage(config, "complete_symmetry");
-        } else {
-            DefaultPipelineOptions d;
-            d.intrinsics = o->intrinsics;
-            d.units = o->units;
-            d.count = o->count;
-            d.depth_units_per_m = o->depth_scale;
-            d.complete = !o->no_complete;
-            const DefaultPipeline p = default_pipeline(o->input, d);
-            if (!o->quiet && !o->json_progress)
-                std::cerr << "fcgrasp run: no config given; " << o->input << " is " << p.note
-                          << " (the pipeline is written to config.resolved.yaml)" << std::endl;
-            config = parse_pipeline_config(p.yaml, std::filesystem::current_path().string(),
-                                           o->overrides, o->input);
-            config.note = "fcgrasp run " + std::filesystem::path(o->input).filename().string() +
-                          " (no config): " + p.note;
-        }
+        DefaultPipelineOptions d;
+        d.intrinsics = o->intrinsics;
+        d.units = o->units;
+        d.count = o->count;
+        d.depth_units_per_m = o->depth_scale;
+        d.complete = !o->no_complete;
+        std::string what;
+        PipelineConfig config = config_for_input(o->input, d, o->overrides, &what);
+        if (!what.empty() && !o->quiet && !o->json_progress)
+            std::cerr << "fcgrasp run: no config given; " << o->input << " is " << what
+                      << " (the pipeline is written to config.resolved.yaml)" << std::endl;
         RunOptions options;
         options.output_dir = o->output;
         if (!o->until.empty()) options.until = o->until;

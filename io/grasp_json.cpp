@@ -3,14 +3,33 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "geometry/number_text.hpp"
 #include "grasp/error.hpp"
+#include "grasp/force_closure.hpp"
 #include "io/atomic_file.hpp"
 
 namespace fcgrasp {
 namespace {
+
+std::array<Eigen::Vector3d, 4> rows4(const nlohmann::json& a, const std::string& subject_path,
+                                     const std::string& what) {
+    if (!a.is_array() || a.size() != 4)
+        throw InputError(subject_path, what + " must be a list of 4 [x, y, z] triples");
+    std::array<Eigen::Vector3d, 4> out;
+    for (int i = 0; i < 4; ++i) {
+        const auto& r = a[i];
+        if (!r.is_array() || r.size() != 3 || !r[0].is_number() || !r[1].is_number() ||
+            !r[2].is_number())
+            throw InputError(subject_path, what + "[" + std::to_string(i) + "] must be [x, y, z]");
+        out[i] = Eigen::Vector3d(r[0].get<double>(), r[1].get<double>(), r[2].get<double>());
+        if (!out[i].allFinite())
+            throw InputError(subject_path, what + "[" + std::to_string(i) + "] is not finite");
+    }
+    return out;
+}
 
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
@@ -126,7 +145,7 @@ std::string describe_empty(const SurfacePoints& points, const PlanResult& r,
 
 nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& params,
                                const PlanResult& result,
-                               const std::vector<std::uint8_t>& point_flags) {
+                               const std::vector<std::uint8_t>& point_flags, bool include_grasps) {
     const bool any_inferred = point_flags.size() == points.size() &&
                               std::any_of(point_flags.begin(), point_flags.end(),
                                           [](std::uint8_t f) { return (f & kPointInferred) != 0; });
@@ -248,7 +267,8 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
     const double cos_theta =
         certificate_cos_half_angle(sp.half_angle_deg, sp.certificate_cone_edges);
     json grasps = json::array();
-    for (std::size_t k = 0; k < result.grasps.size(); ++k) {
+    const std::size_t written = include_grasps ? result.grasps.size() : 0;
+    for (std::size_t k = 0; k < written; ++k) {
         const PlannedGrasp& g = result.grasps[k];
         const GraspDescription d =
             k < result.descriptions.size() ? result.descriptions[k] : GraspDescription{};
@@ -298,6 +318,8 @@ void write_json_atomically(const std::string& path, const nlohmann::json& doc) {
 }
 
 nlohmann::json read_json(const std::string& path) {
+    if (!std::filesystem::exists(path))
+        throw InputError(path, "file not found; expected a JSON file");
     std::ifstream in(path);
     if (!in) throw InputError(path, "cannot open the file");
     try {
@@ -305,6 +327,67 @@ nlohmann::json read_json(const std::string& path) {
     } catch (const nlohmann::json::parse_error& e) {
         throw InputError(path, std::string("not valid JSON: ") + e.what());
     }
+}
+
+VerifyOutcome verify_grasps_document(const nlohmann::json& doc, const std::string& subject,
+                                     int cone_edges_override) {
+    if (!doc.is_object() || !doc.contains("format") || doc["format"] != "fcgrasp.grasps/1")
+        throw InputError(subject, "not a fcgrasp.grasps/1 file (\"format\" is missing or wrong)");
+    ForceClosureParams fc;
+    const nlohmann::json params = doc.contains("parameters") && doc["parameters"].is_object()
+                                      ? doc["parameters"]
+                                      : nlohmann::json::object();
+    // The cone model the grasps were ranked with, so that verify re-checks the same grasps.
+    fc.cone_edges = 16;
+    for (const char* key : {"cone_edges", "verify_cone_edges"})
+        if (params.contains(key) && params[key].is_number_integer()) {
+            fc.cone_edges = params[key].get<int>();
+            break;
+        }
+    if (cone_edges_override != 0) fc.cone_edges = cone_edges_override;
+    if (fc.cone_edges < 16)
+        throw InputError("--cone-edges", "= " + std::to_string(fc.cone_edges) +
+                                             " must be >= 16 (edges of the inscribed cones)");
+    if (params.contains("half_angle_deg") && params["half_angle_deg"].is_number())
+        fc.half_angle_deg = params["half_angle_deg"].get<double>();
+    else if (params.contains("mu") && params["mu"].is_number())
+        fc.half_angle_deg = std::atan(params["mu"].get<double>()) * 180.0 / M_PI;
+    else
+        throw InputError(subject, "parameters.half_angle_deg is missing");
+    if (!(fc.half_angle_deg > 0.0 && fc.half_angle_deg < 90.0))
+        throw InputError(subject, "parameters.half_angle_deg = " +
+                                      std::to_string(fc.half_angle_deg) + " must be in (0, 90)");
+    if (!doc.contains("grasps") || !doc["grasps"].is_array())
+        throw InputError(subject, "\"grasps\" must be a list");
+    const auto& grasps = doc["grasps"];
+    // Force closure does not depend on the torque reference; it only needs a common one.
+    WrenchFrame frame;
+    if (doc.contains("torque_reference")) {
+        const auto& t = doc["torque_reference"];
+        const auto number = [](const nlohmann::json& v) { return v.is_number(); };
+        if (!t.is_object() || !t.contains("center") || !t["center"].is_array() ||
+            t["center"].size() != 3 ||
+            !std::all_of(t["center"].begin(), t["center"].end(), number) || !t.contains("length") ||
+            !t["length"].is_number())
+            throw InputError(subject, "torque_reference must be {center: [x, y, z], length: > 0}");
+        frame.center = Eigen::Vector3d(t["center"][0].get<double>(), t["center"][1].get<double>(),
+                                       t["center"][2].get<double>());
+        frame.length = t["length"].get<double>();
+        if (!frame.center.allFinite() || !std::isfinite(frame.length) || !(frame.length > 0))
+            throw InputError(subject, "torque_reference must be finite with length > 0");
+    }
+    VerifyOutcome out;
+    out.params = fc;
+    out.passed.reserve(grasps.size());
+    for (std::size_t i = 0; i < grasps.size(); ++i) {
+        const std::string where = "grasps[" + std::to_string(i) + "].";
+        if (!grasps[i].contains("positions") || !grasps[i].contains("normals"))
+            throw InputError(subject, where + "positions and normals are required");
+        const auto x = rows4(grasps[i]["positions"], subject, where + "positions");
+        const auto n = rows4(grasps[i]["normals"], subject, where + "normals");
+        out.passed.push_back(test_force_closure(x, n, frame, fc).force_closure);
+    }
+    return out;
 }
 
 }  // namespace fcgrasp

@@ -80,7 +80,30 @@ void check_grasp_fields(const std::string& path, const PcdHeader& header) {
 
 }  // namespace
 
-SurfacePoints read_surface_points_pcd(const std::string& path, std::vector<PointField>* fields) {
+std::vector<std::uint8_t> point_flags_from_fields(const std::vector<PointField>& fields,
+                                                  std::size_t num_points, PlanParams& plan) {
+    std::vector<std::uint8_t> flags;
+    for (const PointField& f : fields) {
+        const bool doubt =
+            f.name == kOrientationConfidenceField && plan.hand.min_orientation_confidence > 0.0;
+        const bool inferred = f.name == "observed";
+        const bool edge = f.name == kSurfaceVariationField && plan.hand.max_surface_variation > 0.0;
+        if ((!doubt && !inferred && !edge) || f.values.size() != num_points) continue;
+        flags.resize(num_points, 0);
+        if (edge)
+            plan.hand.max_surface_variation = edge_limit(plan.hand.max_surface_variation, f.values);
+        for (std::size_t i = 0; i < num_points; ++i) {
+            if (doubt && f.values[i] < plan.hand.min_orientation_confidence)
+                flags[i] |= kPointDoubtfulOrientation;
+            if (inferred && f.values[i] < 0.5f) flags[i] |= kPointInferred;
+            if (edge && f.values[i] > plan.hand.max_surface_variation) flags[i] |= kPointOnEdge;
+        }
+    }
+    return flags;
+}
+
+SurfacePoints read_surface_points_pcd(const std::string& path, std::vector<PointField>* fields,
+                                      std::vector<Eigen::Vector3f>* file_normals) {
     std::error_code ec;
     const auto status = std::filesystem::status(path, ec);
     if (!std::filesystem::exists(status)) {
@@ -173,6 +196,7 @@ SurfacePoints read_surface_points_pcd(const std::string& path, std::vector<Point
         }
         out.positions.emplace_back(p.x, p.y, p.z);
         out.normals.push_back(normal / length);
+        if (file_normals) file_normals->emplace_back(p.normal_x, p.normal_y, p.normal_z);
     }
     if (fields != nullptr) {
         fields->clear();

@@ -528,6 +528,12 @@ std::uint32_t source_fields(const YAML::Node& source) {
                                         "or torus");
 }
 
+PlanParams parse_grasp_params(const YAML::Node& grasp) {
+    return at_grasp_key(grasp, [&] { return parse_grasp(grasp); });
+}
+
+YAML::Node resolved_grasp_params(const PlanParams& params) { return resolved_grasp(params); }
+
 PipelineConfig load_pipeline_config(const std::string& path,
                                     const std::vector<std::string>& overrides) {
     if (!fs::is_regular_file(path)) throw InputError(path, "cannot open the config file");

@@ -44,6 +44,13 @@ PipelineConfig parse_pipeline_config(const std::string& yaml_text, const std::st
                                      const std::vector<std::string>& overrides = {},
                                      const std::string& subject = "config");
 
+/// The `grasp:` map of a config as PlanParams, with the defaults of a config (time_budget_s:
+/// auto) for absent keys; `grasp` may be null. Throws InputError("grasp.KEY", ...) as a config
+/// does.
+PlanParams parse_grasp_params(const YAML::Node& grasp);
+/// Every `grasp:` key with its value in `params` (config.resolved.yaml's `grasp:`).
+YAML::Node resolved_grasp_params(const PlanParams& params);
+
 /// Removes every stage called `name` from the config and from its resolved form (e.g.
 /// `fcgrasp run --no-complete` drops complete_symmetry); returns how many were removed.
 std::size_t drop_stage(PipelineConfig& config, const std::string& name);

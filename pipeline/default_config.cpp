@@ -272,4 +272,25 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
     return d;
 }
 
+bool is_config_path(const std::string& path) {
+    const std::string e = text::lower_extension(path);
+    return e == ".yaml" || e == ".yml";
+}
+
+PipelineConfig config_for_input(const std::string& input, const DefaultPipelineOptions& options,
+                                const std::vector<std::string>& overrides, std::string* what) {
+    if (what) what->clear();
+    if (is_config_path(input)) {
+        PipelineConfig config = load_pipeline_config(input, overrides);
+        if (!options.complete) drop_stage(config, "complete_symmetry");
+        return config;
+    }
+    const DefaultPipeline p = default_pipeline(input, options);
+    if (what) *what = p.note;
+    PipelineConfig config =
+        parse_pipeline_config(p.yaml, fs::current_path().string(), overrides, input);
+    config.note = "fcgrasp run " + fs::path(input).filename().string() + " (no config): " + p.note;
+    return config;
+}
+
 }  // namespace fcgrasp

@@ -2,6 +2,9 @@
 /// `fcgrasp run SCAN`: a default pipeline chosen from the file, with sizes relative to the
 /// object's bounding box so that the same defaults work in metres and in millimetres.
 #include <string>
+#include <vector>
+
+#include "pipeline/config.hpp"
 
 namespace fcgrasp {
 
@@ -34,5 +37,16 @@ struct DefaultPipeline {
 /// intrinsics.
 DefaultPipeline default_pipeline(const std::string& scan_path,
                                  const DefaultPipelineOptions& options);
+
+/// True when `path` names a pipeline config (.yaml or .yml) rather than data.
+bool is_config_path(const std::string& path);
+
+/// What `fcgrasp run INPUT` runs: the config INPUT (with `complete_symmetry` dropped unless
+/// options.complete), or the default pipeline of the data file INPUT (relative paths then resolve
+/// against the working folder), with `overrides` (`--set KEY=VALUE`) applied. `what`, when given,
+/// receives the default pipeline's note ("" for a config). Throws InputError naming the file.
+PipelineConfig config_for_input(const std::string& input, const DefaultPipelineOptions& options,
+                                const std::vector<std::string>& overrides = {},
+                                std::string* what = nullptr);
 
 }  // namespace fcgrasp

@@ -66,8 +66,14 @@ class Run {
           options_(options),
           start_(Clock::now()),
           run_id_(new_run_id()),
-          output_(options.output_dir.empty() ? config.output_dir : options.output_dir, run_id_) {
-        result_.output_dir = output_.target();
+          write_(options.write_outputs) {
+        if (write_) {
+            output_.emplace(options.output_dir.empty() ? config.output_dir : options.output_dir,
+                            run_id_);
+            result_.output_dir = output_->target();
+        } else if (options.dump_stages) {
+            throw InputError("dump_stages", "needs an output folder (write_outputs)");
+        }
         last_stage_ = options.until ? until_index(config, *options.until)
                                     : (config.stages.empty() ? 0 : config.stages.size() - 1);
         search_ = options.grasp && !options.until;
@@ -173,7 +179,7 @@ class Run {
         write_optional_output(
             "provenance", [&] { doc["provenance"] = provenance(config_); }, warnings);
         std::string written = "grasps.json";
-        if (points.size() > 0) {
+        if (write_ && points.size() > 0) {
             const auto ply = [&] {
                 write_grasps_ply((staging() / "grasps.ply").string(), points.positions,
                                  points.normals, doc);
@@ -186,31 +192,38 @@ class Run {
             if (write_optional_output("report.png", picture, warnings)) written += ", report.png";
         }
         doc["warnings"] = warnings;
-        write_json_atomically((staging() / "grasps.json").string(), doc);
-        for (const std::string& w : warnings) say("outputs", points.size(), "warning: " + w);
-        say("outputs", points.size(), "outputs: " + written);
+        if (write_) {
+            write_json_atomically((staging() / "grasps.json").string(), doc);
+            for (const std::string& w : warnings) say("outputs", points.size(), "warning: " + w);
+            say("outputs", points.size(), "outputs: " + written);
+        }
+        result_.grasps_document = std::move(doc);
     }
 
     /// points.pcd, config.resolved.yaml and stages.json, then the folder swap.
     RunResult finish() {
         check_cancel();
         result_.total_seconds = seconds_since(start_);
-        write_cloud_pcd((staging() / "points.pcd").string(), cloud_, "fcgrasp run_id " + run_id_);
-        {
-            std::ofstream yaml(staging() / "config.resolved.yaml");
-            yaml << "# fcgrasp run_id " << run_id_ << "\n";
-            if (!config_.note.empty()) yaml << "# " << config_.note << "\n";
-            yaml << config_.resolved << "\n";
+        result_.stages_document = stages_document();
+        if (write_) {
+            write_cloud_pcd((staging() / "points.pcd").string(), cloud_,
+                            "fcgrasp run_id " + run_id_);
+            {
+                std::ofstream yaml(staging() / "config.resolved.yaml");
+                yaml << "# fcgrasp run_id " << run_id_ << "\n";
+                if (!config_.note.empty()) yaml << "# " << config_.note << "\n";
+                yaml << config_.resolved << "\n";
+            }
+            std::ofstream(staging() / "stages.json") << result_.stages_document.dump(1) << "\n";
+            output_->commit();
         }
-        std::ofstream(staging() / "stages.json") << stages_document().dump(1) << "\n";
-        output_.commit();
         result_.cloud = std::move(cloud_);
         result_.context = std::move(context_);
         return std::move(result_);
     }
 
   private:
-    fs::path staging() const { return fs::path(output_.staging()); }
+    fs::path staging() const { return fs::path(output_->staging()); }
 
     void check_cancel() const {
         if (options_.cancel && options_.cancel->load()) throw InputError("interrupted", "stopped");
@@ -253,17 +266,7 @@ class Run {
         plan.search.cancel = options_.cancel;
         if (options_.progress)
             plan.search.progress = [&](const SearchProgress& sp) {
-                RunProgress p;
-                p.step = "search";
-                p.points = points.size();
-                p.grasps = sp.grasps;
-                p.cells_fraction =
-                    sp.cells_total ? static_cast<double>(sp.cells_done) / sp.cells_total : 1.0;
-                p.elapsed_s = seconds_since(start_);
-                p.message = "search: " + std::to_string(sp.cells_done) + "/" +
-                            std::to_string(sp.cells_total) + " cells, " +
-                            std::to_string(sp.grasps) + " grasps";
-                options_.progress(p);
+                options_.progress(search_progress(sp, points.size(), seconds_since(start_)));
             };
         // Per-point finger reachability against the dense scene points and the table.
         ReachabilityParams reach;
@@ -423,7 +426,8 @@ class Run {
     const RunOptions& options_;
     const Clock::time_point start_;
     const std::string run_id_;
-    OutputFolder output_;
+    const bool write_;
+    std::optional<OutputFolder> output_;  ///< when writing
     std::size_t last_stage_ = 0;
     bool search_ = true, fuse_depth_range_ = false, empty_source_ = false;
     std::string empty_reason_;  ///< a default pipeline's stage removed every point
@@ -434,6 +438,18 @@ class Run {
 };
 
 }  // namespace
+
+RunProgress search_progress(const SearchProgress& sp, std::size_t points, double elapsed_s) {
+    RunProgress p;
+    p.step = "search";
+    p.points = points;
+    p.grasps = sp.grasps;
+    p.cells_fraction = sp.cells_total ? static_cast<double>(sp.cells_done) / sp.cells_total : 1.0;
+    p.elapsed_s = elapsed_s;
+    p.message = "search: " + std::to_string(sp.cells_done) + "/" + std::to_string(sp.cells_total) +
+                " cells, " + std::to_string(sp.grasps) + " grasps";
+    return p;
+}
 
 RunResult run_pipeline(const PipelineConfig& config, const RunOptions& options) {
     Run run(config, options);

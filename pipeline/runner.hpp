@@ -2,6 +2,7 @@
 /// Runs a configured pipeline: source → stages → (optionally) the grasp search; writes outputs.
 #include <atomic>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
@@ -20,12 +21,18 @@ struct RunProgress {
     std::string message;        ///< one line for a person
 };
 
+/// The progress event of a search snapshot (step "search"), `elapsed_s` since the run started.
+RunProgress search_progress(const SearchProgress& sp, std::size_t points, double elapsed_s);
+
 struct RunOptions {
     std::string output_dir;  ///< overrides config.output_dir when not empty
     /// Stop after this stage (a name, or an index): no search, the points after it are written.
     std::optional<std::string> until;
     bool dump_stages = false;  ///< write each stage's cloud to DIR/stages/NN_name.pcd
     bool grasp = true;         ///< run the grasp search after the stages
+    /// Write the output folder (false: in-process use such as the Python module; the documents
+    /// are still in the result, and dump_stages is refused).
+    bool write_outputs = true;
     const std::atomic<bool>* cancel = nullptr;
     std::function<void(const RunProgress&)> progress;  ///< per step and about every 0.5 s of search
 };
@@ -46,7 +53,10 @@ struct RunResult {
     double source_seconds = 0.0, total_seconds = 0.0;
     std::vector<StageRecord> stages;
     std::optional<PlanResult> grasps;  ///< when the search ran
-    std::string output_dir;
+    /// grasps.json's document (when the search ran, null otherwise) and stages.json's, as
+    /// written (or as they would be, without write_outputs).
+    nlohmann::json grasps_document, stages_document;
+    std::string output_dir;  ///< "" without write_outputs
 };
 
 /// Runs everything in-process and writes DIR/points.pcd, DIR/config.resolved.yaml,

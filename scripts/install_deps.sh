@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libpcl-dev libopencv-dev libembree-dev libtbb-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libqhull-dev
   libgtest-dev libgmock-dev libbenchmark-dev libssl-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
 )
 # `make fuzz` only (not CI): clang with libFuzzer.
 if [ "${1:-}" = "--fuzz" ]; then

@@ -14,3 +14,15 @@ foreach(source ${FCGRASP_TEST_SOURCES})
     # Each test carries its executable's name as a label (`ctest -L test_search`).
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${name})
 endforeach()
+
+# tests/python/test_*.py: the Python module's pytest suites, one ctest test each (when built).
+if(TARGET _fcgrasp)
+    file(GLOB FCGRASP_PY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+    foreach(source ${FCGRASP_PY_TESTS})
+        get_filename_component(name ${source} NAME_WE)
+        add_test(NAME python_${name}
+                 COMMAND ${FCGRASP_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${source})
+        set_tests_properties(python_${name} PROPERTIES TIMEOUT 900 LABELS python
+            ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;FCGRASP_BIN=$<TARGET_FILE:fcgrasp>;FCGRASP_SOURCE=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+    endforeach()
+endif()
