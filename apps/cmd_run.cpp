@@ -1,4 +1,6 @@
 // fcgrasp run CONFIG.yaml: source → stages → grasp search; fcgrasp stages: the stage reference.
+#include <tbb/global_control.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
@@ -6,10 +8,10 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "apps/commands.hpp"
 #include "grasp/error.hpp"
-#include "io/text_lines.hpp"
 #include "pipeline/default_config.hpp"
 #include "pipeline/registry.hpp"
 #include "pipeline/runner.hpp"
@@ -20,17 +22,12 @@ namespace {
 
 std::string json_escape(const std::string& s) { return nlohmann::json(s).dump(); }
 
-bool is_config(const std::string& path) {
-    const std::string e = text::lower_extension(path);
-    return e == ".yaml" || e == ".yml";
-}
-
 }  // namespace
 
 Command add_run_command(CLI::App& app) {
     struct Options {
         std::string input, output, intrinsics, units;
-        int count = 1200;
+        int count = 1200, threads = 0;
         double depth_scale = 0.0;
         std::vector<std::string> overrides;
         std::string until;
@@ -74,6 +71,10 @@ Command add_run_command(CLI::App& app) {
                     "box is over 5 units across)");
     cmd->add_option("--count", o->count, "default pipeline: points given to the search")
         ->capture_default_str();
+    cmd->add_option("--threads", o->threads,
+                    "worker threads for the whole run, 0 = all cores (a cap: it does not change "
+                    "the config or the results)")
+        ->check(CLI::NonNegativeNumber);
     cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
     cmd->add_flag("--json-progress", o->json_progress,
                   "progress on stderr as one JSON object per line");
@@ -81,26 +82,26 @@ Command add_run_command(CLI::App& app) {
         if (o->no_diversity) o->overrides.push_back("grasp.diversity=false");
         if (o->no_refine) o->overrides.push_back("grasp.refine=false");
         if (o->no_stream) o->overrides.push_back("grasp.stream=false");
-        PipelineConfig config;
-        if (is_config(o->input)) {
-            config = load_pipeline_config(o->input, o->overrides);
-            if (o->no_complete) drop_stage(config, "complete_symmetry");
-        } else {
-            DefaultPipelineOptions d;
-            d.intrinsics = o->intrinsics;
-            d.units = o->units;
-            d.count = o->count;
-            d.depth_units_per_m = o->depth_scale;
-            d.complete = !o->no_complete;
-            const DefaultPipeline p = default_pipeline(o->input, d);
-            if (!o->quiet && !o->json_progress)
-                std::cerr << "fcgrasp run: no config given; " << o->input << " is " << p.note
-                          << " (the pipeline is written to config.resolved.yaml)" << std::endl;
-            config = parse_pipeline_config(p.yaml, std::filesystem::current_path().string(),
-                                           o->overrides, o->input);
-            config.note = "fcgrasp run " + std::filesystem::path(o->input).filename().string() +
-                          " (no config): " + p.note;
-        }
+        RunInput in;
+        in.input = o->input;
+        in.overrides = o->overrides;
+        in.defaults.intrinsics = o->intrinsics;
+        in.defaults.units = o->units;
+        in.defaults.count = o->count;
+        in.defaults.depth_units_per_m = o->depth_scale;
+        in.defaults.complete = !o->no_complete;
+        std::string note;
+        const PipelineConfig config = run_input_config(in, &note);
+        if (!note.empty() && !o->quiet && !o->json_progress)
+            std::cerr << "fcgrasp run: no config given; " << o->input << " is " << note
+                      << " (the pipeline is written to config.resolved.yaml)" << std::endl;
+        // A cap on the whole process's worker threads: `fcgrasp batch --jobs J` gives each of its
+        // J runs a share of the cores without changing their configs (the search's results do
+        // not depend on its thread count).
+        std::optional<tbb::global_control> cap;
+        if (o->threads > 0)
+            cap.emplace(tbb::global_control::max_allowed_parallelism,
+                        static_cast<std::size_t>(o->threads));
         RunOptions options;
         options.output_dir = o->output;
         if (!o->until.empty()) options.until = o->until;

@@ -20,5 +20,6 @@ Command add_run_command(CLI::App& app);
 Command add_stages_command(CLI::App& app);
 Command add_render_command(CLI::App& app);
 Command add_report_command(CLI::App& app);
+Command add_batch_command(CLI::App& app);
 
 }  // namespace fcgrasp

@@ -1,5 +1,5 @@
 // build/bin/fcgrasp: parse, run, catch, exit code (0 ok, 1 internal, 2 bad input, 3 verify
-// failed, 130 interrupted).
+// failed, 4 some batch items failed, 130 interrupted, 143 batch stopped by SIGTERM).
 #include <csignal>
 #include <iostream>
 #include <map>
@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
     for (auto add :
          {fcgrasp::add_grasp_command, fcgrasp::add_verify_command, fcgrasp::add_bench_command,
           fcgrasp::add_sample_command, fcgrasp::add_run_command, fcgrasp::add_stages_command,
-          fcgrasp::add_render_command, fcgrasp::add_report_command}) {
+          fcgrasp::add_render_command, fcgrasp::add_report_command, fcgrasp::add_batch_command}) {
         const std::size_t before = app.get_subcommands({}).size();
         fcgrasp::Command run = add(app);
         commands[app.get_subcommands({})[before]] = std::move(run);

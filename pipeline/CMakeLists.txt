@@ -18,6 +18,8 @@ add_library(pipeline
     optional_output.cpp
     provenance.cpp
     default_config.cpp
+    batch_manifest.cpp
+    batch_summary.cpp
     ground_truth.cpp
 )
 target_include_directories(pipeline PUBLIC ${PROJECT_SOURCE_DIR})

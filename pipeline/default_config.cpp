@@ -272,4 +272,25 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
     return d;
 }
 
+bool is_pipeline_config(const std::string& path) {
+    const std::string e = text::lower_extension(path);
+    return e == ".yaml" || e == ".yml";
+}
+
+PipelineConfig run_input_config(const RunInput& in, std::string* note) {
+    if (note) note->clear();
+    if (is_pipeline_config(in.input)) {
+        PipelineConfig config = load_pipeline_config(in.input, in.overrides);
+        if (!in.defaults.complete) drop_stage(config, "complete_symmetry");
+        return config;
+    }
+    const DefaultPipeline p = default_pipeline(in.input, in.defaults);
+    if (note) *note = p.note;
+    PipelineConfig config =
+        parse_pipeline_config(p.yaml, fs::current_path().string(), in.overrides, in.input);
+    config.note =
+        "fcgrasp run " + fs::path(in.input).filename().string() + " (no config): " + p.note;
+    return config;
+}
+
 }  // namespace fcgrasp

@@ -2,6 +2,9 @@
 /// `fcgrasp run SCAN`: a default pipeline chosen from the file, with sizes relative to the
 /// object's bounding box so that the same defaults work in metres and in millimetres.
 #include <string>
+#include <vector>
+
+#include "pipeline/config.hpp"
 
 namespace fcgrasp {
 
@@ -34,5 +37,23 @@ struct DefaultPipeline {
 /// intrinsics.
 DefaultPipeline default_pipeline(const std::string& scan_path,
                                  const DefaultPipelineOptions& options);
+
+/// What `fcgrasp run INPUT` (and each item of `fcgrasp batch`) runs.
+struct RunInput {
+    std::string input;                   ///< a pipeline YAML, or a scan, mesh or depth image
+    std::vector<std::string> overrides;  ///< KEY=VALUE overrides in order (a later one wins)
+    /// The default pipeline of a file; for a config only `complete` counts (false drops the
+    /// config's complete_symmetry stages).
+    DefaultPipelineOptions defaults;
+};
+
+/// True for a pipeline config (.yaml, .yml), false for a data file.
+bool is_pipeline_config(const std::string& path);
+
+/// The configuration `fcgrasp run` builds for `in`: the config file loaded with the overrides, or
+/// the file's default pipeline (output.empty_result = reason) with them, relative paths against
+/// the current folder. `note`, when given, receives the default pipeline's one line on what was
+/// chosen ("" for a config). Throws InputError as load_pipeline_config and default_pipeline do.
+PipelineConfig run_input_config(const RunInput& in, std::string* note = nullptr);
 
 }  // namespace fcgrasp

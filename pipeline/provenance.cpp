@@ -20,22 +20,21 @@ namespace fcgrasp {
 
 const char* program_version() { return FCGRASP_VERSION; }
 
-std::string sha256_file(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path, "cannot open the file to hash it");
-    std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
+namespace {
+
+using DigestContext = std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)>;
+
+DigestContext start_sha256() {
+    DigestContext ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
     if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1)
         throw InputError("provenance", "OpenSSL cannot start a SHA-256");
-    std::vector<char> buffer(1 << 16);
-    while (in) {
-        in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-        const std::streamsize n = in.gcount();
-        if (n > 0) EVP_DigestUpdate(ctx.get(), buffer.data(), static_cast<std::size_t>(n));
-    }
-    if (in.bad()) throw InputError(path, "reading the file failed while hashing it");
+    return ctx;
+}
+
+std::string finish_hex(EVP_MD_CTX* ctx) {
     unsigned char digest[EVP_MAX_MD_SIZE];
     unsigned int length = 0;
-    EVP_DigestFinal_ex(ctx.get(), digest, &length);
+    EVP_DigestFinal_ex(ctx, digest, &length);
     std::string hex;
     char two[3];
     for (unsigned int i = 0; i < length; ++i) {
@@ -43,6 +42,28 @@ std::string sha256_file(const std::string& path) {
         hex += two;
     }
     return hex;
+}
+
+}  // namespace
+
+std::string sha256_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, "cannot open the file to hash it");
+    DigestContext ctx = start_sha256();
+    std::vector<char> buffer(1 << 16);
+    while (in) {
+        in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+        const std::streamsize n = in.gcount();
+        if (n > 0) EVP_DigestUpdate(ctx.get(), buffer.data(), static_cast<std::size_t>(n));
+    }
+    if (in.bad()) throw InputError(path, "reading the file failed while hashing it");
+    return finish_hex(ctx.get());
+}
+
+std::string sha256_text(const std::string& text) {
+    DigestContext ctx = start_sha256();
+    EVP_DigestUpdate(ctx.get(), text.data(), text.size());
+    return finish_hex(ctx.get());
 }
 
 std::vector<std::string> source_input_files(const YAML::Node& source) {

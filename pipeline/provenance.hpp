@@ -13,6 +13,10 @@ namespace fcgrasp {
 /// file cannot be read.
 std::string sha256_file(const std::string& path);
 
+/// The SHA-256 of `text`'s bytes as 64 lowercase hex digits (stable ids: batch items' names and
+/// shards).
+std::string sha256_text(const std::string& text);
+
 /// The input files a configured source reads: its path(s), scans, frames, masks, intrinsics,
 /// trajectory and conf files, and the scans a conf file lists. In the order given, no duplicates.
 std::vector<std::string> source_input_files(const YAML::Node& source);
