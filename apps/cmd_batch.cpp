@@ -419,6 +419,7 @@ Command add_batch_command(CLI::App& app) {
             return write_slurm_scripts(*o);
         }
         if (o->shards) throw InputError("--shards", "goes with --merge or --slurm-script");
+        if (!o->shard.empty()) parse_batch_shard(o->shard);  // usage before the manifest
         // SIGTERM is what Slurm sends at a time limit: both stop the batch the same way.
         std::signal(SIGINT, on_stop_signal);
         std::signal(SIGTERM, on_stop_signal);
