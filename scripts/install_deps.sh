@@ -9,6 +9,8 @@ packages=(
   libeigen3-dev libpcl-dev libopencv-dev libembree-dev libtbb-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libqhull-dev
   libgtest-dev libgmock-dev libbenchmark-dev libssl-dev
+  # test_batch_slurm starts a one-node Slurm by hand (no munge, no systemd service needed).
+  slurm-wlm
 )
 # `make fuzz` only (not CI): clang with libFuzzer.
 if [ "${1:-}" = "--fuzz" ]; then
