@@ -58,15 +58,18 @@ TEST_F(BatchTest, BadManifestExits2WithOneLineNamingFileAndLine) {
     const std::string manifest = (dir_ / "m.txt").string();
     std::ofstream(manifest) << "# tori\nitems/*.yaml\n";
     EXPECT_EQ(batch(manifest + " -o " + out_.string()), 2);
-    EXPECT_EQ(last_line(), "fcgrasp: error: " + manifest + ":2: the glob 'items/*.yaml' matches "
-                           "no file (relative to " + dir_.string() + ")");
+    EXPECT_EQ(last_line(), "fcgrasp: error: " + manifest +
+                               ":2: the glob 'items/*.yaml' matches "
+                               "no file (relative to " +
+                               dir_.string() + ")");
     EXPECT_EQ(file_text(err()).find('\n'), file_text(err()).size() - 1);
     EXPECT_FALSE(fs::exists(out_));
     EXPECT_EQ(batch(manifest), 2);
     EXPECT_EQ(last_line(), "fcgrasp: error: batch: give the batch's folder with -o DIR");
     EXPECT_EQ(batch(manifest + " -o " + out_.string() + " --shard 4/4"), 2);
-    EXPECT_EQ(last_line(), "fcgrasp: error: --shard: '4/4' must be I/N with N >= 1 and I from 0 "
-                           "to N-1, e.g. 0/4");
+    EXPECT_EQ(last_line(),
+              "fcgrasp: error: --shard: '4/4' must be I/N with N >= 1 and I from 0 "
+              "to N-1, e.g. 0/4");
 }
 
 TEST_F(BatchTest, RerunSkipsCompleteItemsAndRedoesOnlyABrokenOne) {
@@ -118,7 +121,8 @@ TEST_F(BatchTest, RerunSkipsCompleteItemsAndRedoesOnlyABrokenOne) {
 
 TEST_F(BatchTest, ABadItemIsRecordedAndTheBatchExits4) {
     test::write_torus_manifest(dir_, 2);
-    std::ofstream(dir_ / "bad.yaml") << "source: { type: torus, count: 300 }\ngrasp: { depth: 99 }\n";
+    std::ofstream(dir_ / "bad.yaml")
+        << "source: { type: torus, count: 300 }\ngrasp: { depth: 99 }\n";
     const std::string manifest = (dir_ / "m.yaml").string();
     std::ofstream(manifest) << "- items/torus_0.yaml\n- missing.pcd\n- bad.yaml\n"
                                "- {path: items/torus_1.yaml, set: {grasp.half_angle_deg: 95}}\n";
@@ -210,8 +214,8 @@ TEST_F(BatchTest, ShardsMergedEqualOneRunAndJobsChangeNoResult) {
 
     const fs::path sharded = dir_ / "sharded";
     for (int i = 0; i < 3; ++i)
-        ASSERT_EQ(test::run_fcgrasp("batch " + manifest + " -o " + sharded.string() +
-                                        " --shard " + std::to_string(i) + "/3",
+        ASSERT_EQ(test::run_fcgrasp("batch " + manifest + " -o " + sharded.string() + " --shard " +
+                                        std::to_string(i) + "/3",
                                     err()),
                   0)
             << file_text(err());

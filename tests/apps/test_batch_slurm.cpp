@@ -58,8 +58,7 @@ std::string capture(const std::string& command) {
 class BatchSlurmTest : public ::testing::Test {
   protected:
     void SetUp() override {
-        dir_ = fs::path(::testing::TempDir()) /
-               ("fcgrasp_slurm_" + std::to_string(::getpid()));
+        dir_ = fs::path(::testing::TempDir()) / ("fcgrasp_slurm_" + std::to_string(::getpid()));
         fs::remove_all(dir_);
         fs::create_directories(dir_ / "state");
         fs::create_directories(dir_ / "spool");
@@ -146,7 +145,8 @@ TEST_F(BatchSlurmTest, FourTaskArrayAndMergeEqualALocalRun) {
     if (slurmctld.empty() || slurmd.empty() || sbatch.empty() || squeue.empty()) {
         const char* ci = std::getenv("CI");
         const bool must_run = ::geteuid() == 0 || (ci && std::string(ci) == "true");
-        if (!must_run) GTEST_SKIP() << "no Slurm (slurm-wlm) here; scripts/install_deps.sh installs it";
+        if (!must_run)
+            GTEST_SKIP() << "no Slurm (slurm-wlm) here; scripts/install_deps.sh installs it";
         FAIL() << "slurmctld, slurmd, sbatch or squeue not found; install slurm-wlm "
                   "(scripts/install_deps.sh)";
     }
@@ -180,10 +180,9 @@ TEST_F(BatchSlurmTest, FourTaskArrayAndMergeEqualALocalRun) {
                                 dir_ / "local.err"),
               0);
     const auto done_by = Clock::now() + std::chrono::seconds(120);
-    while (!fs::exists(out / "summary.json") ||
-           !capture("squeue -h 2>/dev/null").empty()) {
-        ASSERT_LT(Clock::now(), done_by) << "the jobs did not finish: " << capture("squeue 2>&1")
-                                         << daemon_logs();
+    while (!fs::exists(out / "summary.json") || !capture("squeue -h 2>/dev/null").empty()) {
+        ASSERT_LT(Clock::now(), done_by)
+            << "the jobs did not finish: " << capture("squeue 2>&1") << daemon_logs();
         std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
     for (int i = 0; i < 4; ++i)

@@ -51,8 +51,7 @@ inline std::string file_text(const std::filesystem::path& p) {
 inline std::map<std::string, nlohmann::json> summary_items(const std::filesystem::path& json) {
     std::map<std::string, nlohmann::json> items;
     const nlohmann::json doc = nlohmann::json::parse(file_text(json));
-    for (const nlohmann::json& it : doc["items"])
-        items[it["name"].get<std::string>()] = it;
+    for (const nlohmann::json& it : doc["items"]) items[it["name"].get<std::string>()] = it;
     return items;
 }
 

@@ -118,6 +118,26 @@ TEST_F(BatchManifestTest, LoadPicksTheFormatFromTheExtension) {
     }
 }
 
+TEST_F(BatchManifestTest, TheSampleManifestsListTheSameItemsInEachFormat) {
+    const std::string dir = std::string(FCGRASP_SOURCE_DIR) + "/samples/batch/";
+    const BatchManifest yaml = load_batch_manifest(dir + "samples.yaml");
+    ASSERT_EQ(yaml.items.size(), 7u);  // the glob matches two scans
+    for (const char* f : {"samples.txt", "samples.csv"}) {
+        const BatchManifest m = load_batch_manifest(dir + f);
+        ASSERT_EQ(m.items.size(), yaml.items.size()) << f;
+        for (std::size_t i = 0; i < m.items.size(); ++i) {
+            EXPECT_EQ(m.items[i].id, yaml.items[i].id) << f;
+            EXPECT_EQ(m.items[i].name, yaml.items[i].name) << f;
+            EXPECT_EQ(m.items[i].input, yaml.items[i].input) << f;
+            EXPECT_EQ(m.items[i].overrides, yaml.items[i].overrides) << f;
+            EXPECT_EQ(m.items[i].defaults.intrinsics, yaml.items[i].defaults.intrinsics) << f;
+        }
+    }
+    for (const BatchItem& it : yaml.items) EXPECT_TRUE(fs::exists(it.input)) << it.input;
+    EXPECT_EQ(yaml.items[2].name.rfind("milk-", 0), 0u);
+    EXPECT_NE(yaml.items[2].name, yaml.items[3].name);
+}
+
 TEST_F(BatchManifestTest, BadManifestsNameTheFileAndLine) {
     EXPECT_EQ(error_of("torus.yaml\nnothing/*.pcd\n", "text"),
               "m:2: the glob 'nothing/*.pcd' matches no file (relative to " + dir_.string() + ")");
@@ -127,7 +147,8 @@ TEST_F(BatchManifestTest, BadManifestsNameTheFileAndLine) {
     EXPECT_EQ(error_of("a/milk.pcd depth\n", "text"),
               "m:1: 'depth' is not OPTION=VALUE; an item takes id, intrinsics, depth_scale, "
               "units, count, or a KEY override like grasp.half_angle_deg");
-    EXPECT_EQ(error_of("a/milk.pcd count=2\n", "text"), "m:1: count: = '2' must be an integer >= 4");
+    EXPECT_EQ(error_of("a/milk.pcd count=2\n", "text"),
+              "m:1: count: = '2' must be an integer >= 4");
     EXPECT_EQ(error_of("a/milk.pcd units=cm\n", "text"), "m:1: units: = 'cm' must be m or mm");
     EXPECT_EQ(error_of("torus.yaml\n\ntorus.yaml\n", "text"),
               "m:3: the item 'torus.yaml' is already listed at line 1; drop one, or give one an "
@@ -140,8 +161,10 @@ TEST_F(BatchManifestTest, BadManifestsNameTheFileAndLine) {
               "m:1: the header row has no 'path' column; columns: path, id, intrinsics, "
               "depth_scale, units, count, or KEY overrides");
     EXPECT_EQ(error_of("path,count\ntorus.yaml\n", "csv"), "m:2: has 1 fields and the header 2");
-    EXPECT_EQ(error_of("path\n\"torus.yaml\n", "csv"), "m:2: a quoted field is not closed on its line");
-    EXPECT_EQ(error_of("- torus.yaml\n- [1, 2]\n", "yaml"), "m:2: an item is a path or a map with path:");
+    EXPECT_EQ(error_of("path\n\"torus.yaml\n", "csv"),
+              "m:2: a quoted field is not closed on its line");
+    EXPECT_EQ(error_of("- torus.yaml\n- [1, 2]\n", "yaml"),
+              "m:2: an item is a path or a map with path:");
     EXPECT_EQ(error_of("source: {type: torus}\n", "yaml"),
               "m:1: unknown key 'source'; a YAML manifest is a list of items or a map with items:");
     EXPECT_EQ(error_of("- torus.yaml\n- {path: a/milk.pcd, set: 3}\n", "yaml"),
@@ -152,7 +175,7 @@ TEST_F(BatchManifestTest, OverridesPrecedenceItemOverBatchOverConfig) {
     const BatchManifest m = parse("torus.yaml grasp.depth=2\ntorus.yaml id=plain\n", "text");
     const std::vector<std::string> batch = {"grasp.depth=3", "grasp.half_angle_deg=12"};
     const PipelineConfig item = run_input_config(batch_run_input(m.items[0], batch));
-    EXPECT_EQ(item.grasp.search.depth, 2);  // the item's own
+    EXPECT_EQ(item.grasp.search.depth, 2);                   // the item's own
     EXPECT_DOUBLE_EQ(item.grasp.search.half_angle_deg, 12);  // the batch's --set
     const PipelineConfig plain = run_input_config(batch_run_input(m.items[1], batch));
     EXPECT_EQ(plain.grasp.search.depth, 3);  // the batch's over the config's 4
@@ -238,8 +261,8 @@ TEST_F(BatchManifestTest, MergeFoldsShardsInManifestOrderAndNamesMissingOnes) {
     const std::string csv = batch_summary_csv(merged);
     EXPECT_NE(csv.find("\"x.pcd: no such file, \"\"quoted\"\"\""), std::string::npos) << csv;
     // A second sharding in the folder needs --shards to pick one.
-    write_batch_summary(dir_.string(), batch_summary_stem(BatchShard{0, 1}), {record(0, "complete")},
-                        "m", BatchShard{0, 1});
+    write_batch_summary(dir_.string(), batch_summary_stem(BatchShard{0, 1}),
+                        {record(0, "complete")}, "m", BatchShard{0, 1});
     EXPECT_THROW(merge_batch_summaries(dir_.string()), InputError);
     merge = merge_batch_summaries(dir_.string(), 1);
     EXPECT_TRUE(merge.all_complete());
