@@ -38,15 +38,22 @@ struct DefaultPipeline {
 DefaultPipeline default_pipeline(const std::string& scan_path,
                                  const DefaultPipelineOptions& options);
 
-/// True when `path` names a pipeline config (.yaml or .yml) rather than data.
-bool is_config_path(const std::string& path);
+/// What `fcgrasp run INPUT` (and each item of `fcgrasp batch`) runs.
+struct RunInput {
+    std::string input;                   ///< a pipeline YAML, or a scan, mesh or depth image
+    std::vector<std::string> overrides;  ///< KEY=VALUE overrides in order (a later one wins)
+    /// The default pipeline of a file; for a config only `complete` counts (false drops the
+    /// config's complete_symmetry stages).
+    DefaultPipelineOptions defaults;
+};
 
-/// What `fcgrasp run INPUT` runs: the config INPUT (with `complete_symmetry` dropped unless
-/// options.complete), or the default pipeline of the data file INPUT (relative paths then resolve
-/// against the working folder), with `overrides` (`--set KEY=VALUE`) applied. `what`, when given,
-/// receives the default pipeline's note ("" for a config). Throws InputError naming the file.
-PipelineConfig config_for_input(const std::string& input, const DefaultPipelineOptions& options,
-                                const std::vector<std::string>& overrides = {},
-                                std::string* what = nullptr);
+/// True for a pipeline config (.yaml, .yml), false for a data file.
+bool is_pipeline_config(const std::string& path);
+
+/// The configuration `fcgrasp run` builds for `in`: the config file loaded with the overrides, or
+/// the file's default pipeline (output.empty_result = reason) with them, relative paths against
+/// the current folder. `note`, when given, receives the default pipeline's one line on what was
+/// chosen ("" for a config). Throws InputError as load_pipeline_config and default_pipeline do.
+PipelineConfig run_input_config(const RunInput& in, std::string* note = nullptr);
 
 }  // namespace fcgrasp

@@ -398,19 +398,20 @@ std::shared_ptr<PyRun> run_config(const std::string& input, bool is_text,
                                   const py::object& output_dir, bool grasp, const py::object& until,
                                   const std::string& defaults_json, const py::object& progress) {
     const Json d = Json::parse(defaults_json);
-    DefaultPipelineOptions options;
-    options.complete = d.value("complete", true);
-    options.intrinsics = d.value("intrinsics", std::string());
-    options.units = d.value("units", std::string());
-    options.count = d.value("count", 1200);
-    options.depth_units_per_m = d.value("depth_scale", 0.0);
-    const PipelineConfig config =
-        is_text ? [&] {
-            PipelineConfig c = parse_pipeline_config(input, base_dir, overrides, "config");
-            if (!options.complete) drop_stage(c, "complete_symmetry");
-            return c;
-        }()
-                : config_for_input(input, options, overrides);
+    RunInput in;
+    in.input = input;
+    in.overrides = overrides;
+    in.defaults.complete = d.value("complete", true);
+    in.defaults.intrinsics = d.value("intrinsics", std::string());
+    in.defaults.units = d.value("units", std::string());
+    in.defaults.count = d.value("count", 1200);
+    in.defaults.depth_units_per_m = d.value("depth_scale", 0.0);
+    const PipelineConfig config = is_text ? [&] {
+        PipelineConfig c = parse_pipeline_config(input, base_dir, overrides, "config");
+        if (!in.defaults.complete) drop_stage(c, "complete_symmetry");
+        return c;
+    }()
+                                          : run_input_config(in);
     RunResult r = run_released(
         [&](const std::atomic<bool>& cancel, const Emit& emit) {
             RunOptions o;

@@ -10,6 +10,8 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libqhull-dev
   libgtest-dev libgmock-dev libbenchmark-dev libssl-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+  # test_batch_slurm starts a one-node Slurm by hand (no munge, no systemd service needed).
+  slurm-wlm
 )
 # `make fuzz` only (not CI): clang with libFuzzer.
 if [ "${1:-}" = "--fuzz" ]; then

@@ -90,6 +90,11 @@ nlohmann::json comparable(nlohmann::json doc) {
     for (const char* k :
          {"first_grasp_s", "search_s", "verify_s", "rank_s", "refine_s", "total_s", "threads"})
         doc["stats"].erase(k);
+    // A run stopped early counts the work every thread did, including cells other threads had
+    // started past the stop: those counters depend on the scheduling (README, "Results follow
+    // one canonical order"); the grasps do not.
+    if (doc["stats"].contains("stopped_early") && !doc["stats"]["stopped_early"].is_null())
+        for (const char* k : {"cells_searched", "cells_pruned", "raw_found"}) doc["stats"].erase(k);
     return doc;
 }
 
