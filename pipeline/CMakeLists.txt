@@ -6,6 +6,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenSSL REQUIRED)
 add_library(pipeline
     sources/torus.cpp
+    sources/analytic.cpp
     sources/pose.cpp
     sources/scan.cpp
     sources/depth.cpp

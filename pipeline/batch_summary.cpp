@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <map>
-#include <regex>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -217,16 +217,34 @@ bool BatchMerge::all_complete() const {
                                           [](const auto& r) { return r.status == "complete"; });
 }
 
+namespace {
+
+/// I and N of a shard summary's file name `summary-I-of-N.json`, or nothing.
+std::optional<std::pair<std::size_t, std::size_t>> shard_of_summary(const std::string& f) {
+    const std::string head = "summary-", mid = "-of-", tail = ".json";
+    if (f.size() <= head.size() + mid.size() + tail.size() || f.rfind(head, 0) != 0 ||
+        f.compare(f.size() - tail.size(), tail.size(), tail) != 0)
+        return std::nullopt;
+    const std::string body = f.substr(head.size(), f.size() - head.size() - tail.size());
+    const std::size_t at = body.find(mid);
+    if (at == std::string::npos) return std::nullopt;
+    const std::string i = body.substr(0, at), n = body.substr(at + mid.size());
+    const auto digits = [](const std::string& t) {
+        return !t.empty() && t.size() < 10 &&
+               std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
+    };
+    if (!digits(i) || !digits(n)) return std::nullopt;
+    return std::make_pair(std::stoul(i), std::stoul(n));
+}
+
+}  // namespace
+
 BatchMerge merge_batch_summaries(const std::string& dir, std::size_t shards) {
-    static const std::regex name("summary-([0-9]+)-of-([0-9]+)\\.json");
     std::map<std::size_t, std::map<std::size_t, fs::path>> found;  // N → I → file
     std::error_code ec;
-    for (const auto& e : fs::directory_iterator(dir, ec)) {
-        std::smatch m;
-        const std::string f = e.path().filename().string();
-        if (std::regex_match(f, m, name))
-            found[std::stoul(m[2].str())][std::stoul(m[1].str())] = e.path();
-    }
+    for (const auto& e : fs::directory_iterator(dir, ec))
+        if (const auto in = shard_of_summary(e.path().filename().string()))
+            found[in->second][in->first] = e.path();
     if (ec) throw InputError(dir, "cannot list the folder: " + ec.message());
     if (found.empty())
         throw InputError(dir,
