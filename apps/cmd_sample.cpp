@@ -1,5 +1,6 @@
 // fcgrasp sample: points with inward normals from a generated shape (torus, ellipsoid, rounded
 // box, bent tube) or a mesh, as PCD.
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
@@ -78,6 +79,9 @@ Command add_sample_command(CLI::App& app) {
         } else if (o->source == "bent_tube") {
             points = sample_bent_tube(o->tube, o->count, o->seed);
         } else {
+            if (std::filesystem::path(o->source).extension().empty())
+                throw InputError(o->source, std::string("is neither a shape (") + kAnalyticShapes +
+                                                ") nor a mesh file (.ply, .obj or .stl)");
             const TriangleMesh mesh = load_mesh(o->source, o->units == "mm" ? 0.001 : 1.0);
             MeshSampleParams mp;
             mp.count = o->count;

@@ -12,6 +12,7 @@
 #include "grasp/force_closure.hpp"
 #include "io/grasp_json.hpp"
 #include "io/pcd.hpp"
+#include "pipeline/sources/analytic.hpp"
 #include "pipeline/sources/torus.hpp"
 
 namespace fcgrasp {
@@ -66,6 +67,32 @@ class CliTest : public ::testing::Test {
     }
     fs::path dir_;
 };
+
+TEST_F(CliTest, SampleWritesTheAnalyticShapesWithTheirParameters) {
+    ASSERT_EQ(run_cli("sample ellipsoid --semi-axes 0.1 0.05 0.02 --count 50 --seed 4 -o " +
+                      path("e.pcd"))
+                  .code,
+              0);
+    EllipsoidParams e;
+    e.semi_axes_m = {0.1, 0.05, 0.02};
+    const SurfacePoints want = sample_ellipsoid(e, 50, 4),
+                        got = read_surface_points_pcd(path("e.pcd"));
+    ASSERT_EQ(got.size(), 50u);
+    for (std::size_t i = 0; i < got.size(); ++i)  // the PCD holds float32
+        EXPECT_LT((got.positions[i] - want.positions[i]).norm(), 1e-7);
+    for (const char* shape : {"rounded_box --radius 0.005", "bent_tube --bend-deg 90"})
+        EXPECT_EQ(run_cli(std::string("sample ") + shape + " --count 20 -o " + path("s.pcd")).code,
+                  0)
+            << shape;
+    const CliRun bad = run_cli("sample bent_tube --bend-deg 400 -o " + path("bad.pcd"));
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("bend_deg"), std::string::npos) << bad.err;
+    const CliRun unknown = run_cli("sample cube -o " + path("bad.pcd"));
+    EXPECT_EQ(unknown.code, 2);
+    EXPECT_NE(unknown.err.find("cube: is neither a shape (torus, ellipsoid"), std::string::npos)
+        << unknown.err;
+    EXPECT_FALSE(fs::exists(path("bad.pcd")));
+}
 
 TEST_F(CliTest, GraspWritesRankedVerifiedGrasps) {
     const CliRun r = run_cli("grasp " + path("torus.pcd") + " -o " + path("g.json") +
