@@ -33,6 +33,7 @@
 #include "pipeline/registry.hpp"
 #include "pipeline/runner.hpp"
 #include "pipeline/source.hpp"
+#include "pipeline/yaml_access.hpp"
 
 namespace fcgrasp::python {
 namespace {
@@ -54,32 +55,6 @@ py::object to_python(const Json& j) { return py::module_::import("json").attr("l
 YAML::Node to_yaml(const Json& j) {
     if (j.is_null() || (j.is_object() && j.empty())) return YAML::Node();
     return YAML::Load(j.dump());
-}
-
-Json yaml_to_json(const YAML::Node& n) {
-    if (!n || n.IsNull()) return nullptr;
-    if (n.IsSequence()) {
-        Json a = Json::array();
-        for (const auto& v : n) a.push_back(yaml_to_json(v));
-        return a;
-    }
-    if (n.IsMap()) {
-        Json m = Json::object();
-        for (const auto& kv : n) m[kv.first.as<std::string>()] = yaml_to_json(kv.second);
-        return m;
-    }
-    const std::string s = n.Scalar();
-    if (n.Tag() == "!") return s;  // quoted
-    if (s == "true" || s == "false") return s == "true";
-    try {
-        std::size_t used = 0;
-        const long long i = std::stoll(s, &used);
-        if (used == s.size()) return i;
-        const double d = std::stod(s, &used);
-        if (used == s.size()) return d;
-    } catch (const std::exception&) {
-    }
-    return s;
 }
 
 // ---- errors -------------------------------------------------------------------------------
@@ -285,9 +260,10 @@ void fill_arrays(PyGrasps& g) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     for (py::ssize_t k = 0; k < G; ++k) {
         const PlannedGrasp& pg = g.result.grasps[static_cast<std::size_t>(k)];
-        const GraspDescription d = static_cast<std::size_t>(k) < g.result.descriptions.size()
-                                       ? g.result.descriptions[static_cast<std::size_t>(k)]
-                                       : GraspDescription{};
+        static const GraspDescription kNone;
+        const GraspDescription& d = static_cast<std::size_t>(k) < g.result.descriptions.size()
+                                        ? g.result.descriptions[static_cast<std::size_t>(k)]
+                                        : kNone;
         int inferred = 0;
         for (int c = 0; c < 4; ++c) {
             const std::uint32_t i = pg.indices[static_cast<std::size_t>(c)];
@@ -744,6 +720,12 @@ document `fcgrasp grasp` writes.)doc")
             return passed_array(verify_grasps_document(Json::parse(doc_json), subject, cone_edges));
         },
         py::arg("doc_json"), py::arg("subject"), py::arg("cone_edges"));
+    m.def(
+        "verify_result",
+        [](const PyGrasps& g, int cone_edges) {
+            return passed_array(verify_grasps_document(g.document(), "grasps", cone_edges));
+        },
+        py::arg("result"), py::arg("cone_edges"));
     m.def(
         "verify_file",
         [](const std::string& path, int cone_edges) {

@@ -149,13 +149,12 @@ def verify(grasps, cone_edges=None):
     is the document's parameters.cone_edges unless `cone_edges` (>= 16) is given. Returns a
     (G,) bool array, True where the grasp is force closure.
     """
-    if isinstance(grasps, GraspResult):
-        doc, subject = grasps.to_dict(), "grasps"
-    elif isinstance(grasps, dict):
-        doc, subject = grasps, "grasps"
-    else:
-        return _core.verify_file(_os.fspath(grasps), int(cone_edges or 0))
-    return _core.verify(_json.dumps(doc), subject, int(cone_edges or 0))
+    edges = int(cone_edges or 0)
+    if isinstance(grasps, GraspResult):  # its document in C++, without a trip through Python
+        return _core.verify_result(grasps, edges)
+    if isinstance(grasps, dict):
+        return _core.verify(_json.dumps(grasps), "grasps", edges)
+    return _core.verify_file(_os.fspath(grasps), edges)
 
 
 def epsilon(positions, normals, half_angle_deg=10.0, torque_center=None, torque_length=None,

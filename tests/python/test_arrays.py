@@ -78,7 +78,6 @@ def test_result_arrays_match_the_points():
     assert np.all(np.diff(r.score) <= 0)  # best first
     assert np.all(r.epsilon > 0)
     assert set(r.origin) <= {"search", "random", "refined"}
-    np.testing.assert_allclose(np.abs(r.forces).sum(axis=(1, 2)) * 0 + 1, 1)
     np.testing.assert_allclose(np.linalg.norm(r.forces, axis=2).sum(axis=1), 1, rtol=1e-9)
     assert np.array_equal(np.isnan(r.concurrency_points).any(axis=1), ~r.has_concurrency_point)
     assert r.observed is None and r.num_inferred is None
