@@ -308,6 +308,8 @@ void PlanParams::validate() const {
 PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
                        const std::vector<std::uint8_t>& reachable,
                        const std::vector<std::uint8_t>& point_flags) {
+    // Every time of the run counts from here (the time budget, and stats.first_grasp_s).
+    const auto start = Clock::now();
     params.validate();
     if (!point_flags.empty() && point_flags.size() != points.size())
         throw InputError("point_flags", "has " + std::to_string(point_flags.size()) +
@@ -323,7 +325,6 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     PlanResult result;
     PlanStats& stats = result.stats;
     result.frame = WrenchFrame::of(points);
-    const auto start = Clock::now();
     // The certificate's own cone (inside the inscribed cones of the exact test).
     const double cos_theta = certificate_cos_half_angle(params.search.half_angle_deg,
                                                         params.search.certificate_cone_edges);
@@ -339,6 +340,7 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
 
     StopRule stop{params, start, false};
     SearchParams search = params.search;
+    search.timed_from = start;
     if (params.auto_time_budget && search.time_budget_s == 0.0)
         search.time_budget_s = auto_time_budget_s(points.size());
     const bool streaming =

@@ -152,15 +152,18 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
                 Clock::now(), std::max(params.max_grasps_in_memory, kMinPending)};
     const std::uint64_t root_path = splitmix64(params.seed);
 
-    tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);
-    const int workers = arena.max_concurrency();
-
     // Top level (d = 1) is partitioned once; its cells are then taken in index order by the
-    // workers, so early stops waste little, and a big cell's sub-cells are shared out.
-    std::vector<std::uint32_t> all(points.size());
-    for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+    // workers, so early stops waste little, and a big cell's sub-cells are shared out. The
+    // thread that starts the workers (ParallelStart) first helps with the partition.
+    TopLevelWalk walk(ctx, stats.initial_cube);
+    std::vector<std::uint32_t> starter_cells;
+    ParallelStart workers(params.threads, [&] { walk.walk(starter_cells); });
     Workspace top_ws(ctx);
-    const std::vector<CellPoints> top = partition(ctx, top_ws, all, stats.initial_cube);
+    walk.walk(top_ws.cells);
+    if (!workers.wait_prelude()) workers.wait();  // rethrows
+    GroupedHits grouped;
+    walk.group(grouped);
+    const std::vector<std::uint32_t>& top = grouped.cells;  // the top-level cells with >= 4 hits
 
     struct TopResult {
         std::vector<GraspList> parts;  // the cell's own samples, then each sub-cell's subtree
@@ -224,14 +227,16 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
                                        last ? stats.search_s : now_ns() * 1e-9});
     };
 
-    const auto process_top = [&](std::size_t t) {
+    // `parallel`: the sub-cells are shared out among the workers (in the arena); else this
+    // thread does them in turn (ParallelStart's first cells, before the arena runs).
+    const auto process_top = [&](std::size_t t, bool parallel) {
         Workspace ws(ctx);
-        const CellPoints& cell = top[t];
+        const CellPoints cell = grouped.cell(top[t]);
         TopResult& r = results[t];
         r.complete = true;
         if (ctx.should_stop()) {
             r.complete = false;
-        } else if (spanning_cell(ctx, ws, cell)) {
+        } else if (cell.points.size() >= 4 && spanning_cell(ctx, ws, cell)) {
             const Cube cube = stats.initial_cube.cell(cell.index, params.subdivision);
             const std::uint64_t path = child_path(root_path, cell.index);
             r.parts.emplace_back();
@@ -242,23 +247,27 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
                 const std::vector<CellPoints> children = partition(ctx, ws, cell.points, cube);
                 std::vector<GraspList> lists(children.size());
                 std::vector<char> finished(children.size(), 0);
-                // Isolated, so a thread waiting here never picks up another top-level cell.
-                tbb::this_task_arena::isolate([&] {
-                    tbb::parallel_for(std::size_t{0}, children.size(), [&](std::size_t c) {
-                        Workspace cws(ctx);
-                        const CellPoints& child = children[c];
-                        if (ctx.should_stop()) return;
-                        if (!spanning_cell(ctx, cws, child)) {
-                            finished[c] = 1;
-                            return;
-                        }
-                        const Cube sub = cube.cell(child.index, params.subdivision);
-                        const std::uint64_t sub_path = child_path(path, child.index);
-                        Output out{&lists[c]};
-                        finished[c] = sample_cell(ctx, cws, child, sub, sub_path, out) &&
-                                      search_cube(ctx, cws, child.points, sub, 3, sub_path, out);
-                    });
-                });
+                const auto child_subtree = [&](std::size_t c) {
+                    Workspace cws(ctx);
+                    const CellPoints& child = children[c];
+                    if (ctx.should_stop()) return;
+                    if (!spanning_cell(ctx, cws, child)) {
+                        finished[c] = 1;
+                        return;
+                    }
+                    const Cube sub = cube.cell(child.index, params.subdivision);
+                    const std::uint64_t sub_path = child_path(path, child.index);
+                    Output out{&lists[c]};
+                    finished[c] = sample_cell(ctx, cws, child, sub, sub_path, out) &&
+                                  search_cube(ctx, cws, child.points, sub, 3, sub_path, out);
+                };
+                if (parallel) {
+                    // Isolated, so a thread waiting here never picks up another top-level cell.
+                    tbb::this_task_arena::isolate(
+                        [&] { tbb::parallel_for(std::size_t{0}, children.size(), child_subtree); });
+                } else {
+                    for (std::size_t c = 0; c < children.size(); ++c) child_subtree(c);
+                }
                 for (std::size_t c = 0; c < children.size(); ++c) {
                     if (!finished[c]) {
                         r.complete = false;
@@ -286,23 +295,39 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
             std::this_thread::sleep_for(std::chrono::milliseconds(1));
     };
 
-    arena.execute([&] {
-        tbb::parallel_for(
-            0, workers,
-            [&](int) {
-                for (std::size_t t;;) {
-                    wait_for_merge();
-                    if ((t = next.fetch_add(1)) >= top.size()) break;
-                    process_top(t);
-                }
-            },
-            tbb::simple_partitioner());
+    workers.run([&](tbb::task_arena& arena) {
+        arena.execute([&] {
+            tbb::parallel_for(
+                0, arena.max_concurrency(),
+                [&](int) {
+                    workers.note_running();
+                    for (std::size_t t;;) {
+                        wait_for_merge();
+                        if ((t = next.fetch_add(1)) >= top.size()) break;
+                        process_top(t, true);
+                    }
+                },
+                tbb::simple_partitioner());
+        });
     });
+    // Until the arena runs, this thread takes the next top-level cells itself, small ones only
+    // (their sub-cells in turn), so that the first grasps do not wait for the threads' start.
+    workers.guarded(
+        [&] {
+            for (std::size_t t = next.load(); !workers.running() && t < top.size() &&
+                                              grouped.hits(top[t]) < ParallelStart::kSmallCell &&
+                                              ctx.pending() <= ctx.max_pending / 2;
+                 t = next.load()) {
+                if (next.compare_exchange_strong(t, t + 1)) process_top(t, false);
+            }
+        },
+        [&] { ctx.request_stop(kInterrupted); });
+    workers.wait();
     merge_ready();
 
     // Top-level cells without 4 axes are trivially complete; count the finished prefix of all m^3.
     stats.cells_completed =
-        frontier == top.size() ? stats.top_level_cells : std::uint64_t{top[frontier].index};
+        frontier == top.size() ? stats.top_level_cells : std::uint64_t{top[frontier]};
     static const char* const kReasons[] = {"", "max_grasps", "grasp_limit", "time_budget",
                                            "interrupted"};
     if (merged.size() >= goal)

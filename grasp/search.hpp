@@ -1,6 +1,7 @@
 #pragma once
 /// Section III: the hierarchical grid search for concurrent 4-fingered force-closure grasps.
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -37,8 +38,10 @@ struct SearchParams {
     int samples_per_cell = 8;      ///< K, random points p per cell, >= 1
     double cube_scale = 2.0;       ///< initial cube side / longest side of the points' box, 1..1000
     std::uint64_t seed = 1;        ///< seeds every cell's random stream (with the cell's path)
-    int threads = 0;               ///< worker threads, 0 = all cores
-    double time_budget_s = 0.0;    ///< stop after this many seconds, 0 = no limit
+    /// Worker threads, 0 = all cores. While they start (a few tenths of a ms), the calling
+    /// thread searches small top-level cells itself, so for that moment there is one more.
+    int threads = 0;
+    double time_budget_s = 0.0;  ///< stop after this many seconds, 0 = no limit
     std::uint64_t max_grasps =
         0;  ///< stop after the first N grasps of the canonical order, 0 = all
     EnumerationMethod enumeration = EnumerationMethod::kDirect;  ///< find_equilibrium_grasps
@@ -57,6 +60,10 @@ struct SearchParams {
     /// inscribed cones of E or more edges, so that no certified grasp fails that test by
     /// construction. The default suits every exact test with >= 16 edges (the planner's minimum).
     int certificate_cone_edges = kCertificateConeEdges;
+    /// What SearchStats::first_grasp_s counts from: the caller's start (the planner passes its
+    /// entry, so that the input's checks, the top-level partition and the threads' start count
+    /// too). The default, the clock's epoch, means the search's own start.
+    std::chrono::steady_clock::time_point timed_from{};
     /// Throws InputError naming the parameter (e.g. "half_angle_deg: = 90 must be in (0, 90)").
     void validate() const;
 };
@@ -80,7 +87,8 @@ struct SearchStats {
     /// Empty, or why the run stopped before the end: "max_grasps", "grasp_limit" (see
     /// SearchParams::max_grasps_in_memory), "time_budget", "interrupted".
     std::string stopped_early;
-    double first_grasp_s = -1.0;  ///< when any thread first found a grasp; -1 if none
+    /// When any thread first found a grasp (from SearchParams::timed_from); -1 if none.
+    double first_grasp_s = -1.0;
     double search_s = 0.0;
     Cube initial_cube;
 };

@@ -6,9 +6,17 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <functional>
+#include <iterator>
+#include <mutex>
 #include <optional>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "grasp/grasp_keys.hpp"
@@ -122,9 +130,35 @@ struct Context {
     }
     void note_found() {
         if (!found_any.exchange(true)) {
+            const Clock::time_point from =
+                params.timed_from == Clock::time_point{} ? start : params.timed_from;
             first_grasp_ns =
-                std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
+                std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - from).count();
         }
+    }
+};
+
+/// One cell of the partition with the points whose axes penetrate it (ascending).
+struct CellPoints {
+    std::uint32_t index;
+    std::vector<std::uint32_t> points;
+};
+
+/// Hits grouped by cell with a counting sort (group_by_cell): cell c's points are
+/// points[start[c], start[c + 1]), ascending, repeats possible.
+struct GroupedHits {
+    std::vector<std::uint32_t> points, start, fill;
+    std::vector<std::uint32_t> cells;  ///< the cells with >= 4 hits, ascending
+
+    std::size_t hits(std::uint32_t c) const { return start[c + 1] - start[c]; }
+    /// Cell c's points, each once (a line walked twice through one cell, which it cannot but
+    /// for rounding, counts once).
+    CellPoints cell(std::uint32_t c) const {
+        CellPoints cp{c, {}};
+        cp.points.reserve(hits(c));
+        std::unique_copy(points.data() + start[c], points.data() + start[c + 1],
+                         std::back_inserter(cp.points));
+        return cp;
     }
 };
 
@@ -134,6 +168,8 @@ struct Workspace {
         enumeration.stop = [&ctx] { return ctx.should_stop(); };
     }
     std::vector<std::uint32_t> cells;
+    std::vector<std::uint64_t> hits;  // partition: (cell, point) pairs
+    GroupedHits grouped;              // partition: its counting sort
     std::vector<Eigen::Vector3d> normals, directions;
     std::vector<std::uint32_t> members;
     std::vector<SpanningQuad> quads;
@@ -142,43 +178,230 @@ struct Workspace {
     EnumerationWorkspace enumeration;
 };
 
-/// One cell of the partition with the points whose axes penetrate it (ascending).
-struct CellPoints {
-    std::uint32_t index;
-    std::vector<std::uint32_t> points;
+/// Starts a search's worker threads from a thread of its own, so that the caller can go on with
+/// the top-level partition and its first cells meanwhile. In a process's first search TBB's
+/// scheduler and a fresh arena cost more than the partition itself (about 1.5 ms and 0.9 ms on
+/// the benchmark machine, where a thread costs 0.1 ms to start), and they were on the way to the
+/// first grasp. The caller never enters the arena: the starter thread does, as its master.
+class ParallelStart {
+  public:
+    /// Top-level cells crossed by fewer axes than this are the caller's to take before the arena
+    /// runs: a few ms at most, so that the caller does not keep a big cell while the workers idle.
+    static constexpr std::size_t kSmallCell = 64;
+
+    /// Begins the arena of `threads` worker slots (0 = all cores) on the starter thread, after
+    /// `prelude` (if any): a share of the caller's first work, see wait_prelude.
+    explicit ParallelStart(int threads, std::function<void()> prelude = {})
+        : arena_(threads > 0 ? threads : tbb::task_arena::automatic),
+          prelude_(std::move(prelude)),
+          thread_([this] { start(); }) {}
+    ~ParallelStart() { join(); }
+    ParallelStart(const ParallelStart&) = delete;
+    ParallelStart& operator=(const ParallelStart&) = delete;
+
+    /// Has the starter thread run `body(arena)` once the arena is up; call once.
+    void run(std::function<void(tbb::task_arena&)> body) {
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            body_ = std::move(body);
+            given_ = true;
+        }
+        given_cv_.notify_one();
+    }
+    /// Waits for the prelude (false if it threw: wait() rethrows).
+    bool wait_prelude() {
+        std::unique_lock<std::mutex> lock(mutex_);
+        prelude_cv_.wait(lock, [this] { return prelude_done_; });
+        return !error_;
+    }
+    /// Called by the body's workers as they begin: the caller stops taking cells.
+    void note_running() { running_.store(true, std::memory_order_release); }
+    /// The body's workers have begun, or it is over.
+    bool running() const { return running_.load(std::memory_order_acquire); }
+    /// Waits for the body (an empty one if run was never called); rethrows what it threw.
+    void wait() {
+        join();
+        if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+    }
+    /// Runs `serial` (the caller's share while the arena starts); if it throws, stops the run
+    /// with `stop` and waits for the body before the exception leaves (the body uses the
+    /// caller's state), then rethrows.
+    template <class Serial, class Stop>
+    void guarded(Serial&& serial, Stop&& stop) {
+        try {
+            serial();
+        } catch (...) {
+            stop();
+            join();
+            throw;
+        }
+    }
+
+  private:
+    void join() {
+        if (!thread_.joinable()) return;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            given_ = true;
+        }
+        given_cv_.notify_one();
+        thread_.join();
+    }
+    void start() {
+        try {
+            if (prelude_) prelude_();
+        } catch (...) {
+            error_ = std::current_exception();
+            note_running();  // before the caller hears of it: it stops taking cells
+        }
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            prelude_done_ = true;
+        }
+        prelude_cv_.notify_all();
+        if (error_) return;
+        try {
+            arena_.initialize();
+            std::function<void(tbb::task_arena&)> body;
+            {
+                std::unique_lock<std::mutex> lock(mutex_);
+                given_cv_.wait(lock, [this] { return given_; });
+                body = std::move(body_);
+            }
+            if (body) body(arena_);
+        } catch (...) {
+            error_ = std::current_exception();
+        }
+        note_running();
+    }
+
+    tbb::task_arena arena_;
+    std::function<void()> prelude_;
+    std::mutex mutex_;
+    std::condition_variable given_cv_, prelude_cv_;
+    bool prelude_done_ = false;
+    std::function<void(tbb::task_arena&)> body_;
+    bool given_ = false;
+    std::atomic<bool> running_{false};
+    std::exception_ptr error_;
+    std::thread thread_;  // last: it starts once the members above exist
 };
 
-/// Line 3 of fc_grasp_search: T_j for every cell C_j of C with |T_j| >= 4 (line 4), by index.
-inline std::vector<CellPoints> partition(const Context& ctx, Workspace& ws,
-                                         const std::vector<std::uint32_t>& points,
-                                         const Cube& cube) {
-    std::vector<std::uint64_t> hits;
-    hits.reserve(points.size() * 2 * ctx.params.subdivision);
-    for (const std::uint32_t s : points) {
-        ws.cells.clear();
-        traverse_line(cube, ctx.params.subdivision, ctx.points.positions[s], ctx.points.normals[s],
-                      ws.cells);
-        for (const std::uint32_t c : ws.cells) hits.push_back(std::uint64_t{c} << 32 | s);
+/// The (cell, point) hits of the axes of points [first, last) in `cube`'s m^3 cells, appended to
+/// `hits` in the points' order (`cells`: a buffer).
+inline void append_hits(const Context& ctx, const std::uint32_t* first, const std::uint32_t* last,
+                        const Cube& cube, std::vector<std::uint32_t>& cells,
+                        std::vector<std::uint64_t>& hits) {
+    const int m = ctx.params.subdivision;
+    // A line crosses at most 3m cells (traverse_line): no reallocation on the way.
+    hits.reserve(hits.size() + static_cast<std::size_t>(last - first) * (3 * m + 3));
+    for (const std::uint32_t* s = first; s != last; ++s) {
+        cells.clear();
+        traverse_line(cube, m, ctx.points.positions[*s], ctx.points.normals[*s], cells);
+        for (const std::uint32_t c : cells) hits.push_back(std::uint64_t{c} << 32 | *s);
+    }
+}
+
+/// Groups the hits of `parts`, taken in turn (each part's points all after those of the parts
+/// before it), by cell of the m^3: a counting sort, two passes, stable, so that each cell's points
+/// stay ascending. A comparison sort of the top level's hits (~25 a point) was most of the time
+/// to the first grasp (1.3 ms of 3 at 1200 points).
+inline void group_by_cell(const Context& ctx, std::vector<std::uint64_t>* const* parts,
+                          std::size_t num_parts, GroupedHits& out) {
+    const auto m = static_cast<std::uint32_t>(ctx.params.subdivision);
+    const std::uint32_t cells = m * m * m;
+    std::size_t total = 0;
+    for (std::size_t k = 0; k < num_parts; ++k) total += parts[k]->size();
+    out.start.assign(cells + 1, 0);
+    for (std::size_t k = 0; k < num_parts; ++k)
+        for (const std::uint64_t h : *parts[k]) ++out.start[(h >> 32) + 1];
+    out.cells.clear();
+    for (std::uint32_t c = 0; c < cells; ++c) {
+        if (out.start[c + 1] >= 4) out.cells.push_back(c);
+        out.start[c + 1] += out.start[c];
+    }
+    out.points.resize(total);
+    out.fill.assign(out.start.begin(), out.start.end() - 1);
+    for (std::size_t k = 0; k < num_parts; ++k)
+        for (const std::uint64_t h : *parts[k])
+            out.points[out.fill[h >> 32]++] = static_cast<std::uint32_t>(h & 0xFFFFFFFFu);
+}
+
+/// The cells with >= 4 points among the hits, by index, each cell's points ascending: the
+/// counting sort (group_by_cell) when the hits are many for the m^3 cells, else a sort of the
+/// hits (which it reorders). Both give the same cells in the same order.
+inline std::vector<CellPoints> group_hits(const Context& ctx, Workspace& ws,
+                                          std::vector<std::uint64_t>& hits) {
+    const auto m = static_cast<std::uint32_t>(ctx.params.subdivision);
+    std::vector<CellPoints> out;
+    if (hits.size() >= m * m * m / 4) {
+        std::vector<std::uint64_t>* const parts[] = {&hits};
+        group_by_cell(ctx, parts, 1, ws.grouped);
+        for (const std::uint32_t c : ws.grouped.cells) {
+            CellPoints cp = ws.grouped.cell(c);
+            if (cp.points.size() >= 4) out.push_back(std::move(cp));
+        }
+        return out;
     }
     std::sort(hits.begin(), hits.end());
-    std::vector<CellPoints> out;
     for (std::size_t i = 0; i < hits.size();) {
         std::size_t j = i;
         const auto cell = static_cast<std::uint32_t>(hits[i] >> 32);
-        while (j < hits.size() && (hits[j] >> 32) == cell) ++j;
-        if (j - i >= 4) {
-            CellPoints cp{cell, {}};
-            cp.points.reserve(j - i);
-            for (std::size_t k = i; k < j; ++k) {
-                const auto s = static_cast<std::uint32_t>(hits[k] & 0xFFFFFFFFu);
-                // A line walked twice through one cell (it cannot, but rounding) counts once.
-                if (cp.points.empty() || cp.points.back() != s) cp.points.push_back(s);
-            }
-            if (cp.points.size() >= 4) out.push_back(std::move(cp));
+        CellPoints cp{cell, {}};
+        for (; j < hits.size() && (hits[j] >> 32) == cell; ++j) {
+            const auto s = static_cast<std::uint32_t>(hits[j] & 0xFFFFFFFFu);
+            if (cp.points.empty() || cp.points.back() != s) cp.points.push_back(s);
         }
+        if (cp.points.size() >= 4) out.push_back(std::move(cp));
         i = j;
     }
     return out;
+}
+
+/// The top level's partition (line 3 at d = 1) for a cube of side 2x the object, ~25 hits a
+/// point: the points' lines are walked in chunks, by the caller and by a ParallelStart's prelude
+/// (whichever is free: that thread starts late, ~0.3 ms on the benchmark machine), and then
+/// grouped by cell. Each cell's point list is made only when the cell is taken
+/// (GroupedHits::cell), by its worker: a thousand small allocations fewer before the first grasp.
+class TopLevelWalk {
+  public:
+    TopLevelWalk(const Context& ctx, const Cube& cube)
+        : ctx_(ctx), cube_(cube), chunks_((ctx.points.size() + kChunk - 1) / kChunk) {}
+    /// Walks chunks until none is left (`cells`: a buffer of the calling thread).
+    void walk(std::vector<std::uint32_t>& cells) {
+        const auto n = static_cast<std::uint32_t>(ctx_.points.size());
+        std::vector<std::uint32_t> ids;
+        for (std::size_t c; (c = next_.fetch_add(1)) < chunks_.size();) {
+            ids.clear();
+            for (auto s = static_cast<std::uint32_t>(c * kChunk); s < n && ids.size() < kChunk; ++s)
+                ids.push_back(s);
+            append_hits(ctx_, ids.data(), ids.data() + ids.size(), cube_, cells, chunks_[c]);
+        }
+    }
+    /// Once every chunk is walked: the hits grouped by cell.
+    void group(GroupedHits& out) {
+        std::vector<std::vector<std::uint64_t>*> parts;
+        for (auto& h : chunks_) parts.push_back(&h);
+        group_by_cell(ctx_, parts.data(), parts.size(), out);
+    }
+
+  private:
+    static constexpr std::size_t kChunk = 128;
+    const Context& ctx_;
+    Cube cube_;
+    std::vector<std::vector<std::uint64_t>> chunks_;
+    std::atomic<std::size_t> next_{0};
+};
+
+/// Line 3 of fc_grasp_search: T_j for every cell C_j of C with |T_j| >= 4 (line 4), by index,
+/// each T_j ascending. `points` must be ascending (every caller's are).
+inline std::vector<CellPoints> partition(const Context& ctx, Workspace& ws,
+                                         const std::vector<std::uint32_t>& points,
+                                         const Cube& cube) {
+    assert(std::is_sorted(points.begin(), points.end()));
+    ws.hits.clear();
+    append_hits(ctx, points.data(), points.data() + points.size(), cube, ws.cells, ws.hits);
+    return group_hits(ctx, ws, ws.hits);
 }
 
 /// Line 5: the cell's normals positively span R^3.

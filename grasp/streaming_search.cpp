@@ -8,7 +8,10 @@
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <queue>
+#include <stdexcept>
+#include <thread>
 
 #include "grasp/error.hpp"
 #include "grasp/search_internal.hpp"
@@ -43,7 +46,21 @@ struct StreamingSearch::Impl {
     SearchParams params;
     Cube initial;
     std::uint64_t root_path = 0;
-    std::vector<CellPoints> top;  // the top-level cells with >= 4 axes, by index
+    GroupedHits top;  // the top level's partition: top.cells, its cells with >= 4 hits, by index
+    /// Starts run()'s workers while the constructor partitions (see ParallelStart).
+    std::unique_ptr<ParallelStart> starter;
+    /// Top-level cell `index`'s job, or nothing if its axes are fewer than 4 (GroupedHits::cell).
+    std::optional<Job> top_job(std::uint32_t index) {
+        CellPoints cell = top.cell(index);
+        if (cell.points.size() < 4) return std::nullopt;
+        Job job;
+        job.cube = initial.cell(index, params.subdivision);
+        job.score = cell_score(points, cell.points, job.cube.center(), initial.side);
+        job.item = new_item({index});
+        job.path = child_path(root_path, index);
+        job.points = std::move(cell.points);
+        return job;
+    }
     struct Item {
         std::vector<std::uint32_t> cells;  // its cell's indices from level 1 down
         bool expanded = false;             // its large sub-cells were made items of their own
@@ -131,10 +148,13 @@ StreamingSearch::StreamingSearch(const SurfacePoints& input, const SearchParams&
         throw InputError("points", "all points coincide; the search needs a non-degenerate object");
     impl_->root_path = splitmix64(p.seed);
     auto ctx = impl_->context(0.0);
-    std::vector<std::uint32_t> all(impl_->points.size());
-    for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+    TopLevelWalk walk(*ctx, impl_->initial);
+    std::vector<std::uint32_t> starter_cells;
+    impl_->starter = std::make_unique<ParallelStart>(p.threads, [&] { walk.walk(starter_cells); });
     Workspace ws(*ctx);
-    impl_->top = partition(*ctx, ws, all, impl_->initial);
+    walk.walk(ws.cells);
+    if (!impl_->starter->wait_prelude()) impl_->starter->wait();  // rethrows
+    walk.group(impl_->top);
 }
 
 StreamingSearch::~StreamingSearch() = default;
@@ -144,9 +164,15 @@ SearchStats StreamingSearch::run(GraspSink& sink) {
     const SearchParams& params = im.params;
     auto ctx_ptr = im.context(params.time_budget_s);
     Context& ctx = *ctx_ptr;
-    tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);
-    const int workers = arena.max_concurrency();
-    sink.start(workers);
+    // The workers were started by the constructor (a second run starts them again). Until they
+    // run, this thread searches small top-level cells itself, as the sink's slot 0 (the workers
+    // take 1 and up), so that the first grasps do not wait for them.
+    if (!im.starter) im.starter = std::make_unique<ParallelStart>(params.threads);
+    ParallelStart& starter = *im.starter;
+    const int max_workers =
+        params.threads > 0 ? params.threads
+                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    sink.start(max_workers + 1);
 
     // Best first: a task per item created, each taking the best item waiting (not necessarily
     // its own). Tasks, not waiting threads, so that a worker with nothing to search helps with
@@ -235,7 +261,8 @@ SearchStats StreamingSearch::run(GraspSink& sink) {
             queue.pop();
             queued_points -= job.points.size();
         }
-        const int worker = tbb::this_task_arena::current_thread_index();
+        starter.note_running();
+        const int worker = tbb::this_task_arena::current_thread_index() + 1;
         Workspace ws(ctx);
         Output out{nullptr, &sink, worker, job.item};
         const bool finished = im.process(ctx, ws, out, job, expand, apart);
@@ -248,22 +275,48 @@ SearchStats StreamingSearch::run(GraspSink& sink) {
         }
     };
     im.item_cells.clear();
-    arena.execute([&] {
-        for (const CellPoints& cell : im.top) {
-            Job job;
-            job.cube = im.initial.cell(cell.index, params.subdivision);
-            job.score = cell_score(im.points, cell.points, job.cube.center(), im.initial.side);
-            job.item = im.new_item({cell.index});
-            job.path = child_path(im.root_path, cell.index);
-            job.points = cell.points;
-            {
-                std::lock_guard<std::mutex> lock(queue_mutex);
-                queued_points += job.points.size();
+    // Each top-level cell is searched once: by this thread (claimed first) or as a job.
+    const std::vector<std::uint32_t>& top = im.top.cells;
+    std::unique_ptr<std::atomic<bool>[]> claimed(new std::atomic<bool>[top.size()]);
+    for (std::size_t t = 0; t < top.size(); ++t) claimed[t] = false;
+    starter.run([&](tbb::task_arena& arena) {
+        if (arena.max_concurrency() > max_workers)
+            throw std::logic_error("StreamingSearch: more workers than sink slots");
+        arena.execute([&] {
+            for (std::size_t t = 0; t < top.size(); ++t) {
+                if (claimed[t].exchange(true)) continue;
+                std::optional<Job> job = im.top_job(top[t]);
+                if (!job) continue;
+                {
+                    std::lock_guard<std::mutex> lock(queue_mutex);
+                    queued_points += job->points.size();
+                }
+                enqueue(std::move(*job));
             }
-            enqueue(std::move(job));
-        }
-        tasks.wait();
+            tasks.wait();
+        });
     });
+    starter.guarded(
+        [&] {
+            // Small cells only, depth first within the item (no sub-cell becomes an item).
+            const auto no_expand = [](const Job&, std::vector<CellPoints>&) { return false; };
+            const auto never_apart = [](const Job&) {};  // small cells' samples are never apart
+            Workspace ws(ctx);
+            for (std::size_t t = 0; t < top.size() && !starter.running() && !ctx.should_stop();
+                 ++t) {
+                if (im.top.hits(top[t]) >= ParallelStart::kSmallCell || claimed[t].exchange(true))
+                    continue;
+                std::optional<Job> job = im.top_job(top[t]);
+                if (!job) continue;
+                Output out{nullptr, &sink, 0, job->item};
+                const bool finished = im.process(ctx, ws, out, *job, no_expand, never_apart);
+                std::lock_guard<std::mutex> lock(queue_mutex);
+                if (finished && ctx.stop.load() == kRunning) ++done;
+            }
+        },
+        [&] { ctx.request_stop(kInterrupted); });
+    starter.wait();
+    im.starter.reset();
     const std::uint64_t created = im.item_cells.size();
     SearchStats st = im.stats_of(ctx, done, created);
     if (params.progress)
@@ -298,15 +351,13 @@ SearchStats StreamingSearch::revisit(const std::vector<std::uint32_t>& items, Gr
                     if (item >= im.item_cells.size()) continue;
                     // The item's cell, from its indices: the partitions along its path.
                     const std::vector<std::uint32_t>& cells = im.item_cells[item].cells;
-                    const auto it = std::lower_bound(
-                        im.top.begin(), im.top.end(), cells[0],
-                        [](const CellPoints& c, std::uint32_t index) { return c.index < index; });
-                    if (it == im.top.end() || it->index != cells[0]) continue;
+                    if (!std::binary_search(im.top.cells.begin(), im.top.cells.end(), cells[0]))
+                        continue;
                     Job job;
                     job.item = item;
                     job.cube = im.initial.cell(cells[0], params.subdivision);
                     job.path = child_path(im.root_path, cells[0]);
-                    job.points = it->points;
+                    job.points = im.top.cell(cells[0]).points;
                     bool found = true;
                     for (std::size_t l = 1; l < cells.size() && found; ++l) {
                         found = false;

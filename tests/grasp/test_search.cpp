@@ -1,20 +1,25 @@
 // fc_grasp_search (Section III-A): determinism, early stops, certificates and the paper's
 // observations on a torus and a sphere.
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <random>
 #include <set>
+#include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "grasp/certificate.hpp"
 #include "grasp/error.hpp"
 #include "grasp/search.hpp"
+#include "grasp/search_internal.hpp"
 #include "grasp/traversal.hpp"
 
 namespace fcgrasp {
@@ -541,6 +546,63 @@ TEST(Search, NearlyUnitNormalsAreRenormalised) {
     ASSERT_GT(expected.grasps.size(), 1000u);
     expect_same_grasps(expected.grasps, fc_grasp_search(scaled, params_with(3, 2)).grasps,
                        "normals of length 1 +- 0.0009");
+}
+
+TEST_F(TorusSearch, FirstGraspCountsFromTheCallersStart) {
+    // The planner passes its entry as timed_from, so that the input's checks, the partition and
+    // the threads' start count too; an hour earlier shows up as an hour.
+    SearchParams p = params_with(2, 2);
+    p.max_grasps = 10;
+    p.timed_from = std::chrono::steady_clock::now() - std::chrono::hours(1);
+    const SearchResult r = fc_grasp_search(*points_, p);
+    ASSERT_EQ(r.grasps.size(), 10u);
+    EXPECT_GE(r.stats.first_grasp_s, 3600.0);
+    EXPECT_LE(r.stats.first_grasp_s, 3600.0 + r.stats.search_s + 1.0);
+    // The default: the search's own start.
+    p.timed_from = {};
+    const SearchResult own = fc_grasp_search(*points_, p);
+    EXPECT_GE(own.stats.first_grasp_s, 0.0);
+    EXPECT_LE(own.stats.first_grasp_s, own.stats.search_s);
+}
+
+TEST(ParallelStart, RunsThePreludeThenTheBodyInTheArena) {
+    std::atomic<int> prelude{0}, inside{-2};
+    search_detail::ParallelStart start(2, [&] { prelude = 1; });
+    ASSERT_TRUE(start.wait_prelude());
+    EXPECT_EQ(prelude.load(), 1);
+    start.run([&](tbb::task_arena& arena) {
+        arena.execute([&] { inside = tbb::this_task_arena::current_thread_index(); });
+        start.note_running();
+    });
+    start.wait();
+    EXPECT_TRUE(start.running());
+    EXPECT_GE(inside.load(), 0);  // a slot of the arena: the body ran in it
+}
+
+TEST(ParallelStart, RethrowsWhatThePreludeOrTheBodyThrew) {
+    search_detail::ParallelStart bad_prelude(1, [] { throw std::runtime_error("prelude"); });
+    EXPECT_FALSE(bad_prelude.wait_prelude());
+    EXPECT_TRUE(bad_prelude.running());  // the caller stops taking cells
+    EXPECT_THROW(bad_prelude.wait(), std::runtime_error);
+
+    search_detail::ParallelStart bad_body(1);
+    bad_body.run(
+        [](tbb::task_arena& arena) { arena.execute([] { throw std::logic_error("body"); }); });
+    EXPECT_THROW(bad_body.wait(), std::logic_error);
+
+    // The caller's share throwing: the body is told to stop and waited for before it leaves.
+    search_detail::ParallelStart guarded(1);
+    std::atomic<bool> stop{false}, body_done{false};
+    guarded.run([&](tbb::task_arena&) {
+        while (!stop) std::this_thread::yield();
+        body_done = true;
+    });
+    EXPECT_THROW(guarded.guarded([] { throw std::runtime_error("serial"); }, [&] { stop = true; }),
+                 std::runtime_error);
+    EXPECT_TRUE(body_done.load());
+
+    // Never given a body: the destructor still joins.
+    { search_detail::ParallelStart unused(1); }
 }
 
 }  // namespace
