@@ -93,6 +93,10 @@ Command add_grasp_command(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--refine-rounds", o->plan.refine.rounds, "refinement: moves per grasp at most")
         ->capture_default_str();
+    cmd->add_option("--refine-random-tests-per-point", o->plan.refine.random_tests_per_point,
+                    "refinement: random 4-sets tested for more seeds, per point (the best "
+                    "force-closure ones are refined beside the search's best), 0 = none")
+        ->capture_default_str();
     cmd->add_flag("--no-refine", o->no_refine,
                   "write the ranked grasps as found (by default the best are refined: contacts "
                   "moved to neighbouring points while epsilon grows)");

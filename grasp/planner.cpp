@@ -16,6 +16,7 @@
 #include "grasp/error.hpp"
 #include "grasp/numeric.hpp"
 #include "grasp/quality.hpp"
+#include "grasp/random_baseline.hpp"
 #include "grasp/ranking.hpp"
 #include "grasp/refine.hpp"
 #include "grasp/streaming.hpp"
@@ -104,18 +105,70 @@ void collect(const SurfacePoints& points, const PlanParams& params, const Search
     }
 }
 
-/// The refined grasps of the best `refine_seeds` of `grasps` (ranked, best first), each once.
+/// Refinement's second seeds: the best `refine_seeds` of the force-closure 4-sets among
+/// `refine_random_tests_per_point` × points random ones (the random baseline's sampler, its own
+/// stream), by exact ε, kept by the hand filter and none of them in `known` (ascending).
+std::vector<PlannedGrasp> random_seeds(const SurfacePoints& points, const WrenchFrame& frame,
+                                       const PlanParams& params, const StopRule& stop,
+                                       const HandFilter& filter,
+                                       const std::vector<ContactIndices>& known, PlanStats& stats) {
+    const auto tests = static_cast<std::uint64_t>(
+        std::llround(params.refine.random_tests_per_point * static_cast<double>(points.size())));
+    if (params.method != SearchMethod::kPaper || tests == 0 || stop()) return {};
+    const auto start = Clock::now();  // refinement's time (refine_s) includes this
+    RandomBaselineParams rp;
+    rp.half_angle_deg = params.search.half_angle_deg;
+    rp.seed = detail::splitmix64(params.search.seed ^ 0x5EEDF0E5EED5ull);
+    rp.threads = params.search.threads;
+    rp.max_tests = tests;
+    rp.cone_edges = params.cone_edges;
+    rp.cancel = params.search.cancel;
+    if (stop.timed)
+        rp.time_budget_s =
+            std::max(1e-3, std::chrono::duration<double>(stop.deadline - Clock::now()).count());
+    const RandomBaselineResult found = random_baseline(points, rp);
+    stats.refine.random_tests = found.tests;
+    std::vector<PlannedGrasp> all(found.grasps.size());
+    const QualityParams quality{params.search.half_angle_deg, params.cone_edges};
+    tbb::task_arena arena(params.search.threads > 0 ? params.search.threads
+                                                    : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(std::size_t{0}, all.size(), [&](std::size_t i) {
+            if ((i & 1023) == 0 && cancelled(params)) return;
+            PlannedGrasp& g = all[i];
+            g.indices = found.grasps[i];
+            g.origin = GraspOrigin::kRandom;
+            if (std::binary_search(known.begin(), known.end(), g.indices) ||
+                filter(g.indices) != HandFilter::kKept)
+                return;  // ε stays 0: not a seed
+            g.weight = filter.weight(g.indices);
+            g.reachable = filter.reachability(g.indices);
+            g.epsilon = ferrari_canny_epsilon(gather(points.positions, g.indices),
+                                              gather(points.normals, g.indices), frame, quality);
+        });
+    });
+    std::sort(all.begin(), all.end(), better);
+    std::size_t count = 0;
+    while (count < all.size() && count < static_cast<std::size_t>(params.refine.seeds) &&
+           all[count].epsilon > 0.0)
+        ++count;
+    all.resize(count);
+    stats.refine.random_seeds = count;
+    stats.refine.refine_s += seconds_since(start);
+    return all;
+}
+
+/// The refined grasps of `seeds` (ranked, best first), each once.
 std::vector<PlannedGrasp> refined_grasps(const SurfacePoints& points, const WrenchFrame& frame,
                                          const PlanParams& params, const StopRule& stop,
                                          const HandFilter& filter,
                                          const std::vector<PlannedGrasp>& grasps,
                                          PlanStats& stats) {
-    const std::size_t count = std::min<std::size_t>(params.refine.seeds, grasps.size());
     std::vector<ContactIndices> seeds;
     std::vector<double> seed_eps;
-    for (std::size_t i = 0; i < count; ++i) {
-        seeds.push_back(grasps[i].indices);
-        seed_eps.push_back(grasps[i].epsilon);
+    for (const PlannedGrasp& g : grasps) {
+        seeds.push_back(g.indices);
+        seed_eps.push_back(g.epsilon);
     }
     const auto allowed = [&](const ContactIndices& q) { return filter(q) == HandFilter::kKept; };
     const std::vector<RefinedGrasp> refined =
@@ -147,7 +200,16 @@ void refine_best(const SurfacePoints& points, const WrenchFrame& frame, const Pl
     std::vector<ContactIndices> known;
     for (const PlannedGrasp& g : merged) known.push_back(g.indices);
     std::sort(known.begin(), known.end());
-    for (PlannedGrasp& g : refined_grasps(points, frame, params, stop, filter, merged, stats)) {
+    std::vector<PlannedGrasp> seeds(
+        merged.begin(),
+        merged.begin() + std::min<std::ptrdiff_t>(params.refine.seeds, merged.size()));
+    // Random seeds beside the search's best; they are ranked grasps too.
+    for (PlannedGrasp& g : random_seeds(points, frame, params, stop, filter, known, stats)) {
+        known.insert(std::upper_bound(known.begin(), known.end(), g.indices), g.indices);
+        seeds.push_back(g);
+        merged.push_back(std::move(g));
+    }
+    for (PlannedGrasp& g : refined_grasps(points, frame, params, stop, filter, seeds, stats)) {
         if (std::binary_search(known.begin(), known.end(), g.indices)) continue;
         known.insert(std::upper_bound(known.begin(), known.end(), g.indices), g.indices);
         merged.push_back(std::move(g));
@@ -416,7 +478,18 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
         // 4. Refinement past concurrency: the selection's contacts moved while ε grows; the moved
         // grasps join the candidates, so the final selection is the greedy one of both.
         if (params.refine.enabled && !stop()) {
-            const std::vector<PlannedGrasp> seeds = pool.selection();
+            std::vector<PlannedGrasp> seeds = pool.selection();
+            if (seeds.size() > static_cast<std::size_t>(params.refine.seeds))
+                seeds.resize(static_cast<std::size_t>(params.refine.seeds));
+            std::vector<ContactIndices> known;
+            for (const PlannedGrasp& g : seeds) known.push_back(g.indices);
+            std::sort(known.begin(), known.end());
+            // Random seeds beside the selection; they join the pool as ranked grasps.
+            for (PlannedGrasp& g :
+                 random_seeds(points, result.frame, params, stop, filter, known, stats)) {
+                seeds.push_back(g);
+                pool.add_refined(std::move(g));
+            }
             for (PlannedGrasp& g :
                  refined_grasps(points, result.frame, params, stop, filter, seeds, stats))
                 if (pool.add_refined(std::move(g))) ++stats.refine.added;

@@ -23,6 +23,9 @@ void RefineParams::validate() const {
                          "= " + std::to_string(neighbors) + " must be in 1..64");
     if (rounds < 1)
         throw InputError("grasp.refine_rounds", "= " + std::to_string(rounds) + " must be >= 1");
+    if (!(random_tests_per_point >= 0.0 && random_tests_per_point <= 1e6))
+        throw InputError("grasp.refine_random_tests_per_point",
+                         "= " + std::to_string(random_tests_per_point) + " must be in [0, 1e6]");
 }
 
 std::vector<std::vector<std::uint32_t>> nearest_neighbors(const SurfacePoints& points, int k) {

@@ -14,15 +14,25 @@ namespace fcgrasp {
 
 /// The `grasp:` keys of refinement.
 struct RefineParams {
-    bool enabled = true;    ///< `refine`; `--no-refine` turns it off
-    int seeds = 100;        ///< `refine_seeds`: how many of the best grasps are refined, >= 1
-    int neighbors = 8;      ///< `refine_neighbors`: candidate points per contact, 1..64
-    int rounds = 4;         ///< `refine_rounds`: at most this many moves per grasp, >= 1
+    bool enabled = true;  ///< `refine`; `--no-refine` turns it off
+    int seeds = 100;      ///< `refine_seeds`: how many of the best grasps are refined, >= 1
+    int neighbors = 8;    ///< `refine_neighbors`: candidate points per contact, 1..64
+    int rounds = 4;       ///< `refine_rounds`: at most this many moves per grasp, >= 1
+    /// `refine_random_tests_per_point`, 0..10^6: random 4-sets given the exact test for more
+    /// seeds, per input point (125: 100,000 on 800 points, ~0.5 s), so that small inputs stay
+    /// fast. The best `refine_seeds` of the force-closure ones (by exact ε) are refined beside
+    /// the search's best and join the ranked grasps (origin "random"): the search's concurrent
+    /// grasps crowd where the normals meet, random 4-sets start refinement elsewhere
+    /// (BENCHMARKS.md, "ε100 on the analytic shapes"). 0 = none; the paper's method only.
+    double random_tests_per_point = 125.0;
     void validate() const;  ///< throws InputError("grasp.refine_...", ...)
 };
 
 struct RefineStats {
-    std::uint64_t seeds = 0;         ///< grasps refinement started from
+    std::uint64_t seeds = 0;  ///< grasps refinement started from
+    /// Random 4-sets tested for seeds (refine_random_tests_per_point × points).
+    std::uint64_t random_tests = 0;
+    std::uint64_t random_seeds = 0;  ///< seeds among them (force closure, kept by the filters)
     std::uint64_t moves_tested = 0;  ///< moved grasps given the exact test and ε
     std::uint64_t improved = 0;      ///< seeds whose ε refinement raised
     std::uint64_t added = 0;         ///< refined grasps new to the ranked list

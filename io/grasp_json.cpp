@@ -177,6 +177,7 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                          {"refine_seeds", params.refine.seeds},
                          {"refine_neighbors", params.refine.neighbors},
                          {"refine_rounds", params.refine.rounds},
+                         {"refine_random_tests_per_point", params.refine.random_tests_per_point},
                          {"diversity", params.hand.diversity},
                          {"inferred_weight", params.hand.inferred_weight}};
     json stats = {
@@ -197,6 +198,8 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         {"ranking_exact", st.ranking_exact},
         {"refine",
          {{"seeds", st.refine.seeds},
+          {"random_tests", st.refine.random_tests},
+          {"random_seeds", st.refine.random_seeds},
           {"moves_tested", st.refine.moves_tested},
           {"improved", st.refine.improved},
           {"added", st.refine.added}}},

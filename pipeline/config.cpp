@@ -166,6 +166,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.refine.neighbors = yaml_scalar<int>(v, where, "an integer");
         } else if (key == "refine_rounds") {
             p.refine.rounds = yaml_scalar<int>(v, where, "an integer");
+        } else if (key == "refine_random_tests_per_point") {
+            p.refine.random_tests_per_point = yaml_scalar<double>(v, where, "a number");
         } else {
             throw InputError(
                 where,
@@ -177,7 +179,7 @@ PlanParams parse_grasp(const YAML::Node& g) {
                 "finger_length, diversity, diversity_distance, min_orientation_confidence, "
                 "min_observed_contacts, inferred_weight, max_surface_variation, refine, "
                 "refine_seeds, "
-                "refine_neighbors, refine_rounds");
+                "refine_neighbors, refine_rounds, refine_random_tests_per_point");
         }
     }
     if (has_half && has_mu) throw InputError("grasp.mu", "give half_angle_deg or mu, not both");
@@ -211,6 +213,7 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["refine_seeds"] = p.refine.seeds;
     g["refine_neighbors"] = p.refine.neighbors;
     g["refine_rounds"] = p.refine.rounds;
+    g["refine_random_tests_per_point"] = p.refine.random_tests_per_point;
     g["min_contact_separation"] = yaml_number(p.hand.min_contact_separation);
     g["max_span"] = yaml_number(p.hand.max_span);
     g["require_reachable"] = p.hand.require_reachable;

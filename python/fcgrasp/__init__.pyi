@@ -96,6 +96,7 @@ def grasp(
     refine_seeds: int = 100,
     refine_neighbors: int = 8,
     refine_rounds: int = 4,
+    refine_random_tests_per_point: int = 125,
     min_contact_separation: float = 0.0,
     max_span: float = 0.0,
     require_reachable: bool = False,

@@ -121,9 +121,9 @@ TEST_F(CliTest, GraspWritesRankedVerifiedGrasps) {
         EXPECT_LE(eps, previous);
         EXPECT_GT(eps, 0.0);
         previous = eps;
-        // The search's grasps have a concurrent equilibrium; refined ones may not.
+        // The search's grasps have a concurrent equilibrium; random and refined ones may not.
         const std::string origin = g["origin"].get<std::string>();
-        EXPECT_TRUE(origin == "search" || origin == "refined") << origin;
+        EXPECT_TRUE(origin == "search" || origin == "random" || origin == "refined") << origin;
         if (origin == "search") {
             EXPECT_TRUE(g["concurrency_point"].is_array());
         }

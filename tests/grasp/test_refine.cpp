@@ -140,7 +140,10 @@ TEST(Refine, WritingAllKeepsEveryGraspAndTheRefinedOnes) {
     all.refine.enabled = true;
     const PlanResult r = plan_grasps(pts, all);
     EXPECT_GT(r.stats.refine.added, 0u);
-    EXPECT_EQ(r.grasps.size(), r.stats.num_output_candidates + r.stats.refine.added);
+    EXPECT_GT(r.stats.refine.random_seeds, 0u);
+    // The random seeds are grasps the search did not find, ranked too.
+    EXPECT_EQ(r.grasps.size(),
+              r.stats.num_output_candidates + r.stats.refine.random_seeds + r.stats.refine.added);
     EXPECT_EQ(r.stats.ranking_exact_epsilon, r.stats.num_output_candidates);
     for (const PlannedGrasp& g : r.grasps) EXPECT_GT(g.epsilon, 0.0);
 }
@@ -219,7 +222,11 @@ TEST(Refine, RejectsBadParameters) {
     for (const auto& [key, edit] : std::vector<std::pair<std::string, void (*)(RefineParams&)>>{
              {"grasp.refine_seeds", [](RefineParams& p) { p.seeds = 0; }},
              {"grasp.refine_neighbors", [](RefineParams& p) { p.neighbors = 65; }},
-             {"grasp.refine_rounds", [](RefineParams& p) { p.rounds = 0; }}}) {
+             {"grasp.refine_rounds", [](RefineParams& p) { p.rounds = 0; }},
+             {"grasp.refine_random_tests_per_point",
+              [](RefineParams& p) { p.random_tests_per_point = -1; }},
+             {"grasp.refine_random_tests_per_point",
+              [](RefineParams& p) { p.random_tests_per_point = std::nan(""); }}}) {
         RefineParams p;
         edit(p);
         try {
@@ -229,6 +236,47 @@ TEST(Refine, RejectsBadParameters) {
             EXPECT_EQ(e.subject(), key);
         }
     }
+}
+
+// Refinement's random seeds: refine_random_tests_per_point × points 4-sets tested; the best
+// force-closure ones are ranked (origin random, exact ε, the exact test holds) and refined beside
+// the search's best; 0 turns them off.
+TEST(Refine, RandomSeedsAreTestedRankedAndRefined) {
+    const SurfacePoints pts = ellipsoid(11, 300);
+    PlanParams with = plain();
+    with.refine.enabled = true;
+    with.refine.seeds = 20;
+    with.refine.random_tests_per_point = 50;  // 15,000 tests
+    const PlanResult r = plan_grasps(pts, with);
+    EXPECT_EQ(r.stats.refine.random_tests, 15000u);
+    EXPECT_EQ(r.stats.refine.random_seeds, 20u);
+    EXPECT_EQ(r.stats.refine.seeds, 40u);  // the search's 20 best and the 20 random ones
+    const WrenchFrame frame = WrenchFrame::of(pts);
+    ForceClosureParams fc;
+    int random = 0;
+    for (const PlannedGrasp& g : r.grasps) {
+        if (g.origin != GraspOrigin::kRandom) continue;
+        ++random;
+        const Contacts x = gather(pts.positions, g.indices), n = gather(pts.normals, g.indices);
+        EXPECT_TRUE(test_force_closure(x, n, frame, fc).force_closure);
+        EXPECT_NEAR(g.epsilon, ferrari_canny_epsilon(x, n, frame, QualityParams{}), 1e-12);
+    }
+    // Some random seeds, or what refinement made of them, are among the best 30.
+    int from_random = random;
+    for (const PlannedGrasp& g : r.grasps) from_random += g.origin == GraspOrigin::kRefined;
+    EXPECT_GT(from_random, 0);
+
+    PlanParams without = with;
+    without.refine.random_tests_per_point = 0;
+    const PlanResult none = plan_grasps(pts, without);
+    EXPECT_EQ(none.stats.refine.random_tests, 0u);
+    EXPECT_EQ(none.stats.refine.random_seeds, 0u);
+    EXPECT_EQ(none.stats.refine.seeds, 20u);
+    for (const PlannedGrasp& g : none.grasps) EXPECT_NE(g.origin, GraspOrigin::kRandom);
+    // The best written grasp with random seeds is at least as good: its seeds include the other's.
+    ASSERT_FALSE(r.grasps.empty());
+    ASSERT_FALSE(none.grasps.empty());
+    EXPECT_GE(r.grasps[0].epsilon, none.grasps[0].epsilon);
 }
 
 }  // namespace

@@ -34,6 +34,8 @@ const Planned& planned() {
         plan.search.depth = 2;
         plan.search.samples_per_cell = 4;
         plan.output_grasps = 20;
+        // The search's grasps only, each with a concurrency point (the null case is made below).
+        plan.refine.enabled = false;
         out.doc = grasps_document(out.points, plan, plan_grasps(out.points, plan));
         return out;
     }();
