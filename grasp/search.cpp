@@ -133,6 +133,164 @@ std::optional<SurfacePoints> checked_input(const SurfacePoints& input, const Sea
 }
 }  // namespace search_detail
 
+namespace {
+
+/// One top-level cell's grasps: its own samples, then each sub-cell's subtree, in order.
+struct TopResult {
+    std::vector<GraspList> parts;
+    bool done = false, complete = false;
+};
+
+/// The canonical order (see fc_grasp_search): finished top-level cells are merged in index order,
+/// each grasp kept the first time it comes, until the goal (max_grasps, or the memory guard).
+class OrderedMerge {
+  public:
+    OrderedMerge(Context& ctx, std::size_t cells) : ctx_(ctx), results_(cells) {
+        const SearchParams& p = ctx.params;
+        const std::uint64_t wanted = p.max_grasps > 0 ? p.max_grasps : UINT64_MAX;
+        goal_ = std::min(wanted, p.max_grasps_in_memory);
+        goal_reason_ = goal_ < wanted ? kGraspLimit : kMaxGrasps;
+    }
+    TopResult& result(std::size_t t) { return results_[t]; }
+    /// Cell t is finished (complete or not): merges every finished cell at the frontier.
+    void finish(std::size_t t) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        results_[t].done = true;
+        merge_locked();
+    }
+    /// Cells [0, frontier()) are merged; at the end, the finished prefix.
+    std::size_t frontier() const { return frontier_; }
+    bool reached_goal() const { return merged_.size() >= goal_; }
+    int goal_reason() const { return goal_reason_; }
+    std::vector<FoundGrasp> take() { return std::move(merged_); }
+
+  private:
+    void merge_locked() {
+        while (!blocked_ && frontier_ < results_.size() && results_[frontier_].done) {
+            TopResult& r = results_[frontier_];
+            if (!r.complete) {
+                blocked_ = true;  // a stopped cell ends the prefix
+                break;
+            }
+            for (GraspList& part : r.parts) {
+                for (const FoundGrasp& g : part) {
+                    if (merged_.size() >= goal_) break;
+                    if (keys_.add(key_of(g.indices))) merged_.push_back(g);
+                }
+                ctx_.raw_released.fetch_add(part.size(), std::memory_order_relaxed);
+                GraspList().swap(part);
+            }
+            ++frontier_;
+            ctx_.merged.store(merged_.size(), std::memory_order_relaxed);
+            if (merged_.size() >= goal_) {
+                ctx_.request_stop(goal_reason_);
+                blocked_ = true;
+            }
+        }
+    }
+
+    Context& ctx_;
+    std::vector<TopResult> results_;
+    std::mutex mutex_;
+    std::size_t frontier_ = 0;
+    std::vector<FoundGrasp> merged_;
+    KeyIndex keys_;
+    bool blocked_ = false;
+    std::uint64_t goal_ = 0;
+    int goal_reason_ = kMaxGrasps;
+};
+
+/// SearchParams::progress at most every 0.5 s, by whichever worker claims the next report time.
+class ProgressReport {
+  public:
+    ProgressReport(const Context& ctx, std::size_t cells) : ctx_(ctx), cells_(cells) {}
+    void cell_done() { done_.fetch_add(1); }
+    /// A report if one is due (`last`: the final one, at `search_s`).
+    void maybe(bool last = false, double search_s = 0.0) {
+        if (!ctx_.params.progress) return;
+        const auto now_ns = [&] {
+            return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - ctx_.start)
+                .count();
+        };
+        if (!last) {
+            std::int64_t due = next_ns_.load(std::memory_order_relaxed);
+            if (now_ns() < due || !next_ns_.compare_exchange_strong(due, now_ns() + kEveryNs))
+                return;
+        }
+        // Read under the lock so that serialised calls see non-decreasing numbers.
+        std::lock_guard<std::mutex> lock(mutex_);
+        ctx_.params.progress(SearchProgress{done_.load(), cells_, ctx_.merged.load(),
+                                            last ? search_s : now_ns() * 1e-9});
+    }
+
+  private:
+    static constexpr std::int64_t kEveryNs = 500'000'000;
+    const Context& ctx_;
+    std::size_t cells_;
+    std::atomic<std::uint64_t> done_{0};
+    std::atomic<std::int64_t> next_ns_{kEveryNs};
+    std::mutex mutex_;
+};
+
+/// Lines 5 to 10 for one top-level cell and its subtree, into `r`. `parallel`: the sub-cells are
+/// shared out among the arena's workers; else the calling thread does them in turn (the first
+/// cells, taken before the arena runs).
+void search_top_cell(Context& ctx, const CellPoints& cell, const Cube& initial,
+                     std::uint64_t root_path, bool parallel, TopResult& r) {
+    const SearchParams& params = ctx.params;
+    Workspace ws(ctx);
+    r.complete = true;
+    if (ctx.should_stop()) {
+        r.complete = false;
+        return;
+    }
+    if (cell.points.size() < 4 || !spanning_cell(ctx, ws, cell)) return;
+    const Cube cube = initial.cell(cell.index, params.subdivision);
+    const std::uint64_t path = child_path(root_path, cell.index);
+    r.parts.emplace_back();
+    Output own{&r.parts.back()};
+    if (!sample_cell(ctx, ws, cell, cube, path, own)) {
+        r.complete = false;
+        return;
+    }
+    if (params.depth < 2) return;
+    const std::vector<CellPoints> children = partition(ctx, ws, cell.points, cube);
+    std::vector<GraspList> lists(children.size());
+    std::vector<char> finished(children.size(), 0);
+    const auto child_subtree = [&](std::size_t c) {
+        Workspace cws(ctx);
+        const CellPoints& child = children[c];
+        if (ctx.should_stop()) return;
+        if (!spanning_cell(ctx, cws, child)) {
+            finished[c] = 1;
+            return;
+        }
+        const Cube sub = cube.cell(child.index, params.subdivision);
+        const std::uint64_t sub_path = child_path(path, child.index);
+        Output out{&lists[c]};
+        finished[c] = sample_cell(ctx, cws, child, sub, sub_path, out) &&
+                      search_cube(ctx, cws, child.points, sub, 3, sub_path, out);
+    };
+    if (parallel) {
+        // Isolated, so a thread waiting here never picks up another top-level cell.
+        tbb::this_task_arena::isolate(
+            [&] { tbb::parallel_for(std::size_t{0}, children.size(), child_subtree); });
+    } else {
+        for (std::size_t c = 0; c < children.size(); ++c) child_subtree(c);
+    }
+    for (std::size_t c = 0; c < children.size(); ++c) {
+        if (!finished[c]) {
+            r.complete = false;
+            return;
+        }
+        r.parts.push_back(std::move(lists[c]));
+    }
+}
+
+constexpr const char* kReasons[] = {"", "max_grasps", "grasp_limit", "time_budget", "interrupted"};
+
+}  // namespace
+
 SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& params) {
     const std::optional<SurfacePoints> renormalised = checked_input(input, params);
     const SurfacePoints& points = renormalised ? *renormalised : input;
@@ -152,9 +310,8 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
                 Clock::now(), std::max(params.max_grasps_in_memory, kMinPending)};
     const std::uint64_t root_path = splitmix64(params.seed);
 
-    // Top level (d = 1) is partitioned once; its cells are then taken in index order by the
-    // workers, so early stops waste little, and a big cell's sub-cells are shared out. The
-    // thread that starts the workers (ParallelStart) first helps with the partition.
+    // 1. Line 3 at the top level (d = 1), once; the thread that then starts the workers
+    // (ParallelStart) helps with it.
     TopLevelWalk walk(ctx, stats.initial_cube);
     std::vector<std::uint32_t> starter_cells;
     ParallelStart workers(params.threads, [&] { walk.walk(starter_cells); });
@@ -165,136 +322,24 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
     walk.group(grouped);
     const std::vector<std::uint32_t>& top = grouped.cells;  // the top-level cells with >= 4 hits
 
-    struct TopResult {
-        std::vector<GraspList> parts;  // the cell's own samples, then each sub-cell's subtree
-        bool done = false, complete = false;
-    };
-    std::vector<TopResult> results(top.size());
+    // 2. Each top-level cell and its subtree (search_top_cell), taken in index order, so that
+    // early stops waste little, and merged in index order (OrderedMerge).
+    OrderedMerge merge(ctx, top.size());
+    ProgressReport progress(ctx, top.size());
     std::atomic<std::size_t> next{0};
-    std::mutex merge_mutex;
-    std::size_t frontier = 0;  // results[0, frontier) are merged into `merged`
-    std::vector<FoundGrasp> merged;
-    KeyIndex merged_keys;
-    bool frontier_blocked = false;
-    const std::uint64_t wanted = params.max_grasps > 0 ? params.max_grasps : UINT64_MAX;
-    const std::uint64_t goal = std::min(wanted, params.max_grasps_in_memory);
-    const int goal_reason = goal < wanted ? kGraspLimit : kMaxGrasps;
-
-    const auto merge_ready = [&]() {
-        std::lock_guard<std::mutex> lock(merge_mutex);
-        while (!frontier_blocked && frontier < results.size() && results[frontier].done) {
-            TopResult& r = results[frontier];
-            if (!r.complete) {
-                frontier_blocked = true;
-                break;
-            }
-            for (GraspList& part : r.parts) {
-                for (const FoundGrasp& g : part) {
-                    if (merged.size() >= goal) break;
-                    if (merged_keys.add(key_of(g.indices))) merged.push_back(g);
-                }
-                ctx.raw_released.fetch_add(part.size(), std::memory_order_relaxed);
-                GraspList().swap(part);
-            }
-            ++frontier;
-            ctx.merged.store(merged.size(), std::memory_order_relaxed);
-            if (merged.size() >= goal) {
-                ctx.request_stop(goal_reason);
-                frontier_blocked = true;
-            }
-        }
+    const auto take_cell = [&](std::size_t t, bool parallel) {
+        TopResult& r = merge.result(t);
+        search_top_cell(ctx, grouped.cell(top[t]), stats.initial_cube, root_path, parallel, r);
+        const bool complete = r.complete;
+        merge.finish(t);
+        if (complete) progress.cell_done();
+        progress.maybe();
     };
-
-    // Progress: at most every 0.5 s, by whichever worker claims the next report time.
-    constexpr std::int64_t kReportEveryNs = 500'000'000;
-    std::atomic<std::uint64_t> cells_done{0};
-    std::atomic<std::int64_t> next_report_ns{kReportEveryNs};
-    std::mutex progress_mutex;
-    const auto report = [&](bool last) {
-        const auto now_ns = [&] {
-            return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - ctx.start)
-                .count();
-        };
-        if (!last) {
-            std::int64_t due = next_report_ns.load(std::memory_order_relaxed);
-            if (now_ns() < due ||
-                !next_report_ns.compare_exchange_strong(due, now_ns() + kReportEveryNs))
-                return;
-        }
-        // Read under the lock so that serialised calls see non-decreasing numbers.
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        params.progress(SearchProgress{cells_done.load(), top.size(), ctx.merged.load(),
-                                       last ? stats.search_s : now_ns() * 1e-9});
-    };
-
-    // `parallel`: the sub-cells are shared out among the workers (in the arena); else this
-    // thread does them in turn (ParallelStart's first cells, before the arena runs).
-    const auto process_top = [&](std::size_t t, bool parallel) {
-        Workspace ws(ctx);
-        const CellPoints cell = grouped.cell(top[t]);
-        TopResult& r = results[t];
-        r.complete = true;
-        if (ctx.should_stop()) {
-            r.complete = false;
-        } else if (cell.points.size() >= 4 && spanning_cell(ctx, ws, cell)) {
-            const Cube cube = stats.initial_cube.cell(cell.index, params.subdivision);
-            const std::uint64_t path = child_path(root_path, cell.index);
-            r.parts.emplace_back();
-            Output own{&r.parts.back()};
-            if (!sample_cell(ctx, ws, cell, cube, path, own)) {
-                r.complete = false;
-            } else if (params.depth >= 2) {
-                const std::vector<CellPoints> children = partition(ctx, ws, cell.points, cube);
-                std::vector<GraspList> lists(children.size());
-                std::vector<char> finished(children.size(), 0);
-                const auto child_subtree = [&](std::size_t c) {
-                    Workspace cws(ctx);
-                    const CellPoints& child = children[c];
-                    if (ctx.should_stop()) return;
-                    if (!spanning_cell(ctx, cws, child)) {
-                        finished[c] = 1;
-                        return;
-                    }
-                    const Cube sub = cube.cell(child.index, params.subdivision);
-                    const std::uint64_t sub_path = child_path(path, child.index);
-                    Output out{&lists[c]};
-                    finished[c] = sample_cell(ctx, cws, child, sub, sub_path, out) &&
-                                  search_cube(ctx, cws, child.points, sub, 3, sub_path, out);
-                };
-                if (parallel) {
-                    // Isolated, so a thread waiting here never picks up another top-level cell.
-                    tbb::this_task_arena::isolate(
-                        [&] { tbb::parallel_for(std::size_t{0}, children.size(), child_subtree); });
-                } else {
-                    for (std::size_t c = 0; c < children.size(); ++c) child_subtree(c);
-                }
-                for (std::size_t c = 0; c < children.size(); ++c) {
-                    if (!finished[c]) {
-                        r.complete = false;
-                        break;
-                    }
-                    r.parts.push_back(std::move(lists[c]));
-                }
-            }
-        }
-        {
-            std::lock_guard<std::mutex> lock(merge_mutex);
-            r.done = true;
-        }
-        merge_ready();
-        if (r.complete) cells_done.fetch_add(1);
-        if (params.progress) report(false);
-    };
-
     // Holds back new top-level cells while the finished cells waiting behind the frontier hold
     // half the memory limit in repeats: the frontier's cell (always being worked on) then merges
     // and frees them, so the limit is reached by the kept grasps, deterministically, and not by
     // how far the other workers ran ahead.
-    const auto wait_for_merge = [&] {
-        while (ctx.pending() > ctx.max_pending / 2 && !ctx.should_stop())
-            std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    };
-
+    const auto merge_has_room = [&] { return ctx.pending() <= ctx.max_pending / 2; };
     workers.run([&](tbb::task_arena& arena) {
         arena.execute([&] {
             tbb::parallel_for(
@@ -302,47 +347,46 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
                 [&](int) {
                     workers.note_running();
                     for (std::size_t t;;) {
-                        wait_for_merge();
+                        while (!merge_has_room() && !ctx.should_stop())
+                            std::this_thread::sleep_for(std::chrono::milliseconds(1));
                         if ((t = next.fetch_add(1)) >= top.size()) break;
-                        process_top(t, true);
+                        take_cell(t, true);
                     }
                 },
                 tbb::simple_partitioner());
         });
     });
-    // Until the arena runs, this thread takes the next top-level cells itself, small ones only
+    // 3. Until the arena runs, this thread takes the next top-level cells itself, small ones only
     // (their sub-cells in turn), so that the first grasps do not wait for the threads' start.
     workers.guarded(
         [&] {
-            for (std::size_t t = next.load(); !workers.running() && t < top.size() &&
-                                              grouped.hits(top[t]) < ParallelStart::kSmallCell &&
-                                              ctx.pending() <= ctx.max_pending / 2;
+            for (std::size_t t = next.load();
+                 !workers.running() && t < top.size() &&
+                 grouped.hits(top[t]) < ParallelStart::kSmallCell && merge_has_room();
                  t = next.load()) {
-                if (next.compare_exchange_strong(t, t + 1)) process_top(t, false);
+                if (next.compare_exchange_strong(t, t + 1)) take_cell(t, false);
             }
         },
         [&] { ctx.request_stop(kInterrupted); });
     workers.wait();
-    merge_ready();
 
-    // Top-level cells without 4 axes are trivially complete; count the finished prefix of all m^3.
+    // 4. What was found, and why the run stopped. Top-level cells without 4 axes are trivially
+    // complete; count the finished prefix of all m^3.
+    const std::size_t frontier = merge.frontier();
     stats.cells_completed =
         frontier == top.size() ? stats.top_level_cells : std::uint64_t{top[frontier]};
-    static const char* const kReasons[] = {"", "max_grasps", "grasp_limit", "time_budget",
-                                           "interrupted"};
-    if (merged.size() >= goal)
-        stats.stopped_early = kReasons[goal_reason];
+    if (merge.reached_goal())
+        stats.stopped_early = kReasons[merge.goal_reason()];
     else if (ctx.stop != kRunning && frontier < top.size())
         stats.stopped_early = kReasons[ctx.stop.load()];
-    result.grasps = std::move(merged);
-
+    result.grasps = merge.take();
     stats.num_grasps = result.grasps.size();
     stats.raw_found = ctx.raw_found;
     stats.cells_searched = ctx.cells_searched;
     stats.cells_pruned = ctx.cells_pruned;
     stats.first_grasp_s = ctx.first_grasp_ns >= 0 ? ctx.first_grasp_ns * 1e-9 : -1.0;
     stats.search_s = std::chrono::duration<double>(Clock::now() - ctx.start).count();
-    if (params.progress) report(true);
+    progress.maybe(true, stats.search_s);
     return result;
 }
 
