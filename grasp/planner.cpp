@@ -46,6 +46,18 @@ double points_diagonal(const SurfacePoints& points) {
 
 namespace {
 
+/// The random sampler's parameters shared by the random method and refinement's random seeds:
+/// the plan's cone, threads and Ctrl-C.
+RandomBaselineParams random_params(const PlanParams& params) {
+    RandomBaselineParams rp;
+    rp.half_angle_deg = params.search.half_angle_deg;
+    rp.seed = params.search.seed;
+    rp.threads = params.search.threads;
+    rp.cone_edges = params.cone_edges;
+    rp.cancel = params.search.cancel;
+    return rp;
+}
+
 /// The collecting search: every grasp of the paper's search whose certificate re-checks, or every
 /// force-closure 4-set of the random method, into `candidates`.
 void collect(const SurfacePoints& points, const PlanParams& params, const SearchParams& search,
@@ -80,15 +92,10 @@ void collect(const SurfacePoints& points, const PlanParams& params, const Search
             candidates.push_back(std::move(g));
         }
     } else {
-        RandomBaselineParams rp;
-        rp.half_angle_deg = params.search.half_angle_deg;
-        rp.seed = params.search.seed;
-        rp.threads = params.search.threads;
+        RandomBaselineParams rp = random_params(params);
         rp.time_budget_s = search.time_budget_s;
         rp.max_tests = params.max_tests;
         rp.max_grasps = params.search.max_grasps;
-        rp.cone_edges = params.cone_edges;
-        rp.cancel = params.search.cancel;
         RandomBaselineResult found = random_baseline(points, rp);
         stats.search.num_points = points.size();
         stats.stopped_early = found.stopped_early;
@@ -116,13 +123,9 @@ std::vector<PlannedGrasp> random_seeds(const SurfacePoints& points, const Wrench
         std::llround(params.refine.random_tests_per_point * static_cast<double>(points.size())));
     if (params.method != SearchMethod::kPaper || tests == 0 || stop()) return {};
     const auto start = Clock::now();  // refinement's time (refine_s) includes this
-    RandomBaselineParams rp;
-    rp.half_angle_deg = params.search.half_angle_deg;
-    rp.seed = detail::splitmix64(params.search.seed ^ 0x5EEDF0E5EED5ull);
-    rp.threads = params.search.threads;
+    RandomBaselineParams rp = random_params(params);
+    rp.seed = detail::splitmix64(params.search.seed ^ 0x5EEDF0E5EED5ull);  // a stream of its own
     rp.max_tests = tests;
-    rp.cone_edges = params.cone_edges;
-    rp.cancel = params.search.cancel;
     if (stop.timed)
         rp.time_budget_s =
             std::max(1e-3, std::chrono::duration<double>(stop.deadline - Clock::now()).count());

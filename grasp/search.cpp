@@ -313,10 +313,9 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
     // 1. Line 3 at the top level (d = 1), once; the thread that then starts the workers
     // (ParallelStart) helps with it.
     TopLevelWalk walk(ctx, stats.initial_cube);
-    std::vector<std::uint32_t> starter_cells;
+    std::vector<std::uint32_t> starter_cells, own_cells;  // each thread's buffer of the walk
     ParallelStart workers(params.threads, [&] { walk.walk(starter_cells); });
-    Workspace top_ws(ctx);
-    walk.walk(top_ws.cells);
+    walk.walk(own_cells);
     if (!workers.wait_prelude()) workers.wait();  // rethrows
     GroupedHits grouped;
     walk.group(grouped);

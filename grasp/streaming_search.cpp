@@ -149,10 +149,9 @@ StreamingSearch::StreamingSearch(const SurfacePoints& input, const SearchParams&
     impl_->root_path = splitmix64(p.seed);
     auto ctx = impl_->context(0.0);
     TopLevelWalk walk(*ctx, impl_->initial);
-    std::vector<std::uint32_t> starter_cells;
+    std::vector<std::uint32_t> starter_cells, own_cells;  // each thread's buffer of the walk
     impl_->starter = std::make_unique<ParallelStart>(p.threads, [&] { walk.walk(starter_cells); });
-    Workspace ws(*ctx);
-    walk.walk(ws.cells);
+    walk.walk(own_cells);
     if (!impl_->starter->wait_prelude()) impl_->starter->wait();  // rethrows
     walk.group(impl_->top);
 }
