@@ -33,6 +33,7 @@ Command add_run_command(CLI::App& app) {
         std::string until;
         bool dump_stages = false, quiet = false, json_progress = false, no_grasp = false;
         bool no_diversity = false, no_refine = false, no_stream = false, no_complete = false;
+        ObjectChoice objects;
     };
     auto o = std::make_shared<Options>();
     CLI::App* cmd = app.add_subcommand(
@@ -75,6 +76,17 @@ Command add_run_command(CLI::App& app) {
                     "worker threads for the whole run, 0 = all cores (a cap: it does not change "
                     "the config or the results)")
         ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--pick-pixel", o->objects.pick_pixel,
+                    "grasp only the object under pixel U,V (column, row) of a depth image or an "
+                    "organised PCD");
+    cmd->add_option("--pick-point", o->objects.pick_point,
+                    "grasp only the object nearest X,Y,Z (world frame, metres; the camera frame "
+                    "for a depth image without a pose)");
+    cmd->add_option("--object-mask", o->objects.object_mask,
+                    "a detector's label image (8/16-bit PNG, the depth image's size): each "
+                    "non-zero value is one object, grasped on its own");
+    cmd->add_option("--max-objects", o->objects.max_objects,
+                    "grasp the largest N objects of the frame (default 10)");
     cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
     cmd->add_flag("--json-progress", o->json_progress,
                   "progress on stderr as one JSON object per line");
@@ -82,6 +94,8 @@ Command add_run_command(CLI::App& app) {
         if (o->no_diversity) o->overrides.push_back("grasp.diversity=false");
         if (o->no_refine) o->overrides.push_back("grasp.refine=false");
         if (o->no_stream) o->overrides.push_back("grasp.stream=false");
+        for (std::string& a : object_choice_overrides(o->objects))
+            o->overrides.push_back(std::move(a));
         RunInput in;
         in.input = o->input;
         in.overrides = o->overrides;

@@ -4,11 +4,14 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <iterator>
 #include <limits>
 #include <optional>
+#include <unordered_set>
 
+#include "geometry/knn_tree.hpp"
 #include "geometry/number_text.hpp"
 #include "geometry/range_buffer.hpp"
 #include "grasp/error.hpp"
@@ -61,7 +64,7 @@ struct Hypothesis {
     Eigen::Vector3f normal = Eigen::Vector3f::Zero();  // mirror: the plane's; rotation: the axis
     Eigen::Vector3f foot = Eigen::Vector3f::Zero();    // rotation: a point of the axis
     float offset = 0.0f;                               // mirror: the plane is normal·x = offset
-    double violation_share = 1.0, inferred_share = 0.0, gain = 0.0,
+    double violation_share = 1.0, inferred_share = 0.0, gain = 0.0, outside_share = 0.0,
            cost = std::numeric_limits<double>::infinity();
     bool acceptable = false;
 };
@@ -70,12 +73,69 @@ std::string vec_text(const Eigen::Vector3f& v) {
     return "[" + number_text(v.x()) + ", " + number_text(v.y()) + ", " + number_text(v.z()) + "]";
 }
 
+/// The pixels a single view saw an object at: its seen points' projections, each widened to the
+/// points' spacing plus `margin_px`. Every part of the object, seen or hidden, projects inside it
+/// unless something else hides it, and space hidden behind another object is not evidence of
+/// this one: a copy that projects outside is not supported by the view.
+class Silhouette {
+  public:
+    Silhouette(const Sensor& sensor, const std::vector<Eigen::Vector3f>& points, double spacing_m,
+               int margin_px)
+        : sensor_(sensor), width_(sensor.image_width), height_(sensor.image_height) {
+        inside_.assign(static_cast<std::size_t>(width_) * height_, 0);
+        const Eigen::Isometry3d T = sensor.T_world_sensor.inverse();
+        for (const Eigen::Vector3f& p : points) {
+            const Eigen::Vector3d c = T * p.cast<double>();
+            const auto px = sensor.project(p.cast<double>());
+            if (!px) continue;
+            const int r =
+                static_cast<int>(std::ceil(spacing_m * sensor.intrinsics->fx / c.z())) + margin_px;
+            const long u0 = std::lround(px->x()), v0 = std::lround(px->y());
+            for (long v = std::max(0L, v0 - r); v <= std::min<long>(height_ - 1, v0 + r); ++v)
+                for (long u = std::max(0L, u0 - r); u <= std::min<long>(width_ - 1, u0 + r); ++u)
+                    inside_[static_cast<std::size_t>(v) * width_ + u] = 1;
+        }
+    }
+    /// True when `q` projects into the silhouette (a point outside the image is outside it).
+    bool contains(const Eigen::Vector3f& q) const {
+        const auto px = sensor_.project(q.cast<double>());
+        if (!px) return false;
+        const long u = std::lround(px->x()), v = std::lround(px->y());
+        if (u < 0 || v < 0 || u >= static_cast<long>(width_) || v >= static_cast<long>(height_))
+            return false;
+        return inside_[static_cast<std::size_t>(v) * width_ + u] != 0;
+    }
+
+  private:
+    const Sensor& sensor_;
+    std::uint32_t width_, height_;
+    std::vector<std::uint8_t> inside_;
+};
+
+/// Median distance from a point to its nearest neighbour, over a sample of the points.
+double point_spacing(const std::vector<Eigen::Vector3f>& points) {
+    if (points.size() < 2) return 0.0;
+    const KnnTree tree(points);
+    std::vector<double> d;
+    std::vector<KnnTree::Neighbour> nn;
+    const std::size_t stride = std::max<std::size_t>(1, points.size() / 500);
+    for (std::size_t i = 0; i < points.size(); i += stride) {
+        tree.nearest_sorted(points[i], 2, nn);
+        if (nn.size() == 2) d.push_back(std::sqrt(static_cast<double>(nn[1].first)));
+    }
+    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+    return d[d.size() / 2];
+}
+
 class Scorer {
   public:
     Scorer(const CompleteSymmetryParams& params, const RangeBuffer& view,
            const std::optional<Plane>& support, std::vector<Eigen::Vector3f> sample,
-           const Eigen::Vector3f& centroid, float spread)
+           const Eigen::Vector3f& centroid, float spread, const Silhouette* silhouette,
+           const std::atomic<bool>* cancel)
         : params_(params),
+          silhouette_(silhouette),
+          cancel_(cancel),
           view_(view),
           support_(support),
           sample_(std::move(sample)),
@@ -91,7 +151,8 @@ class Scorer {
     }
 
     void score(Hypothesis& h) const {
-        std::size_t violations = 0, inferred = 0, total = 0;
+        if (cancel_ && cancel_->load()) return;
+        std::size_t violations = 0, inferred = 0, total = 0, outside = 0;
         double distance = 0.0;
         std::vector<float> protrusion;  // per copy, in scales, up to 1
         std::vector<std::int64_t> new_cells;
@@ -118,6 +179,7 @@ class Scorer {
                 const float margin = view_.margin(q);
                 if (std::isnan(margin) || margin < -tol) {  // unknown, or hidden: new surface
                     ++inferred;
+                    if (silhouette_ && !silhouette_->contains(q)) ++outside;
                     new_cells.push_back(cell_of(q));
                     continue;
                 }
@@ -148,8 +210,10 @@ class Scorer {
         for (std::size_t i = 0; i < kept; ++i) protruding += protrusion[i];
         h.cost = kCompactnessWeight * distance / total / spread_ +
                  kViolationWeight * protruding / total - h.gain;
-        h.acceptable =
-            h.violation_share <= params_.max_violations && h.inferred_share >= params_.min_inferred;
+        h.outside_share = inferred ? static_cast<double>(outside) / inferred : 0.0;
+        h.acceptable = h.violation_share <= params_.max_violations &&
+                       h.inferred_share >= params_.min_inferred &&
+                       h.outside_share <= params_.max_outside_silhouette;
     }
 
   private:
@@ -160,6 +224,8 @@ class Scorer {
         return (c(q.x()) << 42) | (c(q.y()) << 21) | c(q.z());
     }
     const CompleteSymmetryParams& params_;
+    const Silhouette* silhouette_;
+    const std::atomic<bool>* cancel_;
     const RangeBuffer& view_;
     const std::optional<Plane>& support_;
     std::vector<Eigen::Vector3f> sample_;
@@ -267,6 +333,15 @@ void CompleteSymmetryParams::validate() const {
     if (!(min_inferred > 0.0 && min_inferred <= 1.0))
         throw InputError(kStage,
                          "min_inferred = " + number_text(min_inferred) + " must be in (0, 1]");
+    if (!(max_inferred_share > 0.0 && max_inferred_share <= 1.0))
+        throw InputError(kStage, "max_inferred_share = " + number_text(max_inferred_share) +
+                                     " must be in (0, 1]");
+    if (!(max_outside_silhouette >= 0.0 && max_outside_silhouette <= 1.0))
+        throw InputError(kStage, "max_outside_silhouette = " + number_text(max_outside_silhouette) +
+                                     " must be in [0, 1]");
+    if (silhouette_margin_px < 0)
+        throw InputError(kStage, "silhouette_margin_px = " + std::to_string(silhouette_margin_px) +
+                                     " must be >= 0");
     if (evaluation_points < 16)
         throw InputError(
             kStage, "evaluation_points = " + std::to_string(evaluation_points) + " must be >= 16");
@@ -327,16 +402,36 @@ StageOutput CompleteSymmetry::compute(const Cloud& in, PipelineContext& context,
     const std::size_t stride =
         std::max<std::size_t>(1, in.size() / static_cast<std::size_t>(params_.evaluation_points));
     for (std::size_t i = 0; i < in.size(); i += stride) sample.push_back(in.positions[i]);
-    const Scorer scorer(params_, view, context.support_plane, sample, centroid, spread);
+    const double spacing = point_spacing(in.positions);
+    std::optional<Silhouette> silhouette;
+    if (from_image && params_.max_outside_silhouette < 1.0)
+        silhouette.emplace(sensor, in.positions, spacing, params_.silhouette_margin_px);
+    const Scorer scorer(params_, view, context.support_plane, sample, centroid, spread,
+                        silhouette ? &*silhouette : nullptr, context.cancel);
 
     const bool mirrors = params_.kind != "rotational", rotations = params_.kind != "mirror";
     const float step = static_cast<float>(params_.angle_step_deg * M_PI / 180.0);
     std::size_t tried = 0;
     std::optional<Hypothesis> best;
+    // The acceptable hypotheses of lowest cost: when the best would infer more than the view
+    // supports (max_inferred_share), the next is tried.
+    std::vector<Hypothesis> runners_up;
     const auto consider = [&](std::vector<Hypothesis>& hs) {
         tried += hs.size();
         const Hypothesis* b = best_of(hs, scorer);
         if (b && (!best || b->cost < best->cost)) best = *b;
+        for (const Hypothesis& h : hs)
+            if (h.acceptable) runners_up.push_back(h);
+        std::sort(runners_up.begin(), runners_up.end(),
+                  [](const Hypothesis& a, const Hypothesis& c) { return a.cost < c.cost; });
+        // One per kind, the best of each: variants of one plane differ by a step only.
+        std::vector<Hypothesis> distinct;
+        for (Hypothesis& h : runners_up) {
+            bool seen = false;
+            for (const Hypothesis& d : distinct) seen = seen || d.kind == h.kind;
+            if (!seen) distinct.push_back(std::move(h));
+        }
+        runners_up = std::move(distinct);
     };
 
     if (context.support_plane) {
@@ -430,45 +525,92 @@ StageOutput CompleteSymmetry::compute(const Cloud& in, PipelineContext& context,
         consider(hs);
     }
     report.add("hypotheses", static_cast<double>(tried));
+    if (context.cancel && context.cancel->load()) throw InputError("interrupted", "stopped");
     if (!best)
         return leave("no symmetric completion explains this view: each of " +
                      std::to_string(tried) + " hypotheses put more than " +
                      number_text(100.0 * params_.max_violations) +
                      "% of its copies in space the sensor saw as empty or under the support, or "
                      "fewer than " +
-                     number_text(100.0 * params_.min_inferred) + "% on surface it could not see");
+                     number_text(100.0 * params_.min_inferred) +
+                     "% on surface it could not see, or more than " +
+                     number_text(100.0 * params_.max_outside_silhouette) +
+                     "% of its new surface outside the object's silhouette in the image (hidden "
+                     "behind something else, which the view does not support)");
 
-    // The full rotation completes with finer copies than it was scored on.
-    if (best->kind == "rotation")
-        best->copies = rotation_hypothesis(best->normal, best->foot, 0, kFinalSweepCopies).copies;
-
-    // The completed cloud: the seen points, then each copy that lands on new surface.
-    Cloud out = in;
-    out.add_field("observed", 1.0f);  // keeps the values of an existing field
+    // The completed cloud: the seen points, then each copy that lands on new surface, thinned to
+    // the seen points' spacing (a rotation makes dozens of copies of each seen point, and
+    // `sample` would draw nearly all its points from guesses).
+    const double cell = std::max(spacing, 1e-4);
     const float tol = static_cast<float>(params_.tolerance);
-    std::size_t inferred = 0;
-    for (const Map& t : best->copies) {
-        for (std::size_t i = 0; i < in.size(); ++i) {
-            const Eigen::Vector3f q = t(in.positions[i]);
-            if (context.support_plane && context.support_plane->normal.cast<float>().dot(q) +
-                                                 static_cast<float>(context.support_plane->offset) <
-                                             -tol)
-                continue;
-            const RangeBuffer::Seen seen = view.classify(q, tol);
-            if (seen == RangeBuffer::Seen::kSeenThrough || seen == RangeBuffer::Seen::kOnSurface)
-                continue;
-            out.positions.push_back(q);
-            out.normals.push_back((t.A * in.normals[i]).normalized());
-            if (!out.sensor_ids.empty()) out.sensor_ids.push_back(in.sensor_ids[i]);
-            for (PointField& f : out.fields) {
-                if (f.name == "observed") continue;
-                f.values.push_back(f.values[i]);
+    const auto key = [&](const Eigen::Vector3f& q) {
+        const auto c = [&](float v) {
+            return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / cell)) &
+                                              0x1FFFFF);
+        };
+        return (c(q.x()) << 42) | (c(q.y()) << 21) | c(q.z());
+    };
+    std::size_t inferred = 0, thinned = 0;
+    const auto complete = [&](Hypothesis& h) {
+        // The full rotation completes with finer copies than it was scored on.
+        if (h.kind == "rotation")
+            h.copies = rotation_hypothesis(h.normal, h.foot, 0, kFinalSweepCopies).copies;
+        Cloud out = in;
+        out.add_field("observed", 1.0f);  // keeps the values of an existing field
+        inferred = 0;
+        thinned = 0;
+        std::unordered_set<std::uint64_t> occupied;
+        for (const Eigen::Vector3f& p : in.positions) occupied.insert(key(p));
+        for (const Map& t : h.copies) {
+            for (std::size_t i = 0; i < in.size(); ++i) {
+                const Eigen::Vector3f q = t(in.positions[i]);
+                if (context.support_plane &&
+                    context.support_plane->normal.cast<float>().dot(q) +
+                            static_cast<float>(context.support_plane->offset) <
+                        -tol)
+                    continue;
+                const RangeBuffer::Seen seen = view.classify(q, tol);
+                if (seen == RangeBuffer::Seen::kSeenThrough || seen == RangeBuffer::Seen::kOnSurface)
+                    continue;
+                if (!occupied.insert(key(q)).second) {
+                    ++thinned;
+                    continue;
+                }
+                out.positions.push_back(q);
+                out.normals.push_back((t.A * in.normals[i]).normalized());
+                if (!out.sensor_ids.empty()) out.sensor_ids.push_back(in.sensor_ids[i]);
+                for (PointField& f : out.fields) {
+                    if (f.name == "observed") continue;
+                    f.values.push_back(f.values[i]);
+                }
+                ++inferred;
             }
-            ++inferred;
         }
+        out.field("observed")->resize(out.size(), 0.0f);  // the inferred points
+        return out;
+    };
+    Cloud out;
+    double share = 1.0;
+    std::string refused;
+    for (Hypothesis& h : runners_up) {
+        out = complete(h);
+        share = static_cast<double>(inferred) / static_cast<double>(out.size());
+        if (share <= params_.max_inferred_share) {
+            best = h;
+            break;
+        }
+        refused += (refused.empty() ? "" : "; ") + h.kind + " would infer " +
+                   number_text(std::round(1000.0 * share) / 10.0) + "%";
+        share = 1.0;
     }
-    out.field("observed")->resize(out.size(), 0.0f);  // the inferred points
-
+    if (share > params_.max_inferred_share)
+        return leave("every acceptable hypothesis would infer more of the object than one view "
+                     "supports (max_inferred_share = " +
+                     number_text(100.0 * params_.max_inferred_share) + "%): " + refused);
+    report.add("thinned_points", static_cast<double>(thinned));
+    report.add("inferred_point_share", share);
+    report.add("outside_silhouette_share", best->outside_share);
+    if (!refused.empty()) report.note("refused", refused);
     report.add("completed", 1);
     report.add("inferred_points", static_cast<double>(inferred));
     report.add("violation_share", best->violation_share);

@@ -45,6 +45,13 @@ struct CompleteSymmetryParams {
     double min_inferred = 0.25;    ///< smallest share of copies on new surface, (0, 1]
     int evaluation_points = 256;   ///< seen points each hypothesis is scored on, >= 16
     double bin_deg = 0.25;         ///< direction bins of the sensor's range buffer, degrees, > 0
+    /// Largest share of the completed object's points that may be inferred (after thinning):
+    /// a camera sees about half of an object, so much more is a guess, (0, 1].
+    double max_inferred_share = 0.6;
+    /// Largest share of a hypothesis's new surface that may project outside the object's seen
+    /// silhouette in the depth image (behind another object, or beside it), [0, 1]; 1 = no test.
+    double max_outside_silhouette = 0.1;
+    int silhouette_margin_px = 2;  ///< the silhouette's widening beyond the points' spacing, px
     /// Throws InputError("complete_symmetry", ...) naming the parameter.
     void validate() const;
     template <class V>
@@ -57,6 +64,11 @@ struct CompleteSymmetryParams {
         v("min_inferred", min_inferred, "smallest share of copies on new surface");
         v("evaluation_points", evaluation_points, "seen points each hypothesis is scored on");
         v("bin_deg", bin_deg, "direction bins of the sensor's range buffer, degrees");
+        v("max_inferred_share", max_inferred_share,
+          "largest share of the completed object inferred (after thinning)");
+        v("max_outside_silhouette", max_outside_silhouette,
+          "largest share of new surface outside the object's silhouette in the image");
+        v("silhouette_margin_px", silhouette_margin_px, "widening of the silhouette, pixels");
     }
 };
 

@@ -67,4 +67,52 @@ std::vector<double> convex_part_shares(const std::vector<Eigen::Vector3f>& point
     return shares;
 }
 
+std::vector<std::uint32_t> convex_part_labels(const std::vector<Eigen::Vector3f>& points,
+                                              const Eigen::Vector3d& viewpoint,
+                                              const ConvexPartsParams& params) {
+    std::vector<std::uint32_t> out(points.size(), 1);
+    if (points.size() < 30) return out;
+    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+    cloud->reserve(points.size());
+    const Eigen::Vector3f o = viewpoint.cast<float>();
+    for (const Eigen::Vector3f& p : points) {
+        const Eigen::Vector3f q = p - o;
+        cloud->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+    }
+    pcl::SupervoxelClustering<pcl::PointXYZ> supervoxels(static_cast<float>(params.voxel),
+                                                         static_cast<float>(params.seed));
+    supervoxels.setUseSingleCameraTransform(false);
+    supervoxels.setInputCloud(cloud);
+    supervoxels.setColorImportance(0.0f);
+    supervoxels.setSpatialImportance(1.0f);
+    supervoxels.setNormalImportance(4.0f);
+    std::map<std::uint32_t, pcl::Supervoxel<pcl::PointXYZ>::Ptr> clusters;
+    supervoxels.extract(clusters);
+    if (clusters.size() < 2) return out;
+    std::multimap<std::uint32_t, std::uint32_t> adjacency;
+    supervoxels.getSupervoxelAdjacency(adjacency);
+    pcl::LCCPSegmentation<pcl::PointXYZ> lccp;
+    lccp.setConcavityToleranceThreshold(static_cast<float>(params.concavity_deg));
+    lccp.setKFactor(0);
+    lccp.setInputSupervoxels(clusters, adjacency);
+    lccp.segment();
+    // The supervoxel labels of the input points, relabelled to parts.
+    pcl::PointCloud<pcl::PointXYZL>::Ptr labelled = supervoxels.getLabeledCloud();
+    if (labelled->size() != points.size()) return out;
+    lccp.relabelCloud(*labelled);
+    std::map<std::uint32_t, std::size_t> sizes;
+    for (const auto& p : *labelled)
+        if (p.label != 0) ++sizes[p.label];
+    std::vector<std::pair<std::size_t, std::uint32_t>> order;
+    for (const auto& [label, n] : sizes) order.emplace_back(n, label);
+    std::stable_sort(order.begin(), order.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::map<std::uint32_t, std::uint32_t> rank;
+    for (std::size_t k = 0; k < order.size(); ++k)
+        rank[order[k].second] = static_cast<std::uint32_t>(k + 1);
+    for (std::size_t i = 0; i < points.size(); ++i)
+        out[i] = (*labelled)[i].label == 0 ? 0 : rank[(*labelled)[i].label];
+    return out;
+}
+
 }  // namespace fcgrasp

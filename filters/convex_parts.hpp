@@ -5,6 +5,7 @@
 /// object's faces meet at convex edges, so a cluster made of several objects falls apart into
 /// several large parts; select_cluster uses this to warn.
 #include <Eigen/Core>
+#include <cstdint>
 #include <vector>
 
 namespace fcgrasp {
@@ -22,5 +23,12 @@ struct ConvexPartsParams {
 std::vector<double> convex_part_shares(const std::vector<Eigen::Vector3f>& points,
                                        const Eigen::Vector3d& viewpoint,
                                        const ConvexPartsParams& params = {});
+
+/// Per point of `points`, its locally convex part (as convex_part_shares finds them): parts are
+/// numbered 1, 2, ... by size, largest first; 0 for a point in no supervoxel. Fewer than 30
+/// points are one part.
+std::vector<std::uint32_t> convex_part_labels(const std::vector<Eigen::Vector3f>& points,
+                                              const Eigen::Vector3d& viewpoint,
+                                              const ConvexPartsParams& params = {});
 
 }  // namespace fcgrasp

@@ -46,6 +46,19 @@ void Intrinsics::validate() const {
     }
 }
 
+std::optional<Eigen::Vector2d> Sensor::project(const Eigen::Vector3d& p) const {
+    if (!intrinsics) return std::nullopt;
+    const Eigen::Vector3d c = T_world_sensor.inverse() * p;
+    if (!(c.z() > 0.0)) return std::nullopt;
+    return Eigen::Vector2d(intrinsics->fx * c.x() / c.z() + intrinsics->cx,
+                           intrinsics->fy * c.y() / c.z() + intrinsics->cy);
+}
+
+Eigen::Vector3d Sensor::back_project(double u, double v, double z_m) const {
+    const Intrinsics& k = *intrinsics;
+    return T_world_sensor * Eigen::Vector3d((u - k.cx) / k.fx * z_m, (v - k.cy) / k.fy * z_m, z_m);
+}
+
 bool Cloud::has_sensor_axes() const {
     return !sensors.empty() &&
            std::all_of(sensors.begin(), sensors.end(), [](const Sensor& s) { return s.has_axis; });

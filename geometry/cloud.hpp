@@ -4,6 +4,8 @@
 /// pipeline-wide context that stages read and add to.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
+#include <atomic>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -41,6 +43,11 @@ struct Sensor {
     std::uint32_t image_width = 0, image_height = 0;
 
     Eigen::Vector3d origin() const { return T_world_sensor.translation(); }
+    /// The pixel (u, v) that world point `p` projects to, or nothing when the sensor has no
+    /// intrinsics or `p` is not in front of it (z <= 0). Not clipped to the image.
+    std::optional<Eigen::Vector2d> project(const Eigen::Vector3d& p) const;
+    /// The world point at depth `z_m` (along the optical axis) of pixel (u, v); intrinsics needed.
+    Eigen::Vector3d back_project(double u, double v, double z_m) const;
     /// Unit optical axis (+z of the sensor frame) in the world frame.
     Eigen::Vector3d axis() const { return T_world_sensor.linear().col(2).normalized(); }
 };
@@ -66,6 +73,27 @@ inline constexpr const char* kOrientationConfidenceField = "orientation_confiden
 /// a plane, at most 1/3. Near an edge or a corner it is large, and the estimated normal there is
 /// a blur of the faces' normals; grasp.max_surface_variation filters on it.
 inline constexpr const char* kSurfaceVariationField = "surface_variation";
+
+/// The field segment_objects adds: per point, the id (>= 1, as float) of the object it belongs to.
+/// Once a cloud has it, the runner runs every later stage and the search once per object.
+inline constexpr const char* kObjectField = "object";
+
+/// One object segment_objects found, as the grasps document reports it.
+struct ObjectInfo {
+    std::uint32_t id = 0;        ///< the `object` field's value, >= 1
+    std::size_t points = 0;      ///< its seen points when segmented (after downsampling)
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< world, metres
+    Eigen::Vector3d extent = Eigen::Vector3d::Zero();    ///< world axis-aligned box size, metres
+    /// Its box in the sensor's image, [u_min, v_min, u_max, v_max] pixels, when it has one.
+    std::optional<std::array<int, 4>> pixel_box;
+};
+
+/// A label image of the sensor's size (0 = no object), row-major: a detector's mask in, the
+/// objects found out (objects.png).
+struct LabelImage {
+    std::uint32_t width = 0, height = 0;
+    std::vector<std::uint16_t> labels;
+};
 
 /// A point cloud in the world frame (metres). Every per-point array is either empty or has
 /// exactly size() entries, and every position is finite: sources drop the holes of organised
@@ -138,8 +166,16 @@ struct PipelineContext {
     /// Points of the scene before downsampling (set by the first voxel_downsample), the
     /// obstacles of the reachability test.
     std::vector<Eigen::Vector3f> dense_positions;
-    /// The depth images of a depth source, one per sensor.
+    /// The depth images of a depth source, one per sensor (also of an organised scan whose
+    /// camera the source could fit).
     std::vector<DepthImage> depth_images;
+    /// A detector's object labels for the first sensor's image (source key `object_mask`).
+    std::optional<LabelImage> object_mask;
+    /// The objects segment_objects kept, by id, and their pixels in the first sensor's image.
+    std::vector<ObjectInfo> objects;
+    std::optional<LabelImage> object_labels;
+    /// The run's cancel flag (Ctrl-C): long stages poll it and throw InputError("interrupted").
+    const std::atomic<bool>* cancel = nullptr;
 };
 
 /// Per-point fields of a cloud, as bits, for the stage contracts.

@@ -334,8 +334,10 @@ nlohmann::json read_json(const std::string& path) {
 
 VerifyOutcome verify_grasps_document(const nlohmann::json& doc, const std::string& subject,
                                      int cone_edges_override) {
-    if (!doc.is_object() || !doc.contains("format") || doc["format"] != "fcgrasp.grasps/1")
-        throw InputError(subject, "not a fcgrasp.grasps/1 file (\"format\" is missing or wrong)");
+    if (!doc.is_object() || !doc.contains("format") ||
+        (doc["format"] != "fcgrasp.grasps/1" && doc["format"] != "fcgrasp.grasps/2"))
+        throw InputError(subject,
+                         "not a fcgrasp.grasps/1 file nor /2 (\"format\" is missing or wrong)");
     ForceClosureParams fc;
     const nlohmann::json params = doc.contains("parameters") && doc["parameters"].is_object()
                                       ? doc["parameters"]

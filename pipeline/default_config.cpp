@@ -188,7 +188,7 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
             d.kind = "single view";
             d.note = "a single view (" + why +
                      "): treated like a depth image: up to 3 m from the sensor, table removed, "
-                     "the largest object kept, normals oriented away from the sensor" +
+                     "the objects on it found and grasped one by one, normals oriented away from the sensor" +
                      std::string(options.complete ? ", the unseen side completed by symmetry"
                                                   : " (--no-complete: not completed)") +
                      units_note;
@@ -200,7 +200,7 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
               << "  - depth_range: { min: 0.0, max: 3.0 }\n"
               << "  - remove_plane: { distance: 0.01 }\n"
               << "  - voxel_downsample: { leaf_size: 0.004 }\n"
-              << "  - select_cluster: { tolerance: 0.02, pick: largest }\n"
+              << "  - segment_objects: {}\n"
               << "  - estimate_normals: { k: 20 }\n"
               << "  - orient_normals: { method: viewpoint }\n"
               << (options.complete ? "  - complete_symmetry: {}\n" : "")
@@ -243,8 +243,8 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
         d.kind = "single view";
         d.note =
             "a depth image (a single view; depth in " + scale_note +
-            "): 0.2 to 3 m, table removed, the largest object kept, normals oriented away from "
-            "the camera" +
+            "): 0.2 to 3 m, table removed, the objects on it found and grasped one by one, normals "
+            "oriented away from the camera" +
             std::string(options.complete ? ", the unseen side completed by symmetry"
                                          : " (--no-complete: not completed)");
         y << "# Default pipeline for a depth image (fcgrasp run "
@@ -254,7 +254,7 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
           << "  - depth_range: { min: 0.2, max: 3.0 }\n"
           << "  - remove_plane: { distance: 0.01 }\n"
           << "  - voxel_downsample: { leaf_size: 0.004 }\n"
-          << "  - select_cluster: { tolerance: 0.02, pick: largest }\n"
+          << "  - segment_objects: {}\n"
           << "  - estimate_normals: { k: 20 }\n"
           << "  - orient_normals: { method: viewpoint }\n"
           << (options.complete ? "  - complete_symmetry: {}\n" : "")
@@ -275,6 +275,64 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
 bool is_pipeline_config(const std::string& path) {
     const std::string e = text::lower_extension(path);
     return e == ".yaml" || e == ".yml";
+}
+
+namespace {
+
+/// "a,b[,c]" as numbers; throws InputError(option, ...) unless it has `count` finite numbers.
+std::vector<double> numbers_of(const std::string& option, const std::string& text,
+                               std::size_t count, const char* form) {
+    std::vector<double> v;
+    std::stringstream ss(text);
+    for (std::string part; std::getline(ss, part, ',');) {
+        char* end = nullptr;
+        const double x = std::strtod(part.c_str(), &end);
+        if (part.empty() || end == part.c_str() || *end != '\0' || !std::isfinite(x))
+            throw InputError(option, "'" + text + "' must be " + form);
+        v.push_back(x);
+    }
+    if (v.size() != count) throw InputError(option, "'" + text + "' must be " + form);
+    return v;
+}
+
+}  // namespace
+
+std::vector<std::string> object_choice_overrides(const ObjectChoice& c) {
+    std::vector<std::string> o;
+    if (!c.pick_pixel.empty() && !c.pick_point.empty())
+        throw InputError("--pick-pixel", "give --pick-pixel or --pick-point, not both");
+    if (!c.pick_pixel.empty()) {
+        const auto v =
+            numbers_of("--pick-pixel", c.pick_pixel, 2, "U,V (column, row), e.g. 365,322");
+        if (v[0] < 0 || v[1] < 0 || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
+            throw InputError("--pick-pixel",
+                             "'" + c.pick_pixel + "' must be whole pixels U,V >= 0 (column, row)");
+        o.push_back("stages.segment_objects.pick=pixel");
+        o.push_back("stages.segment_objects.pixel=[" + number(v[0]) + ", " + number(v[1]) + "]");
+    }
+    if (!c.pick_point.empty()) {
+        const auto v =
+            numbers_of("--pick-point", c.pick_point, 3, "X,Y,Z in metres, e.g. 0.07,0.14,0.99");
+        std::ostringstream p;
+        p.precision(17);
+        p << "stages.segment_objects.point=[" << v[0] << ", " << v[1] << ", " << v[2] << "]";
+        o.push_back("stages.segment_objects.pick=point");
+        o.push_back(p.str());
+    }
+    if (!c.object_mask.empty()) {
+        if (!fs::exists(c.object_mask))
+            throw InputError(c.object_mask, "no such file (--object-mask)");
+        YAML::Emitter q;
+        q << YAML::DoubleQuoted << fs::absolute(c.object_mask).lexically_normal().string();
+        o.push_back(std::string("source.object_mask=") + q.c_str());
+    }
+    if (c.max_objects != 0) {
+        if (c.max_objects < 1)
+            throw InputError("--max-objects",
+                             "= " + std::to_string(c.max_objects) + " must be >= 1");
+        o.push_back("stages.segment_objects.max_objects=" + std::to_string(c.max_objects));
+    }
+    return o;
 }
 
 PipelineConfig run_input_config(const RunInput& in, std::string* note) {

@@ -39,6 +39,19 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
                                  const DefaultPipelineOptions& options);
 
 /// What `fcgrasp run INPUT` (and each item of `fcgrasp batch`) runs.
+/// The objects a user names on `fcgrasp run` (and in batch manifests and fcgrasp.run): each
+/// becomes overrides of segment_objects' keys and the source's object_mask.
+struct ObjectChoice {
+    std::string pick_pixel;   ///< "U,V": the object under that pixel (column, row)
+    std::string pick_point;   ///< "X,Y,Z": the object nearest that world point, metres
+    std::string object_mask;  ///< a detector's label image (PNG), each non-zero value an object
+    int max_objects = 0;      ///< the largest N objects (0 = segment_objects' default)
+};
+
+/// The overrides (`--set` assignments) of `choice`. Throws InputError naming the option for a
+/// malformed value ("--pick-pixel", "'a,b' must be U,V ...") or a missing mask file.
+std::vector<std::string> object_choice_overrides(const ObjectChoice& choice);
+
 struct RunInput {
     std::string input;                   ///< a pipeline YAML, or a scan, mesh or depth image
     std::vector<std::string> overrides;  ///< KEY=VALUE overrides in order (a later one wins)

@@ -13,6 +13,7 @@
 #include "filters/radius_outlier_removal.hpp"
 #include "filters/remove_plane.hpp"
 #include "filters/sample.hpp"
+#include "filters/segment_objects.hpp"
 #include "filters/select_cluster.hpp"
 #include "filters/statistical_outlier_removal.hpp"
 #include "filters/voxel_downsample.hpp"
@@ -26,17 +27,23 @@ namespace {
 // through v.choice(name, member, parse, print, doc).
 
 template <class T>
+struct is_double_array : std::false_type {};
+template <std::size_t N>
+struct is_double_array<std::array<double, N>> : std::true_type {};
+
+template <class T>
 constexpr const char* type_name() {
     if constexpr (std::is_same_v<T, std::string>) return "string";
     if constexpr (std::is_same_v<T, bool>) return "boolean";
     if constexpr (std::is_same_v<T, std::array<double, 3>>) return "[x, y, z]";
+    if constexpr (std::is_same_v<T, std::array<double, 2>>) return "[u, v]";
     if constexpr (std::is_integral_v<T>) return "integer";
     return "number";
 }
 
 template <class T>
 YAML::Node to_yaml(const T& value) {
-    if constexpr (std::is_same_v<T, std::array<double, 3>>) {
+    if constexpr (is_double_array<T>::value) {
         YAML::Node n;
         for (double v : value) n.push_back(yaml_number(v));
         n.SetStyle(YAML::EmitterStyle::Flow);
@@ -50,13 +57,13 @@ YAML::Node to_yaml(const T& value) {
 
 template <class T>
 void from_yaml(const YAML::Node& n, const std::string& where, T& value) {
-    if constexpr (std::is_same_v<T, std::array<double, 3>>) {
-        if (!n.IsSequence() || n.size() != 3)
+    if constexpr (is_double_array<T>::value) {
+        if (!n.IsSequence() || n.size() != value.size())
             throw InputError(
                 yaml_subject(n, where),
-                "expected [x, y, z], got " +
+                std::string("expected ") + type_name<T>() + ", got " +
                     (n.IsSequence() ? "a list of " + std::to_string(n.size()) : yaml_shown(n)));
-        for (int i = 0; i < 3; ++i)
+        for (std::size_t i = 0; i < value.size(); ++i)
             value[i] = yaml_scalar<double>(n[i], where + "[" + std::to_string(i) + "]", "a number");
     } else if constexpr (std::is_same_v<T, std::string>) {
         value = yaml_scalar<std::string>(n, where, "a string");
@@ -204,6 +211,7 @@ const std::vector<Entry>& registry() {
         entry<RadiusOutlierRemoval>(),
         entry<RemovePlane>(),
         entry<SelectCluster>(),
+        entry<SegmentObjects>(),
         entry<VoxelDownsample>(),
         entry<Sample>(),
         entry<EstimateNormals>(),

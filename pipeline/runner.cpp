@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -19,6 +20,7 @@
 #include "pipeline/output_folder.hpp"
 #include "pipeline/provenance.hpp"
 #include "pipeline/source.hpp"
+#include "pipeline/sources/depth.hpp"
 #include "report/grasps_ply.hpp"
 #include "report/report.hpp"
 
@@ -95,6 +97,8 @@ class Run {
         result_.source_seconds = seconds_since(t);
         cloud_ = std::move(source_.cloud);
         context_.depth_images = std::move(source_.depth_images);
+        context_.object_mask = std::move(source_.object_mask);
+        context_.cancel = options_.cancel;
         std::size_t cut = 0;
         if (source_.depth_range_dropped)
             cut = source_.depth_range_dropped->first + source_.depth_range_dropped->second;
@@ -128,8 +132,12 @@ class Run {
                     rec.report.add("skipped_empty_input", 1);
                 } else if (i == 0 && fuse_depth_range_) {
                     record_fused_depth_range(rec);
+                } else if (per_object_) {
+                    run_per_object(stage, rec);
                 } else {
                     stage.run(cloud_, context_, rec.report);
+                    // Once objects are labelled, each is completed and grasped on its own.
+                    per_object_ = cloud_.field(kObjectField) != nullptr;
                 }
             } catch (const EmptyResultError& e) {
                 // A default pipeline guessed its parameters: an empty result is a result.
@@ -168,8 +176,11 @@ class Run {
         points.positions = to_double(cloud_.positions);
         points.normals = to_double(cloud_.normals);
         say("grasp", points.size(),
-            "grasp: searching " + std::to_string(points.size()) + " points");
-        nlohmann::json doc = points.size() >= 4 ? search(points) : empty_document(points);
+            "grasp: searching " + std::to_string(points.size()) + " points" +
+                (per_object_ ? " of " + std::to_string(object_ids().size()) + " objects" : ""));
+        nlohmann::json doc = per_object_           ? search_objects(points)
+                             : points.size() >= 4 ? search(points, plan_for_run(), cloud_)
+                                                  : empty_document(points);
         check_cancel();
         doc["run_id"] = run_id_;
         // The provenance, the PLY and the picture are best effort: a failure is a warning in
@@ -190,6 +201,13 @@ class Run {
                                  points.normals, doc, ReportOptions{}, inferred_mask());
             };
             if (write_optional_output("report.png", picture, warnings)) written += ", report.png";
+            if (context_.object_labels) {
+                const auto labels = [&] {
+                    write_label_png((staging() / "objects.png").string(), *context_.object_labels);
+                };
+                if (write_optional_output("objects.png", labels, warnings))
+                    written += ", objects.png";
+            }
         }
         doc["warnings"] = warnings;
         if (write_) {
@@ -261,8 +279,208 @@ class Run {
         write_cloud_pcd((staging() / "stages" / file.str()).string(), cloud_);
     }
 
-    nlohmann::json search(const SurfacePoints& points) {
-        PlanParams plan = config_.grasp;
+    /// The run's grasp parameters with its cancel flag and progress.
+    PlanParams plan_for_run() const { return config_.grasp; }
+
+    /// The object ids of the cloud, in the order segment_objects listed them.
+    std::vector<std::uint32_t> object_ids() const {
+        std::vector<std::uint32_t> ids;
+        const std::vector<float>* field = cloud_.field(kObjectField);
+        if (!field) return ids;
+        std::vector<std::uint8_t> present(65536, 0);
+        for (const float f : *field) present[static_cast<std::uint32_t>(f)] = 1;
+        for (const ObjectInfo& o : context_.objects)
+            if (present[o.id]) ids.push_back(o.id);
+        return ids;
+    }
+
+    /// Per object, the indices of its points in cloud_ (ascending).
+    std::vector<std::uint32_t> object_indices(const Cloud& cloud, std::uint32_t id) const {
+        std::vector<std::uint32_t> idx;
+        const std::vector<float>& field = *cloud.field(kObjectField);
+        for (std::uint32_t i = 0; i < field.size(); ++i)
+            if (static_cast<std::uint32_t>(field[i]) == id) idx.push_back(i);
+        return idx;
+    }
+
+    /// One stage on each object's points apart (after segment_objects): the clouds are put back
+    /// together in object order. An object the stage empties is dropped, with the reason.
+    void run_per_object(const PipelineStage& stage, StageRecord& rec) {
+        std::vector<Cloud> parts;
+        for (const std::uint32_t id : object_ids()) {
+            check_cancel();
+            Cloud part = cloud_.subset(object_indices(cloud_, id));
+            StageReport report;
+            try {
+                stage.run(part, context_, report);
+            } catch (const EmptyResultError& e) {
+                object_reasons_[id] = stage.name() + ": " + e.what();
+                report.add("removed_every_point", 1);
+                part = Cloud{};
+            }
+            nlohmann::json entry = {{"object", id}, {"points_out", part.size()}};
+            for (const auto& [k, v] : report.counters) entry[k] = v;
+            for (const auto& [k, v] : report.notes) entry[k] = v;
+            rec.per_object.push_back(entry);
+            object_reports_[stage.name()][id] = report;
+            if (!part.empty()) parts.push_back(std::move(part));
+        }
+        if (parts.empty())
+            throw EmptyResultError(stage.name(), "removed every object's points");
+        cloud_ = merge_objects(std::move(parts));
+    }
+
+    /// The clouds of several objects (one sensor table) as one: a field one part lacks is
+    /// added with its neutral value there (`observed` 1, others 0).
+    static Cloud merge_objects(std::vector<Cloud> parts) {
+        Cloud out;
+        out.sensors = parts.front().sensors;
+        bool normals = true, inward = true, ids = false;
+        std::vector<std::string> names;
+        for (const Cloud& c : parts) {
+            normals = normals && c.has_normals();
+            inward = inward && c.normals_inward;
+            ids = ids || !c.sensor_ids.empty();
+            for (const PointField& f : c.fields)
+                if (std::find(names.begin(), names.end(), f.name) == names.end())
+                    names.push_back(f.name);
+        }
+        for (const std::string& name : names) out.fields.push_back({name, {}});
+        for (Cloud& c : parts) {
+            out.positions.insert(out.positions.end(), c.positions.begin(), c.positions.end());
+            if (normals) out.normals.insert(out.normals.end(), c.normals.begin(), c.normals.end());
+            if (ids) {
+                if (c.sensor_ids.empty()) c.sensor_ids.assign(c.size(), 0);
+                out.sensor_ids.insert(out.sensor_ids.end(), c.sensor_ids.begin(),
+                                      c.sensor_ids.end());
+            }
+            for (PointField& f : out.fields) {
+                const std::vector<float>* v = c.field(f.name);
+                if (v)
+                    f.values.insert(f.values.end(), v->begin(), v->end());
+                else
+                    f.values.insert(f.values.end(), c.size(), f.name == "observed" ? 1.0f : 0.0f);
+            }
+        }
+        out.normals_inward = normals && inward;
+        return out;
+    }
+
+    /// One search per object, its share of the run's time budget each, merged into one
+    /// fcgrasp.grasps/2 document: `objects`, and per grasp its `object` (indices into the points
+    /// of every object, as points.pcd).
+    nlohmann::json search_objects(const SurfacePoints& all) {
+        const std::vector<std::uint32_t> ids = object_ids();
+        const PlanParams base = plan_for_run();
+        const double budget = base.search.time_budget_s;
+        const auto t0 = Clock::now();
+        nlohmann::json doc, grasps = nlohmann::json::array(), objects = nlohmann::json::array();
+        std::vector<std::string> reasons;
+        std::size_t total_found = 0;
+        std::optional<PlanResult> first;
+        for (std::size_t k = 0; k < ids.size(); ++k) {
+            check_cancel();
+            const std::uint32_t id = ids[k];
+            const std::vector<std::uint32_t> idx = object_indices(cloud_, id);
+            const Cloud part = cloud_.subset(idx);
+            SurfacePoints points;
+            points.positions = to_double(part.positions);
+            points.normals = to_double(part.normals);
+            PlanParams plan = base;
+            if (budget > 0.0)
+                plan.search.time_budget_s =
+                    std::max(0.05, (budget - seconds_since(t0)) / static_cast<double>(ids.size() - k));
+            nlohmann::json d = points.size() >= 4 ? search(points, plan, part)
+                                                  : empty_document(points);
+            if (result_.grasps && !first) first = result_.grasps;
+            nlohmann::json o = object_entry(id, part);
+            o["torque_reference"] = d.contains("torque_reference") ? d["torque_reference"]
+                                                                   : nlohmann::json();
+            o["stats"] = d["stats"];
+            o["grasps_written"] = d["grasps"].size();
+            if (d.contains("reason")) {
+                o["reason"] = d["reason"];
+                reasons.push_back("object " + std::to_string(id) + ": " +
+                                  d["reason"].get<std::string>());
+            }
+            total_found += d["stats"].value("num_grasps", std::size_t{0});
+            for (nlohmann::json& g : d["grasps"]) {
+                for (auto& i : g["indices"]) i = idx[i.get<std::size_t>()];
+                g["object"] = id;
+                grasps.push_back(std::move(g));
+            }
+            if (doc.is_null()) doc = d;
+            objects.push_back(std::move(o));
+            say("grasp", points.size(),
+                "object " + std::to_string(id) + ": " + std::to_string(points.size()) +
+                    " points (" + std::to_string(o_inferred(part)) + " inferred), " +
+                    std::to_string(objects.back()["grasps_written"].get<std::size_t>()) +
+                    " grasps" +
+                    (objects.back().contains("reason")
+                         ? " (" + objects.back()["reason"].get<std::string>() + ")"
+                         : ""));
+        }
+        // Objects dropped before the search (their completion or sampling emptied them).
+        for (const auto& [id, why] : object_reasons_) {
+            nlohmann::json o = object_entry(id, Cloud{});
+            o["reason"] = why;
+            o["grasps_written"] = 0;
+            objects.push_back(std::move(o));
+            reasons.push_back("object " + std::to_string(id) + ": " + why);
+        }
+        if (first) result_.grasps = first;
+        doc["format"] = "fcgrasp.grasps/2";
+        doc["objects"] = std::move(objects);
+        doc["stats"]["num_points"] = all.size();
+        doc["stats"]["num_grasps"] = total_found;
+        doc["stats"]["num_output"] = grasps.size();
+        doc["stats"]["num_objects"] = ids.size();
+        doc["stats"]["total_s"] = seconds_since(t0);
+        doc.erase("reason");
+        if (grasps.empty()) {
+            std::string why;
+            for (const std::string& r : reasons) why += (why.empty() ? "" : "; ") + r;
+            doc["reason"] = why.empty() ? "no object got a grasp" : why;
+        }
+        doc["grasps"] = std::move(grasps);
+        return doc;
+    }
+
+    static std::size_t o_inferred(const Cloud& part) {
+        std::size_t n = 0;
+        if (const std::vector<float>* observed = part.field("observed"))
+            for (const float f : *observed) n += f < 0.5f;
+        return n;
+    }
+
+    /// An object's entry of grasps.json: what segment_objects found and what the later stages
+    /// (its completion) made of it.
+    nlohmann::json object_entry(std::uint32_t id, const Cloud& part) const {
+        nlohmann::json o = {{"id", id}};
+        for (const ObjectInfo& info : context_.objects) {
+            if (info.id != id) continue;
+            o["centroid"] = {info.centroid.x(), info.centroid.y(), info.centroid.z()};
+            o["extent"] = {info.extent.x(), info.extent.y(), info.extent.z()};
+            o["points_segmented"] = info.points;
+            o["pixel_box"] = info.pixel_box ? nlohmann::json(*info.pixel_box) : nlohmann::json();
+        }
+        const std::size_t inferred = o_inferred(part);
+        o["points_seen"] = part.size() - inferred;
+        o["points_inferred"] = inferred;
+        const auto rep = object_reports_.find("complete_symmetry");
+        if (rep != object_reports_.end() && rep->second.count(id)) {
+            nlohmann::json completion = nlohmann::json::object();
+            for (const auto& [k, v] : rep->second.at(id).counters) completion[k] = v;
+            for (const auto& [k, v] : rep->second.at(id).notes)
+                if (k != "summary") completion[k] = v;
+            o["completion"] = std::move(completion);
+        } else {
+            o["completion"] = nullptr;
+        }
+        return o;
+    }
+
+    nlohmann::json search(const SurfacePoints& points, PlanParams plan, const Cloud& cloud) {
         plan.search.cancel = options_.cancel;
         if (options_.progress)
             plan.search.progress = [&](const SearchProgress& sp) {
@@ -277,13 +495,13 @@ class Run {
         if (reach.finger_length > 0)
             reachable = contact_reachability(
                 points.positions, points.normals,
-                context_.dense_positions.empty() ? cloud_.positions : context_.dense_positions,
+                context_.dense_positions.empty() ? cloud.positions : context_.dense_positions,
                 context_.support_plane, reach);
         // The edge limit above the points' noise floor (HandParams::max_surface_variation).
-        if (const std::vector<float>* variation = cloud_.field(kSurfaceVariationField))
+        if (const std::vector<float>* variation = cloud.field(kSurfaceVariationField))
             plan.hand.max_surface_variation =
                 edge_limit(plan.hand.max_surface_variation, *variation);
-        const std::vector<std::uint8_t> flags = point_flags(plan);
+        const std::vector<std::uint8_t> flags = point_flags(plan, cloud);
         result_.grasps = plan_grasps(points, plan, reachable, flags);
         const PlanStats& st = result_.grasps->stats;
         say("grasp", points.size(),
@@ -320,7 +538,7 @@ class Run {
     /// grasp.min_orientation_confidence; kPointInferred where its `observed` field is 0 (e.g.
     /// completed by complete_symmetry); kPointOnEdge where its surface_variation is above
     /// grasp.max_surface_variation (as resolved by search()).
-    std::vector<std::uint8_t> point_flags(const PlanParams& plan) const {
+    std::vector<std::uint8_t> point_flags(const PlanParams& plan, const Cloud& cloud_) const {
         std::vector<std::uint8_t> flags;
         if (!cloud_.has_normals()) return flags;
         const std::vector<float>* confidence = cloud_.field(kOrientationConfidenceField);
@@ -408,6 +626,7 @@ class Run {
                                 {"seconds", rec.seconds}};
             for (const auto& [k, v] : rec.report.counters) s[k] = v;
             for (const auto& [k, v] : rec.report.notes) s[k] = v;
+            if (!rec.per_object.empty()) s["objects"] = rec.per_object;
             stages.push_back(s);
         }
         return {{"run_id", run_id_},
@@ -431,6 +650,10 @@ class Run {
     std::size_t last_stage_ = 0;
     bool search_ = true, fuse_depth_range_ = false, empty_source_ = false;
     std::string empty_reason_;  ///< a default pipeline's stage removed every point
+    bool per_object_ = false;   ///< the cloud has objects: later stages and the search per object
+    std::map<std::uint32_t, std::string> object_reasons_;  ///< objects a stage emptied, why
+    /// Per stage run per object, each object's report.
+    std::map<std::string, std::map<std::uint32_t, StageReport>> object_reports_;
     SourceResult source_;
     Cloud cloud_;
     PipelineContext context_;

@@ -42,6 +42,8 @@ struct StageRecord {
     std::size_t points_in = 0, points_out = 0;
     double seconds = 0.0;
     StageReport report;
+    /// Stages after segment_objects run once per object: each object's counters and notes.
+    std::vector<nlohmann::json> per_object;
 };
 
 struct RunResult {

@@ -91,8 +91,18 @@ SourceResult mesh(const YAML::Node& s, double scale, const std::string& type) {
     return r;
 }
 
+/// Throws InputError(path, ...) unless the mask has the depth image's size.
+void check_mask_size(const std::string& path, const LabelImage& mask, const DepthImage& image) {
+    if (mask.width != image.width || mask.height != image.height)
+        throw InputError(path, "is " + std::to_string(mask.width) + " x " +
+                                   std::to_string(mask.height) + "; the object mask must have "
+                                   "the depth image's size, " + std::to_string(image.width) +
+                                   " x " + std::to_string(image.height));
+}
+
 SourceResult scans(const YAML::Node& s, double scale) {
-    check_keys(s, "source", {"path", "pose", "scans", "conf", "units", "normals", "viewpoint"});
+    check_keys(s, "source",
+               {"path", "pose", "scans", "conf", "units", "normals", "viewpoint", "object_mask"});
     std::optional<Eigen::Vector3d> viewpoint;
     if (s["viewpoint"]) {
         const std::vector<double> v = yaml_numbers(s["viewpoint"], "source.viewpoint", "[x, y, z]");
@@ -141,6 +151,12 @@ SourceResult scans(const YAML::Node& s, double scale) {
         params.T_world_scan = pose;
         params.viewpoint = viewpoint;
         Scan scan = load_scan(path, params);
+        // One organised frame is a camera image: its pixels let stages reason as for a depth
+        // image (free space, objects' pixels, picks by pixel).
+        if (inputs.size() == 1) {
+            DepthImage image;
+            if (fit_organised_camera(scan, &image)) r.depth_images.push_back(std::move(image));
+        }
         r.dropped_non_finite += scan.dropped_non_finite;
         r.holes += scan.holes;
         clouds.push_back(std::move(scan.cloud));
@@ -151,6 +167,15 @@ SourceResult scans(const YAML::Node& s, double scale) {
     if (s["normals"] && !inward && normals != "unoriented")
         throw InputError("source.normals", "'" + normals + "' must be inward or unoriented");
     r.cloud = clouds.size() == 1 ? std::move(clouds.front()) : fuse_scans(clouds);
+    if (s["object_mask"]) {
+        const std::string mask = yaml_path(s["object_mask"], "source.object_mask");
+        if (r.depth_images.empty())
+            throw InputError(mask,
+                             "an object mask needs the pixels of one camera frame: a depth "
+                             "image or an organised PCD (this scan has none)");
+        r.object_mask = read_label_image(mask);
+        check_mask_size(mask, *r.object_mask, r.depth_images.front());
+    }
     if (r.cloud.has_normals()) r.cloud.normals_inward = inward;
     return r;
 }
@@ -158,7 +183,8 @@ SourceResult scans(const YAML::Node& s, double scale) {
 SourceResult depth(const YAML::Node& s, double scale_units, const SourceOptions& options) {
     check_keys(
         s, "source",
-        {"depth", "mask", "pose", "frames", "trajectory", "intrinsics", "depth_scale", "units"});
+        {"depth", "mask", "object_mask", "pose", "frames", "trajectory", "intrinsics",
+         "depth_scale", "units"});
     if (!s["intrinsics"])
         throw InputError("source.intrinsics",
                          "missing: give {fx, fy, cx, cy} or a CameraInfo YAML / JSON file");
@@ -204,6 +230,11 @@ SourceResult depth(const YAML::Node& s, double scale_units, const SourceOptions&
         r.depth_images.emplace_back();
         r.cloud = depth_to_cloud(yaml_path(s["depth"], "source.depth"), k, depth_scale, mask, pose,
                                  cut ? &*cut : nullptr, &r.depth_images.back(), &r.holes);
+        if (s["object_mask"]) {
+            const std::string object_mask = yaml_path(s["object_mask"], "source.object_mask");
+            r.object_mask = read_label_image(object_mask);
+            check_mask_size(object_mask, *r.object_mask, r.depth_images.back());
+        }
         return finish();
     }
     if (!s["frames"])
@@ -259,7 +290,7 @@ void check_source_values(const YAML::Node& source) {
         const YAML::Node& v = kv.second;
         if (key == "type") {
             yaml_scalar<std::string>(v, where, kSourceTypes);
-        } else if (key == "path" || key == "depth" || key == "mask" || key == "trajectory" ||
+        } else if (key == "path" || key == "depth" || key == "mask" || key == "object_mask" || key == "trajectory" ||
                    key == "conf") {
             yaml_path(v, where);
         } else if (key == "units") {

@@ -25,6 +25,9 @@ struct SourceResult {
     std::size_t holes = 0;               ///< invalid pixels or points of organised inputs, dropped
     /// The depth images of a depth source, one per sensor (for the pipeline context).
     std::vector<DepthImage> depth_images;
+    /// The source's `object_mask:` (depth images and organised scans), checked against the
+    /// image size.
+    std::optional<LabelImage> object_mask;
     /// Set when SourceOptions::depth_range_m was applied: what it dropped.
     std::optional<std::pair<std::size_t, std::size_t>> depth_range_dropped;  ///< near, far
     std::size_t dropped_degenerate_faces = 0;  ///< mesh faces of zero area, never sampled

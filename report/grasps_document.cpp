@@ -66,10 +66,11 @@ void check_grasp(const json& g, const std::string& which, const std::string& sub
 }  // namespace
 
 void check_grasps_document(const json& doc, const std::string& subject) {
-    if (!doc.is_object() || !doc.contains("format") || doc["format"] != "fcgrasp.grasps/1")
+    if (!doc.is_object() || !doc.contains("format") ||
+        (doc["format"] != "fcgrasp.grasps/1" && doc["format"] != "fcgrasp.grasps/2"))
         throw InputError(subject,
-                         "not a fcgrasp.grasps/1 document (no \"format\": "
-                         "\"fcgrasp.grasps/1\")");
+                         "not a fcgrasp.grasps/1 document nor /2 (no \"format\": "
+                         "\"fcgrasp.grasps/1\" or \"fcgrasp.grasps/2\")");
     if (!doc.contains("grasps") || !doc["grasps"].is_array())
         throw InputError(subject, "\"grasps\" must be an array");
     const json& grasps = doc["grasps"];

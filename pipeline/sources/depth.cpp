@@ -93,6 +93,42 @@ cv::Mat read_image(const std::string& path, const char* what) {
     return image;
 }
 
+}  // namespace
+
+LabelImage read_label_image(const std::string& path) {
+    const char* what = "an 8- or 16-bit one-channel label image (PNG or TIFF)";
+    const cv::Mat image = read_image(path, what);
+    if (image.channels() != 1 || (image.depth() != CV_8U && image.depth() != CV_16U))
+        throw InputError(path, "is " + describe_type(image.type()) + "; expected " + what);
+    LabelImage out;
+    out.width = static_cast<std::uint32_t>(image.cols);
+    out.height = static_cast<std::uint32_t>(image.rows);
+    out.labels.resize(static_cast<std::size_t>(image.cols) * image.rows);
+    for (int v = 0; v < image.rows; ++v)
+        for (int u = 0; u < image.cols; ++u)
+            out.labels[static_cast<std::size_t>(v) * image.cols + u] =
+                image.depth() == CV_8U ? image.at<std::uint8_t>(v, u)
+                                       : image.at<std::uint16_t>(v, u);
+    return out;
+}
+
+void write_label_png(const std::string& path, const LabelImage& labels) {
+    cv::Mat image(static_cast<int>(labels.height), static_cast<int>(labels.width), CV_16UC1);
+    for (std::uint32_t v = 0; v < labels.height; ++v)
+        for (std::uint32_t u = 0; u < labels.width; ++u)
+            image.at<std::uint16_t>(static_cast<int>(v), static_cast<int>(u)) =
+                labels.labels[static_cast<std::size_t>(v) * labels.width + u];
+    bool ok = false;
+    try {
+        ok = cv::imwrite(path, image);
+    } catch (const cv::Exception& e) {
+        throw InputError(path, std::string("OpenCV could not write the label image: ") + e.what());
+    }
+    if (!ok) throw InputError(path, "could not write the label image");
+}
+
+namespace {
+
 // A value for a message; YAML text may hold invalid UTF-8, on which plain dump() throws.
 std::string dumped(const nlohmann::json& value) {
     return value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);

@@ -21,6 +21,15 @@ namespace fcgrasp {
 /// is not 9 numbers of the form above (non-zero skew, last row not 0 0 1), or invalid values.
 Intrinsics read_intrinsics(const std::string& path);
 
+/// A detector's object mask: an 8- or 16-bit one-channel PNG or TIFF, each distinct non-zero
+/// value one object (Contact-GraspNet's segmentation map). Throws InputError(path, ...) for a
+/// missing or undecodable file, or one of another pixel type (naming it).
+LabelImage read_label_image(const std::string& path);
+
+/// Writes `labels` as a 16-bit one-channel PNG (0 = no object). Throws InputError(path, ...)
+/// when it cannot be written.
+void write_label_png(const std::string& path, const LabelImage& labels);
+
 /// An intrinsics file with the depth scale it may carry.
 struct IntrinsicsFile {
     Intrinsics intrinsics;

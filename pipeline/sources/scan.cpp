@@ -93,6 +93,7 @@ Scan load_scan(const std::string& path, const ScanParams& params) {
             continue;
         }
         cloud.positions.push_back(world.cast<float>());
+        if (organised) scan.pixels.push_back(static_cast<std::uint32_t>(i));
         if (with_normals) cloud.normals.push_back((T.linear() * n).normalized().cast<float>());
     }
     if (params.viewpoint) {
@@ -113,6 +114,60 @@ Cloud fuse_scans(const std::vector<Cloud>& scans) {
     Cloud out;
     for (const Cloud& scan : scans) out.append(scan);
     return out;
+}
+
+bool fit_organised_camera(Scan& scan, DepthImage* image, double max_rms_px) {
+    Cloud& cloud = scan.cloud;
+    if (scan.height < 2 || cloud.sensors.size() != 1 || scan.pixels.size() != cloud.size() ||
+        cloud.size() < 100)
+        return false;
+    Sensor& sensor = cloud.sensors.front();
+    const Eigen::Isometry3d T_sensor_world = sensor.T_world_sensor.inverse();
+    // Normal equations of u = fx·a + cx (a = x/z) and v = fy·b + cy (b = y/z).
+    Eigen::Matrix2d Au = Eigen::Matrix2d::Zero(), Av = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d bu = Eigen::Vector2d::Zero(), bv = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+        const Eigen::Vector3d c = T_sensor_world * cloud.positions[i].cast<double>();
+        if (!(c.z() > 0.0)) return false;
+        const double u = scan.pixels[i] % scan.width, v = scan.pixels[i] / scan.width;
+        const Eigen::Vector2d a(c.x() / c.z(), 1.0), b(c.y() / c.z(), 1.0);
+        Au += a * a.transpose();
+        bu += a * u;
+        Av += b * b.transpose();
+        bv += b * v;
+    }
+    if (std::abs(Au.determinant()) < 1e-12 || std::abs(Av.determinant()) < 1e-12) return false;
+    const Eigen::Vector2d ku = Au.ldlt().solve(bu), kv = Av.ldlt().solve(bv);
+    Intrinsics k;
+    k.fx = ku[0];
+    k.cx = ku[1];
+    k.fy = kv[0];
+    k.cy = kv[1];
+    if (!(k.fx > 0.0) || !(k.fy > 0.0) || !std::isfinite(k.cx) || !std::isfinite(k.cy))
+        return false;
+    double su = 0.0, sv = 0.0;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+        const Eigen::Vector3d c = T_sensor_world * cloud.positions[i].cast<double>();
+        const double u = scan.pixels[i] % scan.width, v = scan.pixels[i] / scan.width;
+        su += std::pow(k.fx * c.x() / c.z() + k.cx - u, 2);
+        sv += std::pow(k.fy * c.y() / c.z() + k.cy - v, 2);
+    }
+    const double n = static_cast<double>(cloud.size());
+    if (!(std::sqrt(su / n) < max_rms_px && std::sqrt(sv / n) < max_rms_px)) return false;
+    sensor.intrinsics = k;
+    sensor.has_axis = true;
+    sensor.image_width = scan.width;
+    sensor.image_height = scan.height;
+    if (image) {
+        image->sensor = 0;
+        image->width = scan.width;
+        image->height = scan.height;
+        image->z_m.assign(static_cast<std::size_t>(scan.width) * scan.height, 0.0f);
+        for (std::size_t i = 0; i < cloud.size(); ++i)
+            image->z_m[scan.pixels[i]] =
+                static_cast<float>((T_sensor_world * cloud.positions[i].cast<double>()).z());
+    }
+    return true;
 }
 
 }  // namespace fcgrasp

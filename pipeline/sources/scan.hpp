@@ -38,7 +38,17 @@ struct Scan {
     std::size_t holes = 0;
     /// The file's WIDTH and HEIGHT (HEIGHT > 1: an organised scan, e.g. one camera frame).
     std::uint32_t width = 0, height = 1;
+    /// Per point of an organised file, its pixel (row-major index into width x height).
+    std::vector<std::uint32_t> pixels;
 };
+
+/// The pinhole camera of an organised scan seen by one sensor, fitted to its grid: u = fx·x/z +
+/// cx and v = fy·y/z + cy in the sensor frame, least squares over the valid points. Accepted only
+/// when the RMS residual is below `max_rms_px` in both axes (a real camera frame such as a Kinect
+/// PCD fits to 1e-4 px; a grid of anything else does not): then the sensor gets the intrinsics,
+/// its optical axis and the image size, and `image` (when given) the depth per pixel. Returns
+/// whether it was accepted. Needs scan.pixels and exactly one sensor.
+bool fit_organised_camera(Scan& scan, DepthImage* image, double max_rms_px = 0.5);
 
 /// Loads a scan, chosen by extension (case-insensitive):
 ///  - `.pcd`: DATA ascii, binary or binary_compressed; any fields, of which x y z (float32 or

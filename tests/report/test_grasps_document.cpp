@@ -46,7 +46,8 @@ TEST(GraspsDocument, AcceptsAWellFormedDocument) {
 
 TEST(GraspsDocument, RejectsEachBrokenRuleWithItsMessage) {
     EXPECT_EQ(document_error(json(5)),
-              "not a fcgrasp.grasps/1 document (no \"format\": \"fcgrasp.grasps/1\")");
+              "not a fcgrasp.grasps/1 document nor /2 (no \"format\": \"fcgrasp.grasps/1\" or "
+              "\"fcgrasp.grasps/2\")");
     json doc = one_grasp_doc();
     doc["grasps"] = json::object();
     EXPECT_EQ(document_error(doc), "\"grasps\" must be an array");
