@@ -1,14 +1,17 @@
 #include "io/pcd_header.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
+#include <stdexcept>
 #include <system_error>
 
 #include "grasp/error.hpp"
+#include "io/text_lines.hpp"
 
 namespace fcgrasp {
 
@@ -17,6 +20,9 @@ namespace {
 // Headers are a few hundred bytes; the cap stops a binary file without newlines from being read
 // whole as "header".
 constexpr std::uint64_t kMaxHeaderBytes = 1 << 20;
+// A generous bound (a FIELDS line of thousands of names fits); it keeps what is held of one line
+// small when a binary file is read as header.
+constexpr std::size_t kMaxHeaderLineBytes = 1 << 16;
 constexpr std::uint64_t kMaxCount = 1 << 20;
 // An LZF back-reference expands 3 bytes to at most 264, so no valid stream grows beyond this.
 constexpr std::uint64_t kMaxLzfExpansion = 89;
@@ -49,6 +55,88 @@ std::string printable(std::string_view text) {
         }
     }
     return text.size() > 60 ? out + "..." : out;
+}
+
+// One line of the file, of which only a bounded part is held.
+struct RawLine {
+    std::string text;          // the line without '\n', cut after kMaxHeaderLineBytes + 1 bytes
+    std::uint64_t length = 0;  // bytes of the whole line, without '\n'
+    bool newline = false;      // ended by '\n', not by the end of the stream
+    std::string word;  // the first word after white space, as PCL's `sstream >> line_type` takes it
+};
+
+// The next line of `in` into `line`; false at the end of the stream. The rest of a line longer
+// than the bound is skipped, not held, so a file without newlines is not read whole as "header".
+bool read_line(std::streambuf& in, RawLine& line) {
+    constexpr std::size_t kMaxWord = 16;  // longer than every keyword
+    line = RawLine{};
+    bool word_done = false;
+    for (int c = in.sbumpc(); c != std::char_traits<char>::eof(); c = in.sbumpc()) {
+        const auto ch = static_cast<char>(c);
+        if (ch == '\n') {
+            line.newline = true;
+            return true;
+        }
+        ++line.length;
+        if (line.text.size() <= kMaxHeaderLineBytes) line.text += ch;
+        if (word_done) continue;
+        if (!text::is_space(ch)) {
+            if (line.word.size() < kMaxWord) line.word += ch;
+        } else if (!line.word.empty()) {
+            word_done = true;
+        }
+    }
+    return line.length > 0;
+}
+
+// Bytes a header line may hold: printable ASCII, and tab and carriage return, which PCL splits at
+// as we do. Other control bytes (NUL, \v, \f, ...) are read differently by PCL's two tokenizers
+// and mean a binary or corrupt file; non-ASCII text (UTF-8) is allowed in # comments only, which
+// PCL skips.
+void check_header_bytes(const std::string& subject, const std::string& where,
+                        const std::string& line) {
+    const bool comment = !line.empty() && line[0] == '#';
+    for (std::size_t i = 0; i < line.size(); ++i) {
+        const auto c = static_cast<unsigned char>(line[i]);
+        if ((c >= 0x20 && c < 0x7f) || c == '\t' || c == '\r' || (comment && c >= 0x80)) continue;
+        throw InputError(subject, where + "'" + printable(line) + "' has the byte " +
+                                      printable(line.substr(i, 1)) + " at column " +
+                                      std::to_string(i + 1) +
+                                      ", which is not printable ASCII; a PCD header is text up "
+                                      "to and including its DATA line");
+    }
+}
+
+// PCL's header reader does not stop at DATA: it goes on reading lines as header entries, skipping
+// empty lines, comments and VERSION, until a line's first word does not start with a keyword (a
+// prefix test: "COLUMNS\x00..." is COLUMNS). Data that looks like such a line would be read as
+// header (found by fuzz_pcd: binary data starting "COLUMNS" made PCL allocate exabytes), so the
+// lines PCL would read are checked here, and `in` is put back at the first byte of the data.
+void check_lines_after_data(const std::string& subject, std::istream& in, std::size_t data_line) {
+    static constexpr std::array<std::string_view, 10> kKeywords = {
+        "FIELDS", "COLUMNS", "SIZE",      "TYPE",   "COUNT",
+        "WIDTH",  "HEIGHT",  "VIEWPOINT", "POINTS", "DATA"};
+    std::streambuf& buf = *in.rdbuf();
+    const std::streampos data_start = buf.pubseekoff(0, std::ios::cur, std::ios::in);
+    if (data_start == std::streampos(-1)) {
+        throw std::invalid_argument("parse_pcd_header: the stream must be seekable");
+    }
+    RawLine raw;
+    for (std::size_t line_number = data_line + 1; read_line(buf, raw); ++line_number) {
+        if (raw.length == 0) continue;
+        const std::string_view word = raw.word;
+        if (word.substr(0, 1) == "#" || word.substr(0, 7) == "VERSION") continue;
+        const auto keyword = std::find_if(kKeywords.begin(), kKeywords.end(),
+                                          [&](auto k) { return word.substr(0, k.size()) == k; });
+        if (keyword == kKeywords.end()) break;
+        throw InputError(
+            subject, "header line " + std::to_string(line_number) + ": '" + printable(raw.text) +
+                         "' follows the DATA line but starts with " + std::string(*keyword) +
+                         ", which PCL would read as one more header entry; the data "
+                         "must not start with a header keyword (a corrupt file?)");
+    }
+    buf.pubseekpos(data_start, std::ios::in);
+    in.clear();
 }
 
 // A (TYPE, SIZE) pair PCL's getFieldType maps to a type; others become an unknown datatype of
@@ -94,19 +182,25 @@ PcdHeader parse_pcd_header(const std::string& subject, std::istream& in) {
     std::vector<std::string> seen;
     std::uint64_t consumed = 0;
     std::size_t line_number = 0;
-    std::string line;
+    RawLine raw;
+    const std::string& line = raw.text;
     while (header.data.empty()) {
-        if (!std::getline(in, line)) {
+        if (!read_line(*in.rdbuf(), raw)) {
             throw InputError(subject, "the PCD header ends without a DATA line (after " +
                                           std::to_string(line_number) + " lines)");
         }
         ++line_number;
-        consumed += line.size() + (in.eof() ? 0 : 1);
+        consumed += raw.length + (raw.newline ? 1 : 0);
+        const std::string where = "header line " + std::to_string(line_number) + ": ";
+        if (raw.length > kMaxHeaderLineBytes) {
+            throw InputError(subject, where + "longer than " + std::to_string(kMaxHeaderLineBytes) +
+                                          " bytes; PCD header lines are short text (is this a "
+                                          "PCD file?)");
+        }
         if (consumed > kMaxHeaderBytes) {
             throw InputError(subject,
                              "no DATA line within the first 1 MiB; this is not a PCD file");
         }
-        const std::string where = "header line " + std::to_string(line_number) + ": ";
         // PCL's header parser crashes on a line of only white space (found by fuzz_pcd) and
         // ignores a line that starts with it, so neither may reach PCL.
         if (!line.empty() && (line[0] == ' ' || line[0] == '\t' || line[0] == '\r')) {
@@ -114,6 +208,7 @@ PcdHeader parse_pcd_header(const std::string& subject, std::istream& in) {
                                           "starts with white space; PCD header lines start with "
                                           "their keyword or #, and blank lines must be empty");
         }
+        check_header_bytes(subject, where, line);
         const std::vector<std::string> tokens = split(line);
         if (tokens.empty() || tokens[0][0] == '#') continue;
         const std::string& key = tokens[0];
@@ -132,7 +227,13 @@ PcdHeader parse_pcd_header(const std::string& subject, std::istream& in) {
                 subject, where + "a second " + printable(key) + " line; each entry appears once");
         }
         if (key == "VERSION") {
-            // PCL reads every version (.5, .6, .7) the same way; nothing to check.
+            // PCL reads every version (.5, .6, .7) the same way; only the form is checked.
+            double version = 0.0;
+            if (n != 1 || !parse_double(tokens[1], version) || !std::isfinite(version)) {
+                throw InputError(subject, where +
+                                              "VERSION must be one number such as 0.7, found '" +
+                                              printable(line) + "'");
+            }
         } else if (key == "FIELDS" || key == "COLUMNS") {
             if (n == 0) throw InputError(subject, where + key + " lists no fields");
             header.fields.assign(tokens.begin() + 1, tokens.end());
@@ -252,6 +353,7 @@ PcdHeader parse_pcd_header(const std::string& subject, std::istream& in) {
         header.point_step += header.sizes[i] * header.counts[i];
         header.values_per_point += header.counts[i];
     }
+    check_lines_after_data(subject, in, header.header_lines);
     return header;
 }
 

@@ -32,11 +32,15 @@ struct PcdHeader {
     std::size_t find(const std::string& name) const;
 };
 
-/// Reads the header from the start of `in` and leaves `in` at the first byte of the data.
-/// Throws InputError(subject, "header line N: ...") for an unknown entry, a malformed or
-/// inconsistent value (SIZE, TYPE, COUNT per field; a TYPE/SIZE pair PCL has no type for, e.g.
-/// F 2), a missing FIELDS, SIZE, TYPE, POINTS or DATA line, WIDTH x HEIGHT differing from
-/// POINTS, a non-finite VIEWPOINT, or no DATA line within the first 1 MiB.
+/// Reads the header from the start of `in` and leaves `in` at the first byte of the data; `in`
+/// must be seekable (a file or string stream), since the lines after DATA are looked at too.
+/// Throws InputError(subject, "header line N: ...") for a line longer than 64 KiB, a byte that
+/// is not printable ASCII, tab or CR (non-ASCII text is allowed in # comments), an unknown entry,
+/// a malformed or inconsistent value (VERSION not one number; SIZE, TYPE, COUNT per field; a
+/// TYPE/SIZE pair PCL has no type for, e.g. F 2), a missing FIELDS, SIZE, TYPE, POINTS or DATA
+/// line, WIDTH x HEIGHT differing from POINTS, a non-finite VIEWPOINT, no DATA line within the
+/// first 1 MiB, or a line after DATA that PCL would still read as a header entry (PCL's reader
+/// goes on past DATA while lines start with a keyword, so data beginning "COLUMNS" is refused).
 PcdHeader parse_pcd_header(const std::string& subject, std::istream& in);
 
 /// Checks the data section that follows the header in `in` against the header, `file_size`

@@ -179,8 +179,10 @@ TEST(BadInputEntryPoints, PcdChecksRejectTheCorpusWithInputErrors) {
             check_pcd_bytes(name, bytes);
         });
     EXPECT_GT(fed, 0);
-    for (const char* name : {"pcd_truncated_binary.pcd", "pcd_ten_million_binary.pcd",
-                             "pcd_compressed_corrupt_size.pcd", "pcd_points_smaller_binary.pcd"}) {
+    for (const char* name :
+         {"pcd_truncated_binary.pcd", "pcd_ten_million_binary.pcd",
+          "pcd_compressed_corrupt_size.pcd", "pcd_points_smaller_binary.pcd",
+          "fuzz_pcd_columns_huge_alloc.pcd", "fuzz_pcd_whitespace_header_line.pcd"}) {
         EXPECT_THROW(check_pcd_bytes(name, read_bytes(kCorpus / name)), InputError) << name;
     }
 }

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -314,6 +315,86 @@ TEST(PcdIoErrors, MalformedHeaders) {
               std::string::npos);
     EXPECT_NE(error_of(tmp.write("garbage.pcd", std::string(5000, 'x'))).find("DATA"),
               std::string::npos);
+}
+
+// PCL's header reader goes on past DATA while lines start with a header keyword (a prefix test
+// on the first word), so binary data that begins like one would be read as header: fuzz_pcd found
+// data starting "COLUMNS" and binary bytes, which made PCL allocate exabytes.
+TEST(PcdIoErrors, HeaderKeywordRightAfterDataIsRefused) {
+    TempDir tmp;
+    const std::string path = tmp.path("cloud.pcd");
+    write_surface_points_pcd(path, random_points(4, 10));
+    std::ifstream in(path, std::ios::binary);
+    const std::string bytes(std::istreambuf_iterator<char>(in), {});
+    const std::size_t data = bytes.find("DATA binary\n") + 12;
+    ASSERT_GT(bytes.size(), data + 12);
+    const auto with_data_start = [&](const std::string& name, const std::string& start) {
+        std::string patched = bytes;
+        patched.replace(data, start.size(), start);
+        return tmp.write(name, patched);
+    };
+    EXPECT_EQ(error_of(with_data_start("columns.pcd", std::string("COLUMNS\0\0\xfe\n", 11))),
+              "header line 12: 'COLUMNS\\x00\\x00\\xfe' follows the DATA line but starts with "
+              "COLUMNS, which PCL would read as one more header entry; the data must not start "
+              "with a header keyword (a corrupt file?)");
+    // PCL skips an empty line and a comment and reads on; its keyword test is on a prefix.
+    EXPECT_NE(error_of(with_data_start("width.pcd", "\n#\nWIDTHS 3\n"))
+                  .find("header line 14: 'WIDTHS 3' follows the DATA line but starts with WIDTH"),
+              std::string::npos);
+    // Data that PCL stops at reads as it did: 0.01f starts with '\n' (an empty line), and '#'
+    // (a comment) followed by a line of floats.
+    const auto cloud = [&](float x0) {
+        pcl::PointCloud<pcl::PointNormal> c = to_cloud(random_points(4, 10));
+        c[0].x = x0;
+        return c;
+    };
+    float hash_first = 0.0f;
+    const std::uint32_t hash_bits = 0x3c23d723;  // little endian: '#', 0xd7, '#', '<'
+    std::memcpy(&hash_first, &hash_bits, 4);
+    for (const float x0 : {0.01f, hash_first}) {
+        ASSERT_EQ(pcl::io::savePCDFileBinary(path, cloud(x0)), 0);
+        EXPECT_EQ(read_surface_points_pcd(path).positions[0].x(), x0);
+    }
+}
+
+TEST(PcdIoErrors, HeaderBytesAndLineLength) {
+    TempDir tmp;
+    std::string text = pcd_header("ascii", 4) + ascii_rows(4);
+    text.replace(text.find("normal_x "), 9, std::string("normal_x\0 ", 10));
+    EXPECT_EQ(error_of(tmp.write("nul.pcd", text)),
+              "header line 3: 'FIELDS x y z normal_x\\x00 normal_y normal_z' has the byte \\x00 at "
+              "column 22, which is not printable ASCII; a PCD header is text up to and including "
+              "its DATA line");
+    text = pcd_header("ascii", 4) + ascii_rows(4);
+    text.replace(text.find("HEIGHT 1"), 8, "HEIGHT\v1");
+    EXPECT_NE(
+        error_of(tmp.write("vt.pcd", text)).find("header line 8: 'HEIGHT\\x0b1' has the byte"),
+        std::string::npos);
+    // UTF-8 is text in a comment (PCL skips comments), not in an entry.
+    text = "# scann\xc3\xa9 \xe2\x80\x94 tab\there\r\n" + pcd_header("ascii", 4) + ascii_rows(4);
+    EXPECT_EQ(read_surface_points_pcd(tmp.write("utf8.pcd", text)).size(), 4u);
+    text = pcd_header("ascii", 4) + ascii_rows(4);
+    text.replace(text.find("FIELDS x"), 8, "FIELDS \xc3\xa9");
+    EXPECT_NE(error_of(tmp.write("utf8_field.pcd", text)).find("header line 3: "),
+              std::string::npos);
+    // A line is held only up to 64 KiB, so a long one is refused without reading it whole.
+    text = "#" + std::string(70000, 'x') + "\n" + pcd_header("ascii", 4) + ascii_rows(4);
+    EXPECT_EQ(error_of(tmp.write("long.pcd", text)),
+              "header line 1: longer than 65536 bytes; PCD header lines are short text (is this a "
+              "PCD file?)");
+    text = "#" + std::string(65535, 'x') + "\n" + pcd_header("ascii", 4) + ascii_rows(4);
+    EXPECT_EQ(read_surface_points_pcd(tmp.write("just_short.pcd", text)).size(), 4u);
+    for (const char* version : {"VERSION\n", "VERSION abc\n", "VERSION 0.7 0.6\n"}) {
+        text = pcd_header("ascii", 4) + ascii_rows(4);
+        text.replace(text.find("VERSION 0.7\n"), 12, version);
+        EXPECT_NE(error_of(tmp.write("version.pcd", text))
+                      .find("header line 2: VERSION must be one number such as 0.7"),
+                  std::string::npos)
+            << version;
+    }
+    text = pcd_header("ascii", 4) + ascii_rows(4);
+    text.replace(text.find("VERSION 0.7\n"), 12, "VERSION .7\n");
+    EXPECT_EQ(read_surface_points_pcd(tmp.write("version.pcd", text)).size(), 4u);
 }
 
 TEST(PcdIo, WrittenBytesAreThoseOfPcl) {
