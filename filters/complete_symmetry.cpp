@@ -28,6 +28,9 @@ constexpr double kCompactnessWeight = 0.2;
 constexpr int kCoarseAxisSteps = 3;           // the axis search's coarse grid: 3 × resolution
 constexpr double kGainCellResolutions = 2.0;  // cells of new surface: 2 × resolution
 constexpr int kFineSteps = 4;                 // a finer search divides the coarse step by this
+// Inferred points are thinned to cells of this many seen spacings (0.5 lost the rendered upright
+// cylinder's completion in test_single_view_truth).
+constexpr double kThinningSpacings = 1.0;
 
 /// A rigid or reflecting map of points and normals: p' = A p + b, n' = A n.
 struct Map {
@@ -541,7 +544,7 @@ StageOutput CompleteSymmetry::compute(const Cloud& in, PipelineContext& context,
     // The completed cloud: the seen points, then each copy that lands on new surface, thinned to
     // the seen points' spacing (a rotation makes dozens of copies of each seen point, and
     // `sample` would draw nearly all its points from guesses).
-    const double cell = std::max(spacing, 1e-4);
+    const double cell = std::max(kThinningSpacings * spacing, 1e-4);
     const float tol = static_cast<float>(params_.tolerance);
     const auto key = [&](const Eigen::Vector3f& q) {
         const auto c = [&](float v) {

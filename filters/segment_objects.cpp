@@ -95,7 +95,8 @@ const char* dropped_text(Dropped d) {
             return "in a cluster reaching higher above the support plane than max_height (part of "
                    "something tall)";
         case Dropped::kBeyond:
-            return "beyond the support plane's extent (background; see support_margin)";
+            return "in a cluster standing beyond the support plane's extent (background; see "
+                   "support_margin)";
         case Dropped::kSmall:
             return "in a cluster smaller than min_points";
         case Dropped::kLarge:
@@ -183,10 +184,26 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
                                : nullptr;
     // 1. What cannot belong to an object standing on the support.
     std::size_t below = 0, high = 0, beyond = 0;
-    if (context.support_plane) {
-        const PlaneFrame frame(*context.support_plane);
+    std::vector<Eigen::Vector2d> support_hull;
+    // Objects stand on the side of the support where most of the scene above it is (the
+    // plane's normal points to the mean sensor, which an unorganised scan only assumes).
+    std::optional<Plane> support = context.support_plane;
+    if (support) {
+        std::size_t above = 0, under = 0;
+        for (const Eigen::Vector3f& p : in.positions) {
+            const double h = support->normal.dot(p.cast<double>()) + support->offset;
+            above += h > 0.0 && h <= params_.max_height;
+            under += h < 0.0 && h >= -params_.max_height;
+        }
+        if (under > above) {
+            support->normal = -support->normal;
+            support->offset = -support->offset;
+        }
+    }
+    if (support) {
+        const PlaneFrame frame(*support);
         std::vector<Eigen::Vector2d> feet;
-        const auto& inliers = context.support_plane->inliers;
+        const auto& inliers = support->inliers;
         const std::size_t stride = std::max<std::size_t>(1, inliers.size() / 20000);
         for (std::size_t i = 0; i < inliers.size(); i += stride)
             feet.push_back(frame.foot(inliers[i].cast<double>()));
@@ -197,14 +214,11 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
             if (h < 0.0) {
                 dropped[i] = Dropped::kBelow;
                 ++below;
-            } else if (!within_hull(hull, frame.foot(q), params_.support_margin)) {
-                dropped[i] = Dropped::kBeyond;
-                ++beyond;
             }
         }
+        support_hull = std::move(hull);
     }
     report.add("dropped_below_support", static_cast<double>(below));
-    report.add("dropped_beyond_support", static_cast<double>(beyond));
 
     std::vector<std::uint32_t> candidates;
     for (std::uint32_t i = 0; i < n; ++i)
@@ -274,7 +288,10 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
         std::vector<Eigen::Vector3f> points;
         points.reserve(candidates.size());
         for (const std::uint32_t i : candidates) points.push_back(in.positions[i]);
-        const EuclideanClusters clusters = euclidean_clusters(points, params_.tolerance, kName);
+        // A sparse scan's neighbours are farther apart than the tolerance: link at 2.5 spacings.
+        const double link = std::max(params_.tolerance, 2.5 * point_spacing(points));
+        report.add("link_distance", link);
+        const EuclideanClusters clusters = euclidean_clusters(points, link, kName);
         std::vector<std::vector<std::uint32_t>> of_cluster(clusters.sizes.size());
         for (std::size_t j = 0; j < candidates.size(); ++j)
             of_cluster[clusters.cluster_of_point[j]].push_back(candidates[j]);
@@ -292,7 +309,7 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
                 mean /= static_cast<double>(cluster.size());
                 Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
                 Eigen::Vector3d up = Eigen::Vector3d::Zero();
-                if (context.support_plane) up = context.support_plane->normal.normalized();
+                if (support) up = support->normal.normalized();
                 for (const std::uint32_t i : cluster) {
                     Eigen::Vector3d d = in.positions[i].cast<double>() - mean;
                     d -= up * up.dot(d);
@@ -307,7 +324,7 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
                     hi = hi.cwiseMax(c);
                 }
                 double extent = (hi - lo).maxCoeff();
-                if (context.support_plane) {
+                if (support) {
                     double h_lo = 1e300, h_hi = -1e300;
                     for (const std::uint32_t i : cluster) {
                         const double h = up.dot(in.positions[i].cast<double>());
@@ -316,10 +333,16 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
                     }
                     extent = std::max(extent, h_hi - h_lo);
                     // A part of something tall (a chair's foot, a wall's foot) is not an object.
-                    if (h_hi + context.support_plane->offset > params_.max_height) {
+                    if (h_hi + support->offset > params_.max_height) {
                         why = Dropped::kHigh;
                         ++high;
                     }
+                }
+                if (support && why == Dropped::kKept &&
+                    !within_hull(support_hull, PlaneFrame(*support).foot(mean),
+                                 params_.support_margin)) {
+                    why = Dropped::kBeyond;
+                    ++beyond;
                 }
                 if (why != Dropped::kKept) {
                 } else if (extent > params_.max_extent) {
@@ -358,6 +381,7 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
             members[static_cast<std::uint32_t>(k + 1)] = std::move(kept[k]);
     }
     report.add("clusters_too_small", static_cast<double>(small));
+    report.add("clusters_beyond_support", static_cast<double>(beyond));
     report.add("touching_splits", static_cast<double>(split));
     report.add("clusters_too_high", static_cast<double>(high));
     report.add("clusters_too_large", static_cast<double>(large));
@@ -408,8 +432,8 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
             throw InputError(kName, what + " is a hole of the depth image (no reading)");
         const Eigen::Vector3d q = camera->back_project(static_cast<double>(u),
                                                        static_cast<double>(v), z);
-        if (context.support_plane &&
-            std::abs(PlaneFrame(*context.support_plane).height(q)) < 0.5 * params_.tolerance + 0.01)
+        if (support &&
+            std::abs(PlaneFrame(*support).height(q)) < 0.5 * params_.tolerance + 0.01)
             throw InputError(kName, what + " at " + vector_text(q) +
                                         " m is on the support plane (the table), not an object");
         picked = object_near(q, what + " at");

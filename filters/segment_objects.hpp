@@ -21,7 +21,9 @@ ObjectPick object_pick_from_name(const std::string& name);
 const char* object_pick_name(ObjectPick pick);
 
 struct SegmentObjectsParams {
-    double tolerance = 0.01;  ///< link distance between points of one object, metres, > 0
+    /// Link distance between points of one object, metres, > 0; 2.5 times the points' median
+    /// spacing when that is larger (a sparse scan).
+    double tolerance = 0.01;
     int min_points = 40;      ///< smaller clusters are noise, not objects, points, >= 1
     /// An object reaches at most this high above the support plane; a cluster reaching higher is
     /// part of something tall (a chair, a wall, a person) and dropped. Metres, > 0.
@@ -29,9 +31,9 @@ struct SegmentObjectsParams {
     /// Hand-size limit: a cluster whose footprint or height is larger (a wall, a chair, a table
     /// edge) is not an object a hand grasps. Metres, > 0.
     double max_extent = 0.30;
-    /// Points whose foot on the support plane lies farther than this outside the plane's seen
-    /// extent (its inliers' convex hull) are background behind or beside the support, metres,
-    /// >= 0.
+    /// A cluster whose centroid's foot on the support plane lies farther than this outside the
+    /// plane's seen extent (its inliers' convex hull) is background behind or beside the
+    /// support, metres, >= 0.
     double support_margin = 0.03;
     /// A cluster with a point within this many pixels of the image border is cut by it (its
     /// unseen part may be anything) and dropped; 0 keeps them. Pixels, >= 0.
@@ -39,7 +41,7 @@ struct SegmentObjectsParams {
     int max_objects = 10;  ///< the largest this many objects are kept, >= 1
     /// Split a cluster into its large locally convex parts (objects touching meet at concave
     /// creases; filters/convex_parts.hpp), each of >= 15% of it and min_points.
-    bool split_touching = true;
+    bool split_touching = false;
     ObjectPick pick = ObjectPick::kAll;        ///< all | pixel | point
     std::array<double, 2> pixel = {-1, -1};    ///< [u, v] = (column, row) for pick = pixel
     std::array<double, 3> point = {0, 0, 0};   ///< world point for pick = point, metres
@@ -69,16 +71,16 @@ struct SegmentObjectsParams {
 /// the context has them; selects, and adds the field `object` (ids 1, 2, ... by size, or the
 /// mask's values), PipelineContext::objects and ::object_labels.
 ///
-/// With a support plane (remove_plane's): points below it, or whose foot lies more than
-/// support_margin outside its inliers' convex hull, are dropped, and so are clusters that reach
-/// higher than max_height above it. With a
+/// With a support plane (remove_plane's): points below it are dropped, and so are clusters that
+/// reach higher than max_height above it or whose centroid's foot lies more than support_margin
+/// outside its inliers' convex hull. With a
 /// detector's mask (source key `object_mask`), each distinct non-zero label is one object and a
 /// point takes the label of the pixel it projects to. Otherwise objects are the Euclidean
 /// clusters at `tolerance`; a cluster is dropped when it has fewer than min_points, is larger
 /// than max_extent (footprint side or height) or touches the image border. The largest
 /// max_objects are kept. A pick keeps one object: the one whose pixels hold `pixel` (or the
 /// nearest within pick_distance of the pixel's point), or the one nearest `point`.
-/// Counters "objects", "dropped_below_support", "dropped_beyond_support", "clusters_too_small",
+/// Counters "objects", "dropped_below_support", "clusters_beyond_support", "clusters_too_small",
 /// "clusters_too_high", "clusters_too_large", "clusters_cut_by_border",
 /// "objects_over_max"; note "summary". Throws EmptyResultError when no object is left, and
 /// InputError for a pick that is on a hole, the table, outside the image or on no object (saying

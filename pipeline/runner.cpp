@@ -325,6 +325,8 @@ class Run {
             object_reports_[stage.name()][id] = report;
             if (!part.empty()) parts.push_back(std::move(part));
         }
+        // One object: its report is the stage's, as without objects.
+        if (rec.per_object.size() == 1) rec.report = object_reports_[stage.name()].begin()->second;
         if (parts.empty())
             throw EmptyResultError(stage.name(), "removed every object's points");
         cloud_ = merge_objects(std::move(parts));
@@ -436,6 +438,7 @@ class Run {
         doc["stats"]["num_output"] = grasps.size();
         doc["stats"]["num_objects"] = ids.size();
         doc["stats"]["total_s"] = seconds_since(t0);
+        if (doc["objects"].size() == 1) doc["stats"]["completion"] = doc["objects"][0]["completion"];
         doc.erase("reason");
         if (grasps.empty()) {
             std::string why;

@@ -11,7 +11,7 @@ import sys
 import fcgrasp
 
 STAGE_TYPES = {"number": "float", "integer": "int", "boolean": "bool", "string": "str",
-               "[x, y, z]": "Sequence[float]"}
+               "[x, y, z]": "Sequence[float]", "[u, v]": "Sequence[float]"}
 GRASP_STR = {"enumeration", "method", "stream"}
 
 

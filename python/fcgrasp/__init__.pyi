@@ -156,6 +156,8 @@ class _Stages:
         """remove the largest plane (RANSAC), e.g. the table; keeps it for later use"""
     def select_cluster(self, cloud: Cloud, /, *, tolerance: float = 0.02, pick: str = 'largest', point: Sequence[float] = [0, 0, 0], min_size: int = 10, warn_touching: bool = True, progress: Progress | None = None) -> Cloud:
         """Euclidean clustering; keep the largest cluster or the one nearest a point"""
+    def segment_objects(self, cloud: Cloud, /, *, tolerance: float = 0.01, min_points: int = 40, max_height: float = 0.35, max_extent: float = 0.3, support_margin: float = 0.03, border_px: int = 8, max_objects: int = 10, split_touching: bool = False, pick: str = 'all', pixel: Sequence[float] = [-1, -1], point: Sequence[float] = [0, 0, 0], pick_distance: float = 0.02, progress: Progress | None = None) -> Cloud:
+        """label the objects standing on the support plane (one search each); pick one by pixel or point"""
     def voxel_downsample(self, cloud: Cloud, /, *, leaf_size: float = 0.004, progress: Progress | None = None) -> Cloud:
         """one point per occupied voxel (the centroid)"""
     def sample(self, cloud: Cloud, /, *, count: int = 1200, method: str = 'random', seed: int = 1, allow_fewer: bool = False, progress: Progress | None = None) -> Cloud:
@@ -164,7 +166,7 @@ class _Stages:
         """PCA normals over the k nearest neighbours or a radius (not oriented)"""
     def orient_normals(self, cloud: Cloud, /, *, method: str = 'raycast', rays: int = 5, jitter_deg: float = 10.0, disc_radius_scale: float = 1.0, k: int = 16, smoothness: float = 8.0, mesh: str = '', mesh_units: str = 'm', seed: int = 1, progress: Progress | None = None) -> Cloud:
         """turn the normals to point into the object: raycast | consistent | viewpoint | mesh"""
-    def complete_symmetry(self, cloud: Cloud, /, *, kind: str = 'auto', angle_step_deg: float = 5.0, resolution: float = 0.005, tolerance: float = 0.01, max_violations: float = 0.05, min_inferred: float = 0.25, evaluation_points: int = 256, bin_deg: float = 0.25, progress: Progress | None = None) -> Cloud:
+    def complete_symmetry(self, cloud: Cloud, /, *, kind: str = 'auto', angle_step_deg: float = 5.0, resolution: float = 0.005, tolerance: float = 0.01, max_violations: float = 0.05, min_inferred: float = 0.25, evaluation_points: int = 256, bin_deg: float = 0.25, max_inferred_share: float = 0.6, max_outside_silhouette: float = 0.1, silhouette_margin_px: int = 2, progress: Progress | None = None) -> Cloud:
         """complete the unseen side of a single view by its best mirror or rotational symmetry"""
 
 stages: _Stages

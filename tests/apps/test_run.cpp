@@ -12,6 +12,7 @@
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <sstream>
 
 #include "grasp/force_closure.hpp"
@@ -71,7 +72,14 @@ class RunTest : public ::testing::Test {
         const auto stages = read_json((out / "stages.json").string());
         EXPECT_TRUE(stages["source"]["points"].get<int>() > 0);
         const auto grasps = read_json((out / "grasps.json").string());
-        EXPECT_EQ(grasps["format"], "fcgrasp.grasps/1");
+        // Version 2 when segment_objects found objects: each grasp names one of them.
+        EXPECT_TRUE(grasps["format"] == "fcgrasp.grasps/1" || grasps["format"] == "fcgrasp.grasps/2")
+            << grasps["format"];
+        if (grasps["format"] == "fcgrasp.grasps/2") {
+            std::set<int> ids;
+            for (const auto& o : grasps["objects"]) ids.insert(o["id"].get<int>());
+            for (const auto& g : grasps["grasps"]) EXPECT_EQ(ids.count(g["object"].get<int>()), 1u);
+        }
         // The picture and the PLY were written, so nothing to warn about (always an array).
         EXPECT_EQ(grasps["warnings"], nlohmann::json::array());
         EXPECT_EQ(grasps["run_id"], stages["run_id"]);
@@ -285,8 +293,12 @@ TEST_F(RunTest, DuckDepthViewsFused) {
     EXPECT_GT(check_outputs(out_)["grasps"].size(), 0u);
 }
 
-// The real single views: completed, they give grasps, none resting only on inferred points;
-// with --no-complete no concurrent grasp, and the reason says to fuse more views.
+// The real single views: a completion infers no more than one view supports (issue 25: at most
+// 60% of the object after thinning); the milk carton then gives grasps, none resting only on
+// inferred points. The mug's stereo view supports only a mirror that gives no concurrent grasp at
+// 300 points (its 2-fold rotation puts the handle outside the mug's silhouette, and the mirror
+// the earlier code chose copied the mug beside itself), so it says why instead.
+// With --no-complete no concurrent grasp, and the reason says to fuse more views.
 class SingleView : public RunTest, public ::testing::WithParamInterface<const char*> {};
 TEST_P(SingleView, IsCompletedAndGivesGrasps) {
     ASSERT_EQ(run("run " + sample(GetParam()) + " -o " + out_.string() +
@@ -294,7 +306,20 @@ TEST_P(SingleView, IsCompletedAndGivesGrasps) {
               0)
         << last_line_;
     const auto grasps = check_outputs(out_);
-    EXPECT_GT(grasps["grasps"].size(), 0u) << grasps["reason"];
+    const auto stages = read_json((out_ / "stages.json").string());
+    bool completed = false;
+    for (const auto& st : stages["stages"]) {
+        if (st["name"] != "complete_symmetry" || st["completed"].get<double>() != 1.0) continue;
+        completed = true;
+        EXPECT_LE(st["inferred_point_share"].get<double>(), 0.6);
+        EXPECT_LE(st["outside_silhouette_share"].get<double>(), 0.1);
+    }
+    EXPECT_TRUE(completed);
+    if (std::string(GetParam()) == "milk_carton.yaml")
+        EXPECT_GT(grasps["grasps"].size(), 0u) << grasps["reason"];
+    else if (grasps["grasps"].empty())
+        EXPECT_NE(grasps["reason"].get<std::string>().find("half-space"), std::string::npos)
+            << grasps["reason"];
     for (const auto& g : grasps["grasps"]) EXPECT_LT(g["num_inferred"].get<int>(), 4);
 }
 TEST_P(SingleView, WithoutCompletionGivesNoGraspAndSaysWhy) {

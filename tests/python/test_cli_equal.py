@@ -34,8 +34,8 @@ def test_grasp_equals_fcgrasp_grasp(torus_pcd, tmp_path, run_cli):
 
 @pytest.mark.parametrize("config,overrides", [
     ("samples/torus.yaml", ["source.count=300", "grasp.depth=3", "grasp.output_grasps=20"]),
-    ("samples/mug_on_table.yaml", ["grasp.depth=3", "grasp.output_grasps=20",
-                                   "stages.sample.count=300"]),
+    ("samples/milk_carton.yaml", ["grasp.depth=3", "grasp.output_grasps=20",
+                                  "stages.sample.count=300"]),
 ])
 def test_run_equals_fcgrasp_run(config, overrides, source_dir, tmp_path, run_cli):
     cfg = source_dir / config

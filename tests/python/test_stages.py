@@ -5,22 +5,21 @@ import pytest
 
 import fcgrasp
 
-MUG = "samples/pcl_scans/table_scene_mug_stereo_textured.pcd"
+MILK = "samples/pcl_scans/milk.pcd"
 
 
 def test_stages_chain_like_a_run(source_dir):
-    # The stages of samples/mug_on_table.yaml.
-    stages = [("depth_range", {"min": 0.3, "max": 1.5}), ("remove_plane", {"distance": 0.01}),
-              ("voxel_downsample", {"leaf_size": 0.003}),
-              ("select_cluster", {"tolerance": 0.01, "pick": "largest"}),
+    # The stages of samples/milk_carton.yaml (the scan's pose puts its sensor at the origin).
+    stages = [("voxel_downsample", {"leaf_size": 0.004}),
+              ("statistical_outlier_removal", {"k": 16, "std_mul": 2.0}),
               ("estimate_normals", {"k": 16}), ("orient_normals", {"method": "viewpoint"}),
               ("complete_symmetry", {}), ("sample", {"count": 300})]
-    cloud = fcgrasp.load_scan(source_dir / MUG)
+    cloud = fcgrasp.load_scan(source_dir / MILK, pose=[0, 0, 0, 0, 0, 0, 1])
     for name, params in stages:
         cloud = getattr(fcgrasp.stages, name)(cloud, **params)
         assert "points_in" not in cloud.report  # the stage's own counters
     assert cloud.normals_inward
-    res = fcgrasp.run({"source": {"type": "pcd", "path": MUG},
+    res = fcgrasp.run({"source": {"type": "pcd", "path": MILK, "pose": [0, 0, 0, 0, 0, 0, 1]},
                        "stages": [{n: p} for n, p in stages]},
                       base_dir=source_dir, grasp=False)
     np.testing.assert_array_equal(cloud.positions, res.cloud.positions)
