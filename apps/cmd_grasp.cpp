@@ -1,9 +1,11 @@
 // fcgrasp grasp IN.pcd -o OUT.json: the search, certification, exact verification and ranking.
 #include <cmath>
 #include <iostream>
+#include <map>
 #include <memory>
 
 #include "apps/commands.hpp"
+#include "geometry/cloud.hpp"
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
 #include "io/grasp_json.hpp"
@@ -125,24 +127,70 @@ Command add_grasp_command(CLI::App& app) {
         const std::vector<std::uint8_t> flags =
             point_flags_from_fields(fields, points.size(), plan);
         // The search names what is wrong with the points ("points: ..."); the user knows the file.
-        const PlanResult result = [&] {
+        const auto plan_for = [&](const SurfacePoints& p, const std::vector<std::uint8_t>& f) {
             try {
-                return plan_grasps(points, plan, {}, flags);
+                return plan_grasps(p, plan, {}, f);
             } catch (const InputError& e) {
                 if (e.subject() != "points" && e.subject() != "normals") throw;
                 throw InputError(o->input, e.subject() + ": " + e.message());
             }
-        }();
+        };
+        // A points.pcd of several objects (its `object` field): each is grasped apart, so that no
+        // grasp mixes two objects.
+        const std::vector<float>* object = nullptr;
+        for (const PointField& f : fields)
+            if (f.name == kObjectField) object = &f.values;
+        PlanResult result;
+        nlohmann::json doc;
+        if (object) {
+            std::map<std::uint32_t, std::vector<std::uint32_t>> members;
+            for (std::uint32_t i = 0; i < object->size(); ++i)
+                members[static_cast<std::uint32_t>((*object)[i])].push_back(i);
+            std::vector<ObjectDocument> docs;
+            std::uint64_t found = 0, failed = 0;
+            for (auto& [id, idx] : members) {
+                SurfacePoints p;
+                std::vector<std::uint8_t> f;
+                for (const std::uint32_t i : idx) {
+                    p.positions.push_back(points.positions[i]);
+                    p.normals.push_back(points.normals[i]);
+                    if (!flags.empty()) f.push_back(flags[i]);
+                }
+                ObjectDocument od;
+                od.id = id;
+                od.indices = idx;
+                if (p.size() >= 4) {
+                    const PlanResult r = plan_for(p, f);
+                    found += r.stats.num_grasps;
+                    failed += r.stats.failed_verification;
+                    od.doc = grasps_document(p, plan, r, f);
+                    if (g_interrupted) break;
+                } else {
+                    od.doc = {{"stats", {{"num_points", p.size()}, {"num_grasps", 0}}},
+                              {"grasps", nlohmann::json::array()},
+                              {"reason", "fewer than 4 points"}};
+                }
+                docs.push_back(std::move(od));
+            }
+            doc = merge_object_documents(std::move(docs), points.size());
+            result.stats.num_grasps = found;
+            result.stats.failed_verification = failed;
+        } else {
+            result = plan_for(points, flags);
+            doc = grasps_document(points, plan, result, flags);
+        }
         if (g_interrupted) {
             std::cerr << "fcgrasp: error: interrupted: stopped by Ctrl-C, nothing written"
                       << std::endl;
             return 130;
         }
-        write_json_atomically(o->output, grasps_document(points, plan, result, flags));
+        write_json_atomically(o->output, doc);
         if (!o->quiet) {
             const PlanStats& st = result.stats;
             std::cerr << "fcgrasp grasp: " << points.size() << " points, " << st.num_grasps
-                      << " grasps found, " << result.grasps.size() << " written to " << o->output
+                      << " grasps found, " << doc["grasps"].size() << " written to " << o->output
+                      << (object ? " from " + std::to_string(doc["objects"].size()) + " objects"
+                                 : "")
                       << " (" << st.failed_verification << " failed the exact test) in "
                       << st.total_s << " s"
                       << (st.stopped_early.empty() ? "" : ", stopped early: " + st.stopped_early)

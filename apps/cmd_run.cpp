@@ -86,7 +86,7 @@ Command add_run_command(CLI::App& app) {
                     "a detector's label image (8/16-bit PNG, the depth image's size): each "
                     "non-zero value is one object, grasped on its own");
     cmd->add_option("--max-objects", o->objects.max_objects,
-                    "grasp the largest N objects of the frame (default 10)");
+                    "grasp the largest N objects of the frame (default 16)");
     cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
     cmd->add_flag("--json-progress", o->json_progress,
                   "progress on stderr as one JSON object per line");

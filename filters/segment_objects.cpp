@@ -84,6 +84,44 @@ double point_spacing(const std::vector<Eigen::Vector3f>& points) {
     return d[d.size() / 2];
 }
 
+/// The part of the image that has depth: per row its first and last valid column, per column its
+/// first and last valid row. A depth camera's frame often has a margin without readings (a
+/// Kinect's right-hand columns), so an object there is cut by the border of what was measured.
+class ValidRegion {
+  public:
+    ValidRegion() = default;
+    explicit ValidRegion(const DepthImage& image)
+        : width_(image.width),
+          height_(image.height),
+          row_lo_(image.height, static_cast<int>(image.width)),
+          row_hi_(image.height, -1),
+          col_lo_(image.width, static_cast<int>(image.height)),
+          col_hi_(image.width, -1) {
+        for (std::uint32_t v = 0; v < height_; ++v)
+            for (std::uint32_t u = 0; u < width_; ++u) {
+                if (!(image.z_m[static_cast<std::size_t>(v) * width_ + u] > 0.0f)) continue;
+                row_lo_[v] = std::min(row_lo_[v], static_cast<int>(u));
+                row_hi_[v] = std::max(row_hi_[v], static_cast<int>(u));
+                col_lo_[u] = std::min(col_lo_[u], static_cast<int>(v));
+                col_hi_[u] = std::max(col_hi_[u], static_cast<int>(v));
+            }
+    }
+    /// Whether pixel `px` lies within `margin` pixels of the image's border or of the measured
+    /// region's edge along its row or column.
+    bool near_edge(const Eigen::Vector2d& px, int margin) const {
+        const long u = std::lround(px.x()), v = std::lround(px.y());
+        if (u < margin || v < margin || u >= static_cast<long>(width_) - margin ||
+            v >= static_cast<long>(height_) - margin)
+            return true;
+        return u - row_lo_[v] < margin || row_hi_[v] - u < margin || v - col_lo_[u] < margin ||
+               col_hi_[u] - v < margin;
+    }
+
+  private:
+    std::uint32_t width_ = 0, height_ = 0;
+    std::vector<int> row_lo_, row_hi_, col_lo_, col_hi_;
+};
+
 /// Why a candidate was not kept, for the messages of a pick that lands on it.
 enum class Dropped { kKept, kBelow, kHigh, kBeyond, kSmall, kLarge, kBorder, kOverMax };
 
@@ -98,7 +136,7 @@ const char* dropped_text(Dropped d) {
             return "in a cluster standing beyond the support plane's extent (background; see "
                    "support_margin)";
         case Dropped::kSmall:
-            return "in a cluster smaller than min_points";
+            return "in a cluster smaller than min_points or min_extent";
         case Dropped::kLarge:
             return "in a cluster larger than max_extent (a wall or furniture, not an object a hand "
                    "grasps)";
@@ -144,6 +182,9 @@ void SegmentObjectsParams::validate() const {
     positive("tolerance", tolerance);
     positive("max_height", max_height);
     positive("max_extent", max_extent);
+    if (!std::isfinite(min_extent) || min_extent < 0.0 || min_extent >= max_extent)
+        throw InputError(SegmentObjects::kName, "min_extent = " + number_text(min_extent) +
+                                                    " must be >= 0 and below max_extent");
     positive("pick_distance", pick_distance);
     if (!std::isfinite(support_margin) || support_margin < 0.0)
         throw InputError(SegmentObjects::kName, "support_margin = " + number_text(support_margin) +
@@ -228,6 +269,8 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
     std::vector<std::uint32_t> label(n, kNoObject);  // object id of each input point
     std::map<std::uint32_t, std::vector<std::uint32_t>> members;
     std::size_t small = 0, large = 0, border = 0, split = 0;
+    const ValidRegion valid_region =
+        camera ? ValidRegion(context.depth_images.front()) : ValidRegion();
     const auto split_touching = [&](const Cloud& cloud, const std::vector<std::uint32_t>& cluster) {
         // Objects touching meet at concave creases (LCCP, filters/convex_parts.hpp): each part of
         // at least kTouchingShare of the cluster and min_points is an object; the other points
@@ -348,13 +391,13 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
                 } else if (extent > params_.max_extent) {
                     why = Dropped::kLarge;
                     ++large;
+                } else if (extent < params_.min_extent) {
+                    why = Dropped::kSmall;
+                    ++small;
                 } else if (camera && params_.border_px > 0) {
-                    const double b = params_.border_px;
-                    const double w = camera->image_width, h = camera->image_height;
                     for (const std::uint32_t i : cluster) {
                         const auto px = camera->project(in.positions[i].cast<double>());
-                        if (px && (px->x() < b - 0.5 || px->y() < b - 0.5 ||
-                                   px->x() > w - 0.5 - b || px->y() > h - 0.5 - b)) {
+                        if (px && valid_region.near_edge(*px, params_.border_px)) {
                             why = Dropped::kBorder;
                             ++border;
                             break;

@@ -31,14 +31,18 @@ struct SegmentObjectsParams {
     /// Hand-size limit: a cluster whose footprint or height is larger (a wall, a chair, a table
     /// edge) is not an object a hand grasps. Metres, > 0.
     double max_extent = 0.30;
+    /// A cluster whose largest side is smaller is no object a four-fingered hand grasps (a chair's
+    /// wheel, a cable, a fragment of something the filters cut away). Metres, [0, max_extent).
+    double min_extent = 0.04;
     /// A cluster whose centroid's foot on the support plane lies farther than this outside the
     /// plane's seen extent (its inliers' convex hull) is background behind or beside the
     /// support, metres, >= 0.
     double support_margin = 0.03;
-    /// A cluster with a point within this many pixels of the image border is cut by it (its
-    /// unseen part may be anything) and dropped; 0 keeps them. Pixels, >= 0.
+    /// A cluster with a point within this many pixels of the image border, or of the edge of the
+    /// region that has depth along its row or column, is cut by it (its unseen part may be
+    /// anything) and dropped; 0 keeps them. Pixels, >= 0.
     int border_px = 8;
-    int max_objects = 10;  ///< the largest this many objects are kept, >= 1
+    int max_objects = 16;  ///< the largest this many objects are kept, >= 1
     /// Split a cluster into its large locally convex parts (objects touching meet at concave
     /// creases; filters/convex_parts.hpp), each of >= 15% of it and min_points.
     bool split_touching = false;
@@ -54,6 +58,7 @@ struct SegmentObjectsParams {
         v("min_points", min_points, "smallest object, points, >= 1");
         v("max_height", max_height, "highest object point above the support plane, metres");
         v("max_extent", max_extent, "hand-size limit on an object's footprint and height, m");
+        v("min_extent", min_extent, "smallest largest side of an object, metres");
         v("support_margin", support_margin,
           "how far beyond the support plane's seen extent an object may stand, metres");
         v("border_px", border_px, "objects this close to the image border are cut; 0 keeps them");
@@ -77,7 +82,8 @@ struct SegmentObjectsParams {
 /// detector's mask (source key `object_mask`), each distinct non-zero label is one object and a
 /// point takes the label of the pixel it projects to. Otherwise objects are the Euclidean
 /// clusters at `tolerance`; a cluster is dropped when it has fewer than min_points, is larger
-/// than max_extent (footprint side or height) or touches the image border. The largest
+/// than max_extent (footprint side or height) or smaller than min_extent, or touches the image
+/// border or the edge of the region with depth. The largest
 /// max_objects are kept. A pick keeps one object: the one whose pixels hold `pixel` (or the
 /// nearest within pick_distance of the pixel's point), or the one nearest `point`.
 /// Counters "objects", "dropped_below_support", "clusters_beyond_support", "clusters_too_small",

@@ -316,6 +316,52 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
     return doc;
 }
 
+nlohmann::json merge_object_documents(
+    std::vector<ObjectDocument> objects, std::size_t num_points,
+    const std::vector<std::pair<std::uint32_t, std::string>>& extra_reasons) {
+    using nlohmann::json;
+    json doc, grasps = json::array(), entries = json::array();
+    std::string reasons;
+    std::uint64_t found = 0;
+    for (ObjectDocument& o : objects) {
+        json& d = o.doc;
+        json e = {{"id", o.id},
+                  {"torque_reference", d.contains("torque_reference") ? d["torque_reference"]
+                                                                      : json()},
+                  {"stats", d["stats"]},
+                  {"grasps_written", d["grasps"].size()}};
+        if (d.contains("reason")) {
+            e["reason"] = d["reason"];
+            reasons += (reasons.empty() ? "" : "; ") + std::string("object ") +
+                       std::to_string(o.id) + ": " + d["reason"].get<std::string>();
+        }
+        found += d["stats"].value("num_grasps", std::uint64_t{0});
+        for (json& g : d["grasps"]) {
+            for (auto& i : g["indices"]) i = o.indices.at(i.get<std::size_t>());
+            g["object"] = o.id;
+            grasps.push_back(std::move(g));
+        }
+        if (doc.is_null()) doc = std::move(d);
+        entries.push_back(std::move(e));
+    }
+    for (const auto& [id, why] : extra_reasons) {
+        entries.push_back({{"id", id}, {"grasps_written", 0}, {"reason", why}});
+        reasons += (reasons.empty() ? "" : "; ") + std::string("object ") + std::to_string(id) +
+                   ": " + why;
+    }
+    if (doc.is_null()) doc = {{"units", "m"}, {"stats", json::object()}};
+    doc["format"] = "fcgrasp.grasps/2";
+    doc["objects"] = std::move(entries);
+    doc["stats"]["num_points"] = num_points;
+    doc["stats"]["num_grasps"] = found;
+    doc["stats"]["num_output"] = grasps.size();
+    doc["stats"]["num_objects"] = objects.size();
+    doc.erase("reason");
+    if (grasps.empty()) doc["reason"] = reasons.empty() ? "no object got a grasp" : reasons;
+    doc["grasps"] = std::move(grasps);
+    return doc;
+}
+
 void write_json_atomically(const std::string& path, const nlohmann::json& doc) {
     write_file_atomically(path, doc.dump(1) + "\n");
 }

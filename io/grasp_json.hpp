@@ -19,6 +19,24 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                                const std::vector<std::uint8_t>& point_flags = {},
                                bool include_grasps = true);
 
+/// One object's search for merge_object_documents: its id, the indices of its points among all
+/// the points, and its grasps_document.
+struct ObjectDocument {
+    std::uint32_t id = 0;
+    std::vector<std::uint32_t> indices;
+    nlohmann::json doc;
+};
+
+/// The `fcgrasp.grasps/2` document of several objects searched apart: the first object's
+/// parameters, `objects` (per object `id`, `torque_reference`, `stats`, `grasps_written` and its
+/// `reason` when it has no grasp), every object's grasps in object order with `object` and their
+/// `indices` into all `num_points` points, totals in `stats` (num_points, num_grasps, num_output,
+/// num_objects) and a `reason` joining the objects' when no grasp was written. `extra_reasons`
+/// are objects that never reached the search (id, why).
+nlohmann::json merge_object_documents(
+    std::vector<ObjectDocument> objects, std::size_t num_points,
+    const std::vector<std::pair<std::uint32_t, std::string>>& extra_reasons = {});
+
 /// Writes `doc` (indented by 1, with a final newline) to `path` with write_file_atomically(), so
 /// no half-written file is left. Throws InputError(path, ...) if it cannot be written.
 void write_json_atomically(const std::string& path, const nlohmann::json& doc);

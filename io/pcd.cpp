@@ -123,7 +123,8 @@ SurfacePoints read_surface_points_pcd(const std::string& path, std::vector<Point
     const PcdHeader header = parse_pcd_header(path, in);
     check_grasp_fields(path, header);
     // The per-point fields of points.pcd that the search uses.
-    const std::array<const char*, 2> kept_fields = {kOrientationConfidenceField, "observed"};
+    const std::array<const char*, 3> kept_fields = {kOrientationConfidenceField, "observed",
+                                                    kObjectField};
     for (const char* name : kept_fields) {
         const std::size_t f = header.find(name);
         if (f < header.fields.size() &&

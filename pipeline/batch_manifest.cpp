@@ -22,8 +22,8 @@ namespace fs = std::filesystem;
 using Options = std::vector<std::pair<std::string, std::string>>;
 
 const char* const kOptionHelp =
-    "an item takes id, intrinsics, depth_scale, units, count, or a KEY override like "
-    "grasp.half_angle_deg";
+    "an item takes id, intrinsics, depth_scale, units, count, pick_pixel, pick_point, "
+    "object_mask, max_objects, or a KEY override like grasp.half_angle_deg";
 
 /// Builds items from one manifest entry: a path or glob with its options.
 class ManifestBuilder {
@@ -107,6 +107,30 @@ class ManifestBuilder {
                 throw InputError(subject, "= '" + value + "' must be an integer >= 4");
             item.defaults.count = static_cast<int>(n);
             count_given = true;
+        } else if (key == "pick_pixel" || key == "pick_point" || key == "object_mask" ||
+                   key == "max_objects") {
+            // The objects named, as fcgrasp run --pick-pixel, --pick-point, --object-mask and
+            // --max-objects.
+            ObjectChoice c;
+            if (key == "pick_pixel") c.pick_pixel = value;
+            if (key == "pick_point") c.pick_point = value;
+            if (key == "object_mask") {
+                const fs::path p(value);
+                c.object_mask =
+                    (p.is_absolute() ? p : fs::path(base_) / p).lexically_normal().string();
+            }
+            if (key == "max_objects") {
+                std::int64_t n = 0;
+                if (!text::parse_int(value, n) || n < 1)
+                    throw InputError(subject, "= '" + value + "' must be an integer >= 1");
+                c.max_objects = static_cast<int>(n);
+            }
+            try {
+                for (std::string& a : object_choice_overrides(c))
+                    item.overrides.push_back(std::move(a));
+            } catch (const InputError& e) {
+                throw InputError(subject, e.message());
+            }
         } else if (key == "depth_scale") {
             double s = 0;
             if (!text::parse_double(value, s) || !(s > 0))
@@ -289,7 +313,8 @@ void parse_csv(const std::string& text, ManifestBuilder& b) {
             path_column = static_cast<std::size_t>(p - header.begin());
             for (const std::string& h : header)
                 if (h != "path" && h != "id" && h != "intrinsics" && h != "depth_scale" &&
-                    h != "units" && h != "count" && h.find('.') == std::string::npos)
+                    h != "units" && h != "count" && h != "pick_pixel" && h != "pick_point" &&
+                    h != "object_mask" && h != "max_objects" && h.find('.') == std::string::npos)
                     throw InputError(b.where(line_no),
                                      "unknown column '" + h + "'; " + kOptionHelp);
             continue;

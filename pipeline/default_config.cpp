@@ -326,11 +326,11 @@ std::vector<std::string> object_choice_overrides(const ObjectChoice& c) {
         q << YAML::DoubleQuoted << fs::absolute(c.object_mask).lexically_normal().string();
         o.push_back(std::string("source.object_mask=") + q.c_str());
     }
-    if (c.max_objects != 0) {
-        if (c.max_objects < 1)
+    if (c.max_objects) {
+        if (*c.max_objects < 1)
             throw InputError("--max-objects",
-                             "= " + std::to_string(c.max_objects) + " must be >= 1");
-        o.push_back("stages.segment_objects.max_objects=" + std::to_string(c.max_objects));
+                             "= " + std::to_string(*c.max_objects) + " must be >= 1");
+        o.push_back("stages.segment_objects.max_objects=" + std::to_string(*c.max_objects));
     }
     return o;
 }

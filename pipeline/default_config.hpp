@@ -1,6 +1,7 @@
 #pragma once
 /// `fcgrasp run SCAN`: a default pipeline chosen from the file, with sizes relative to the
 /// object's bounding box so that the same defaults work in metres and in millimetres.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,7 +46,7 @@ struct ObjectChoice {
     std::string pick_pixel;   ///< "U,V": the object under that pixel (column, row)
     std::string pick_point;   ///< "X,Y,Z": the object nearest that world point, metres
     std::string object_mask;  ///< a detector's label image (PNG), each non-zero value an object
-    int max_objects = 0;      ///< the largest N objects (0 = segment_objects' default)
+    std::optional<int> max_objects;  ///< the largest N objects (none: segment_objects' default)
 };
 
 /// The overrides (`--set` assignments) of `choice`. Throws InputError naming the option for a

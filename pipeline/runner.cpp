@@ -376,76 +376,46 @@ class Run {
         const PlanParams base = plan_for_run();
         const double budget = base.search.time_budget_s;
         const auto t0 = Clock::now();
-        nlohmann::json doc, grasps = nlohmann::json::array(), objects = nlohmann::json::array();
-        std::vector<std::string> reasons;
-        std::size_t total_found = 0;
+        std::vector<ObjectDocument> docs;
+        std::vector<nlohmann::json> entries;
         std::optional<PlanResult> first;
         for (std::size_t k = 0; k < ids.size(); ++k) {
             check_cancel();
-            const std::uint32_t id = ids[k];
-            const std::vector<std::uint32_t> idx = object_indices(cloud_, id);
-            const Cloud part = cloud_.subset(idx);
+            ObjectDocument od;
+            od.id = ids[k];
+            od.indices = object_indices(cloud_, od.id);
+            const Cloud part = cloud_.subset(od.indices);
             SurfacePoints points;
             points.positions = to_double(part.positions);
             points.normals = to_double(part.normals);
             PlanParams plan = base;
+            // The run's budget is shared: each object gets an equal part of what is left.
             if (budget > 0.0)
-                plan.search.time_budget_s =
-                    std::max(0.05, (budget - seconds_since(t0)) / static_cast<double>(ids.size() - k));
-            nlohmann::json d = points.size() >= 4 ? search(points, plan, part)
-                                                  : empty_document(points);
+                plan.search.time_budget_s = std::max(
+                    0.05, (budget - seconds_since(t0)) / static_cast<double>(ids.size() - k));
+            od.doc = points.size() >= 4 ? search(points, plan, part) : empty_document(points);
             if (result_.grasps && !first) first = result_.grasps;
-            nlohmann::json o = object_entry(id, part);
-            o["torque_reference"] = d.contains("torque_reference") ? d["torque_reference"]
-                                                                   : nlohmann::json();
-            o["stats"] = d["stats"];
-            o["grasps_written"] = d["grasps"].size();
-            if (d.contains("reason")) {
-                o["reason"] = d["reason"];
-                reasons.push_back("object " + std::to_string(id) + ": " +
-                                  d["reason"].get<std::string>());
-            }
-            total_found += d["stats"].value("num_grasps", std::size_t{0});
-            for (nlohmann::json& g : d["grasps"]) {
-                for (auto& i : g["indices"]) i = idx[i.get<std::size_t>()];
-                g["object"] = id;
-                grasps.push_back(std::move(g));
-            }
-            if (doc.is_null()) doc = d;
-            objects.push_back(std::move(o));
+            entries.push_back(object_entry(od.id, part));
             say("grasp", points.size(),
-                "object " + std::to_string(id) + ": " + std::to_string(points.size()) +
+                "object " + std::to_string(od.id) + ": " + std::to_string(points.size()) +
                     " points (" + std::to_string(o_inferred(part)) + " inferred), " +
-                    std::to_string(objects.back()["grasps_written"].get<std::size_t>()) +
-                    " grasps" +
-                    (objects.back().contains("reason")
-                         ? " (" + objects.back()["reason"].get<std::string>() + ")"
+                    std::to_string(od.doc["grasps"].size()) + " grasps" +
+                    (od.doc.contains("reason")
+                         ? " (" + od.doc["reason"].get<std::string>() + ")"
                          : ""));
+            docs.push_back(std::move(od));
         }
         // Objects dropped before the search (their completion or sampling emptied them).
-        for (const auto& [id, why] : object_reasons_) {
-            nlohmann::json o = object_entry(id, Cloud{});
-            o["reason"] = why;
-            o["grasps_written"] = 0;
-            objects.push_back(std::move(o));
-            reasons.push_back("object " + std::to_string(id) + ": " + why);
-        }
+        std::vector<std::pair<std::uint32_t, std::string>> dropped(object_reasons_.begin(),
+                                                                   object_reasons_.end());
+        for (const auto& [id, why] : dropped) entries.push_back(object_entry(id, Cloud{}));
         if (first) result_.grasps = first;
-        doc["format"] = "fcgrasp.grasps/2";
-        doc["objects"] = std::move(objects);
-        doc["stats"]["num_points"] = all.size();
-        doc["stats"]["num_grasps"] = total_found;
-        doc["stats"]["num_output"] = grasps.size();
-        doc["stats"]["num_objects"] = ids.size();
+        nlohmann::json doc = merge_object_documents(std::move(docs), all.size(), dropped);
+        // What segment_objects and the completion said of each object.
+        for (std::size_t k = 0; k < entries.size(); ++k)
+            for (auto& [key, value] : entries[k].items()) doc["objects"][k][key] = value;
         doc["stats"]["total_s"] = seconds_since(t0);
         if (doc["objects"].size() == 1) doc["stats"]["completion"] = doc["objects"][0]["completion"];
-        doc.erase("reason");
-        if (grasps.empty()) {
-            std::string why;
-            for (const std::string& r : reasons) why += (why.empty() ? "" : "; ") + r;
-            doc["reason"] = why.empty() ? "no object got a grasp" : why;
-        }
-        doc["grasps"] = std::move(grasps);
         return doc;
     }
 

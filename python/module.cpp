@@ -377,13 +377,20 @@ std::shared_ptr<PyRun> run_config(const std::string& input, bool is_text,
     RunInput in;
     in.input = input;
     in.overrides = overrides;
+    // The objects named, as `fcgrasp run --pick-pixel/--pick-point/--object-mask/--max-objects`.
+    ObjectChoice objects;
+    objects.pick_pixel = d.value("pick_pixel", std::string());
+    objects.pick_point = d.value("pick_point", std::string());
+    objects.object_mask = d.value("object_mask", std::string());
+    if (d.contains("max_objects")) objects.max_objects = d["max_objects"].get<int>();
+    for (std::string& a : object_choice_overrides(objects)) in.overrides.push_back(std::move(a));
     in.defaults.complete = d.value("complete", true);
     in.defaults.intrinsics = d.value("intrinsics", std::string());
     in.defaults.units = d.value("units", std::string());
     in.defaults.count = d.value("count", 1200);
     in.defaults.depth_units_per_m = d.value("depth_scale", 0.0);
     const PipelineConfig config = is_text ? [&] {
-        PipelineConfig c = parse_pipeline_config(input, base_dir, overrides, "config");
+        PipelineConfig c = parse_pipeline_config(input, base_dir, in.overrides, "config");
         if (!in.defaults.complete) drop_stage(c, "complete_symmetry");
         return c;
     }()

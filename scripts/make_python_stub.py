@@ -131,6 +131,8 @@ def run(config: Path | dict[str, Any], base_dir: Path | None = None, *,
         overrides: dict[str, Any] | Sequence[str] | None = None, grasp: bool = True,
         until: str | int | None = None, complete: bool = True, intrinsics: Path | None = None,
         units: str | None = None, count: int = 1200, depth_scale: float | None = None,
+        pick_pixel: Sequence[int] | None = None, pick_point: Sequence[float] | None = None,
+        object_mask: Path | None = None, max_objects: int | None = None,
         progress: Progress | None = None) -> RunResult:
     """Runs a pipeline in-process (fcgrasp run); writes outputs only with output_dir."""
 

@@ -102,6 +102,7 @@ grasp.__signature__ = _grasp_signature()
 
 def run(config, base_dir=None, *, output_dir=None, overrides=None, grasp=True, until=None,
         complete=True, intrinsics=None, units=None, count=1200, depth_scale=None,
+        pick_pixel=None, pick_point=None, object_mask=None, max_objects=None,
         progress=None) -> RunResult:
     """Runs a pipeline in-process (`fcgrasp run`): source -> stages -> grasp search.
 
@@ -116,6 +117,10 @@ def run(config, base_dir=None, *, output_dir=None, overrides=None, grasp=True, u
     complete: False drops complete_symmetry (--no-complete).
     intrinsics, units, count, depth_scale: for a data file's default pipeline (--intrinsics,
         --units, --count, --depth-scale).
+    pick_pixel: (u, v), the object under that pixel; pick_point: (x, y, z), the object nearest
+        that world point (metres); object_mask: a detector's label image, each non-zero value one
+        object; max_objects: grasp the largest N (--pick-pixel, --pick-point, --object-mask,
+        --max-objects).
     progress: optional callable given a dict per step and about every 0.5 s of the search.
     """
     if isinstance(overrides, dict):
@@ -128,6 +133,14 @@ def run(config, base_dir=None, *, output_dir=None, overrides=None, grasp=True, u
         defaults["units"] = str(units)
     if depth_scale is not None:
         defaults["depth_scale"] = float(depth_scale)
+    if pick_pixel is not None:
+        defaults["pick_pixel"] = ",".join(str(int(c)) for c in pick_pixel)
+    if pick_point is not None:
+        defaults["pick_point"] = ",".join(repr(float(c)) for c in pick_point)
+    if object_mask is not None:
+        defaults["object_mask"] = _os.fspath(object_mask)
+    if max_objects is not None:
+        defaults["max_objects"] = int(max_objects)
     out = None if output_dir is None else _os.fspath(output_dir)
     until = None if until is None else str(until)
     if isinstance(config, dict):

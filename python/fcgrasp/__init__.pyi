@@ -116,6 +116,8 @@ def run(config: Path | dict[str, Any], base_dir: Path | None = None, *,
         overrides: dict[str, Any] | Sequence[str] | None = None, grasp: bool = True,
         until: str | int | None = None, complete: bool = True, intrinsics: Path | None = None,
         units: str | None = None, count: int = 1200, depth_scale: float | None = None,
+        pick_pixel: Sequence[int] | None = None, pick_point: Sequence[float] | None = None,
+        object_mask: Path | None = None, max_objects: int | None = None,
         progress: Progress | None = None) -> RunResult:
     """Runs a pipeline in-process (fcgrasp run); writes outputs only with output_dir."""
 
@@ -156,7 +158,7 @@ class _Stages:
         """remove the largest plane (RANSAC), e.g. the table; keeps it for later use"""
     def select_cluster(self, cloud: Cloud, /, *, tolerance: float = 0.02, pick: str = 'largest', point: Sequence[float] = [0, 0, 0], min_size: int = 10, warn_touching: bool = True, progress: Progress | None = None) -> Cloud:
         """Euclidean clustering; keep the largest cluster or the one nearest a point"""
-    def segment_objects(self, cloud: Cloud, /, *, tolerance: float = 0.01, min_points: int = 40, max_height: float = 0.35, max_extent: float = 0.3, support_margin: float = 0.03, border_px: int = 8, max_objects: int = 10, split_touching: bool = False, pick: str = 'all', pixel: Sequence[float] = [-1, -1], point: Sequence[float] = [0, 0, 0], pick_distance: float = 0.02, progress: Progress | None = None) -> Cloud:
+    def segment_objects(self, cloud: Cloud, /, *, tolerance: float = 0.01, min_points: int = 40, max_height: float = 0.35, max_extent: float = 0.3, min_extent: float = 0.04, support_margin: float = 0.03, border_px: int = 8, max_objects: int = 16, split_touching: bool = False, pick: str = 'all', pixel: Sequence[float] = [-1, -1], point: Sequence[float] = [0, 0, 0], pick_distance: float = 0.02, progress: Progress | None = None) -> Cloud:
         """label the objects standing on the support plane (one search each); pick one by pixel or point"""
     def voxel_downsample(self, cloud: Cloud, /, *, leaf_size: float = 0.004, progress: Progress | None = None) -> Cloud:
         """one point per occupied voxel (the centroid)"""

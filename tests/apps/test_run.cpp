@@ -717,5 +717,102 @@ INSTANTIATE_TEST_SUITE_P(
         BadConfig{"source: {type: depth, depth: a.png, intrinsics: {fx: 0, fy: 1, cx: 1, cy: 1}}\n",
                   "intrinsics.fx"}));
 
+// Issue 25: a real Kinect frame (a tissue box and a laptop on a carpet). Its objects are found on
+// the floor and grasped one by one: every grasp rests on one object's points, the box is one of
+// them (its centroid, from the cuboid fitted to its seen faces by
+// scripts/real_frames/truth_kinect_box.py, is (0.194, 0.010, 0.946) m; the seen points' centroid
+// lies in front of it, towards the camera), objects.png labels its pixels, and a pixel pick keeps
+// it alone.
+class KinectFrameObjects : public RunTest {
+  protected:
+    std::string frame() const {
+        return std::string(FCGRASP_SOURCE_DIR) +
+               "/tests/data/kinect_depth/frame_20121214T142255.814212_depth.tiff --intrinsics " +
+               FCGRASP_SOURCE_DIR + "/tests/data/kinect_depth/frame_20121214T142255.814212.xml";
+    }
+    static constexpr const char* kFast =
+        " --count 300 --set grasp.depth=2 --set grasp.output_grasps=10 "
+        "--set grasp.samples_per_cell=4 --set grasp.time_budget_s=4 -q";
+    /// The id of the object whose seen centroid is within 6 cm of the box's, or -1.
+    static int box_id(const nlohmann::json& doc) {
+        for (const auto& o : doc["objects"]) {
+            const Eigen::Vector3d c(o["centroid"][0].get<double>(), o["centroid"][1].get<double>(),
+                                    o["centroid"][2].get<double>());
+            if ((c - Eigen::Vector3d(0.194, 0.010, 0.946)).norm() < 0.06) return o["id"].get<int>();
+        }
+        return -1;
+    }
+};
+
+TEST_F(KinectFrameObjects, AreFoundAndGraspedApart) {
+    ASSERT_EQ(run("run " + frame() + " -o " + out_.string() + kFast), 0) << last_line_;
+    const auto doc = check_outputs(out_);
+    ASSERT_EQ(doc["format"], "fcgrasp.grasps/2");
+    const int box = box_id(doc);
+    ASSERT_GT(box, 0) << doc["objects"];
+    // No grasp mixes objects: its four points carry its object's id in points.pcd.
+    const std::vector<float> object = pcd_field(out_ / "points.pcd", "object");
+    ASSERT_FALSE(object.empty());
+    std::size_t on_box = 0;
+    for (const auto& g : doc["grasps"]) {
+        for (const auto& i : g["indices"])
+            EXPECT_EQ(static_cast<int>(object[i.get<std::size_t>()]), g["object"].get<int>());
+        on_box += g["object"].get<int>() == box;
+    }
+    EXPECT_GT(on_box, 0u);
+    // objects.png: 16-bit, the frame's size, the box's id under the box's pixel.
+    const cv::Mat labels = cv::imread((out_ / "objects.png").string(), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(labels.type(), CV_16UC1);
+    ASSERT_EQ(labels.cols, 640);
+    EXPECT_EQ(labels.at<std::uint16_t>(246, 428), box);
+    for (const auto& o : doc["objects"])
+        if (o["id"].get<int>() == box) {
+            EXPECT_LE(o["pixel_box"][0].get<int>(), 428);
+            EXPECT_GE(o["pixel_box"][2].get<int>(), 428);
+            // A completion infers no more than the view supports.
+            EXPECT_LE(o["points_inferred"].get<double>(),
+                      0.6 * (o["points_inferred"].get<double>() + o["points_seen"].get<double>()));
+        }
+    // fcgrasp grasp on the multi-object points.pcd grasps each object apart too.
+    const fs::path again = dir_ / "again.json";
+    ASSERT_EQ(run("grasp " + (out_ / "points.pcd").string() + " -o " + again.string() +
+                  " --depth 2 --samples-per-cell 4 --output-grasps 5 --time-budget-s 4 -q"),
+              0)
+        << last_line_;
+    const auto regrasped = read_json(again.string());
+    EXPECT_EQ(regrasped["format"], "fcgrasp.grasps/2");
+    EXPECT_GT(regrasped["grasps"].size(), 0u);
+    for (const auto& g : regrasped["grasps"])
+        for (const auto& i : g["indices"])
+            EXPECT_EQ(static_cast<int>(object[i.get<std::size_t>()]), g["object"].get<int>());
+}
+
+TEST_F(KinectFrameObjects, APixelPicksTheBoxAlone) {
+    ASSERT_EQ(run("run " + frame() + " -o " + out_.string() + " --pick-pixel 428,246" + kFast), 0)
+        << last_line_;
+    const auto doc = check_outputs(out_);
+    ASSERT_EQ(doc["objects"].size(), 1u);
+    EXPECT_EQ(box_id(doc), doc["objects"][0]["id"].get<int>());
+    EXPECT_GT(doc["grasps"].size(), 0u);
+}
+
+TEST_F(KinectFrameObjects, BadPicksAreRefusedAndSayWhy) {
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {"--pick-pixel 700,10", "is outside the 640 x 480 image"},
+        {"--pick-pixel 100,440", "is on the support plane (the table)"},
+        {"--pick-pixel 12,3,4", "--pick-pixel: '12,3,4' must be U,V (column, row)"},
+        {"--pick-pixel 428,246 --pick-point 0,0,1", "give --pick-pixel or --pick-point"},
+        {"--pick-point 0,0,0.2", "is on no object"},
+        {"--max-objects 0", "--max-objects: = 0 must be >= 1"},
+        {"--object-mask /nonexistent.png", "no such file (--object-mask)"},
+    };
+    for (const auto& [option, message] : cases) {
+        EXPECT_EQ(run("run " + frame() + " -o " + out_.string() + " " + option + kFast), 2)
+            << option;
+        EXPECT_NE(last_line_.find(message), std::string::npos) << option << ": " << last_line_;
+        EXPECT_FALSE(fs::exists(out_ / "grasps.json")) << option;
+    }
+}
+
 }  // namespace
 }  // namespace fcgrasp

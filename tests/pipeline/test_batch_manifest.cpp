@@ -11,6 +11,7 @@
 #include "grasp/error.hpp"
 #include "pipeline/batch_manifest.hpp"
 #include "pipeline/batch_summary.hpp"
+#include "pipeline/default_config.hpp"
 #include "pipeline/provenance.hpp"
 
 namespace fcgrasp {
@@ -68,6 +69,16 @@ TEST_F(BatchManifestTest, TextLinesWithOptionsAndComments) {
     EXPECT_EQ(m.items[2].defaults.intrinsics, abs("cam.json"));
     EXPECT_EQ(m.items[2].defaults.depth_units_per_m, 5000);
     EXPECT_EQ(m.items[2].defaults.units, "mm");
+}
+
+TEST_F(BatchManifestTest, ObjectsNamedAsOnTheCommandLine) {
+    const BatchManifest m =
+        parse("a/cup.png intrinsics=cam.json pick_pixel=365,322 max_objects=2\n", "text");
+    ASSERT_EQ(m.items.size(), 1u);
+    EXPECT_EQ(m.items[0].overrides,
+              (std::vector<std::string>{"stages.segment_objects.pick=pixel",
+                                        "stages.segment_objects.pixel=[365, 322]",
+                                        "stages.segment_objects.max_objects=2"}));
 }
 
 TEST_F(BatchManifestTest, YamlListOrItemsMapWithSet) {
@@ -143,10 +154,17 @@ TEST_F(BatchManifestTest, BadManifestsNameTheFileAndLine) {
               "m:2: the glob 'nothing/*.pcd' matches no file (relative to " + dir_.string() + ")");
     EXPECT_EQ(error_of("a/milk.pcd colour=red\n", "text"),
               "m:1: unknown option 'colour'; an item takes id, intrinsics, depth_scale, units, "
-              "count, or a KEY override like grasp.half_angle_deg");
+              "count, pick_pixel, pick_point, object_mask, max_objects, or a KEY override like "
+              "grasp.half_angle_deg");
     EXPECT_EQ(error_of("a/milk.pcd depth\n", "text"),
               "m:1: 'depth' is not OPTION=VALUE; an item takes id, intrinsics, depth_scale, "
-              "units, count, or a KEY override like grasp.half_angle_deg");
+              "units, count, pick_pixel, pick_point, object_mask, max_objects, or a KEY "
+              "override like grasp.half_angle_deg");
+    // The objects named, as fcgrasp run's options: they become segment_objects' keys.
+    EXPECT_EQ(error_of("a/milk.pcd pick_pixel=3\n", "text"),
+              "m:1: pick_pixel: '3' must be U,V (column, row), e.g. 365,322");
+    EXPECT_EQ(error_of("a/milk.pcd max_objects=0\n", "text"),
+              "m:1: max_objects: = '0' must be an integer >= 1");
     EXPECT_EQ(error_of("a/milk.pcd count=2\n", "text"),
               "m:1: count: = '2' must be an integer >= 4");
     EXPECT_EQ(error_of("a/milk.pcd units=cm\n", "text"), "m:1: units: = 'cm' must be m or mm");
@@ -266,6 +284,88 @@ TEST_F(BatchManifestTest, MergeFoldsShardsInManifestOrderAndNamesMissingOnes) {
     EXPECT_THROW(merge_batch_summaries(dir_.string()), InputError);
     merge = merge_batch_summaries(dir_.string(), 1);
     EXPECT_TRUE(merge.all_complete());
+}
+
+// ---------------------------------------------------------------------------------------------
+// object_choice_overrides (pipeline/default_config.hpp): fcgrasp run's --pick-pixel,
+// --pick-point, --object-mask and --max-objects as segment_objects' keys.
+
+std::string choice_error(const ObjectChoice& choice) {
+    try {
+        object_choice_overrides(choice);
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+TEST(ObjectChoiceOverrides, APixelOrAPointBecomesThePick) {
+    EXPECT_TRUE(object_choice_overrides(ObjectChoice{}).empty());
+    ObjectChoice pixel;
+    pixel.pick_pixel = "365,322";
+    EXPECT_EQ(object_choice_overrides(pixel),
+              (std::vector<std::string>{"stages.segment_objects.pick=pixel",
+                                        "stages.segment_objects.pixel=[365, 322]"}));
+    pixel.pick_pixel = "0,0";
+    EXPECT_EQ(object_choice_overrides(pixel)[1], "stages.segment_objects.pixel=[0, 0]");
+    ObjectChoice point;
+    point.pick_point = "0.5,-0.25,1";
+    EXPECT_EQ(object_choice_overrides(point),
+              (std::vector<std::string>{"stages.segment_objects.pick=point",
+                                        "stages.segment_objects.point=[0.5, -0.25, 1]"}));
+    ObjectChoice most;
+    most.max_objects = 3;
+    EXPECT_EQ(object_choice_overrides(most),
+              (std::vector<std::string>{"stages.segment_objects.max_objects=3"}));
+    most.max_objects.reset();  // segment_objects' default
+    EXPECT_TRUE(object_choice_overrides(most).empty());
+}
+
+TEST(ObjectChoiceOverrides, RejectsMalformedValuesNamingTheOption) {
+    ObjectChoice c;
+    for (const char* text : {"a,b", "1,2,3", "365", "1,,2", ",5"}) {
+        c.pick_pixel = text;
+        EXPECT_EQ(choice_error(c), std::string("--pick-pixel: '") + text +
+                                       "' must be U,V (column, row), e.g. 365,322");
+    }
+    for (const char* text : {"-1,5", "1.5,2", "3,-0.5"}) {
+        c.pick_pixel = text;
+        EXPECT_EQ(choice_error(c), std::string("--pick-pixel: '") + text +
+                                       "' must be whole pixels U,V >= 0 (column, row)");
+    }
+    c.pick_pixel = "365,322";
+    c.pick_point = "0.1,0.2,0.9";
+    EXPECT_EQ(choice_error(c), "--pick-pixel: give --pick-pixel or --pick-point, not both");
+    c.pick_pixel.clear();
+    c.pick_point = "0.1,0.2";
+    EXPECT_EQ(choice_error(c),
+              "--pick-point: '0.1,0.2' must be X,Y,Z in metres, e.g. 0.07,0.14,0.99");
+    c.pick_point = "0.1,nan,0.9";
+    EXPECT_EQ(choice_error(c),
+              "--pick-point: '0.1,nan,0.9' must be X,Y,Z in metres, e.g. 0.07,0.14,0.99");
+    c.pick_point.clear();
+    c.max_objects = -1;
+    EXPECT_EQ(choice_error(c), "--max-objects: = -1 must be >= 1");
+    c.max_objects = 0;
+    EXPECT_EQ(choice_error(c), "--max-objects: = 0 must be >= 1");
+}
+
+TEST(ObjectChoiceOverrides, AMaskFileBecomesTheSourcesObjectMask) {
+    const fs::path dir =
+        fs::path(::testing::TempDir()) / ("fcgrasp_object_choice_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const std::string mask = (dir / "mask.png").string();
+    std::ofstream(mask) << "x";
+    ObjectChoice c;
+    c.object_mask = (dir / "." / "mask.png").string();
+    c.max_objects = 2;
+    EXPECT_EQ(object_choice_overrides(c),
+              (std::vector<std::string>{"source.object_mask=\"" + mask + "\"",
+                                        "stages.segment_objects.max_objects=2"}));
+    c.object_mask = (dir / "missing.png").string();
+    EXPECT_EQ(choice_error(c), c.object_mask + ": no such file (--object-mask)");
+    fs::remove_all(dir);
 }
 
 }  // namespace

@@ -539,6 +539,118 @@ TEST(FuseScans, DropsOrganisationHolesAndFieldsNotEveryScanHas) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// fit_organised_camera
+
+// A 64 x 48 camera frame of known intrinsics (fx 60, fy 55, cx 31.7, cy 23.2) at VIEWPOINT
+// (0.1, -0.05, 0.2): pixel (u, v) sees the tilted, rippled surface at depth z(u, v) along its
+// ray, (u - cx) / fx · z, (v - cy) / fy · z, z in the sensor frame; every 7th pixel is a hole.
+pcl::PointCloud<pcl::PointXYZ> pinhole_frame(const Eigen::Vector3f& origin) {
+    pcl::PointCloud<pcl::PointXYZ> frame(64, 48);
+    for (int v = 0; v < 48; ++v) {
+        for (int u = 0; u < 64; ++u) {
+            const int i = v * 64 + u;
+            if (i % 7 == 3) {
+                frame[i] = pcl::PointXYZ(kNaNf, kNaNf, kNaNf);
+                continue;
+            }
+            const double z = 0.8 + 0.004 * u + 0.002 * v + 0.03 * std::sin(0.3 * u + 0.2 * v);
+            frame[i] = pcl::PointXYZ(static_cast<float>((u - 31.7) / 60.0 * z + origin.x()),
+                                     static_cast<float>((v - 23.2) / 55.0 * z + origin.y()),
+                                     static_cast<float>(z + origin.z()));
+        }
+    }
+    frame.is_dense = false;
+    frame.sensor_origin_ = Eigen::Vector4f(origin.x(), origin.y(), origin.z(), 0.0f);
+    return frame;
+}
+
+TEST(FitOrganisedCamera, RecoversThePinholeOfACameraFrame) {
+    TempDir dir;
+    const Eigen::Vector3f origin(0.1f, -0.05f, 0.2f);
+    const std::string path = dir.path("frame.pcd");
+    save_pcd(path, pinhole_frame(origin), PcdFormat::kBinary);
+    Scan scan = load_scan(path);
+    ASSERT_EQ(scan.width, 64u);
+    ASSERT_EQ(scan.height, 48u);
+    ASSERT_EQ(scan.holes, 439u);  // i % 7 == 3 for i < 3072
+    ASSERT_EQ(scan.cloud.sensors.size(), 1u);
+    DepthImage image;
+    ASSERT_TRUE(fit_organised_camera(scan, &image));
+    const Sensor& sensor = scan.cloud.sensors.front();
+    ASSERT_TRUE(sensor.intrinsics.has_value());
+    EXPECT_NEAR(sensor.intrinsics->fx, 60.0, 1e-3);
+    EXPECT_NEAR(sensor.intrinsics->fy, 55.0, 1e-3);
+    EXPECT_NEAR(sensor.intrinsics->cx, 31.7, 1e-3);
+    EXPECT_NEAR(sensor.intrinsics->cy, 23.2, 1e-3);
+    EXPECT_TRUE(sensor.has_axis);
+    EXPECT_EQ(sensor.image_width, 64u);
+    EXPECT_EQ(sensor.image_height, 48u);
+    // The depth image holds each point's z in the sensor frame at its pixel, 0 at the holes.
+    ASSERT_EQ(image.width, 64u);
+    ASSERT_EQ(image.height, 48u);
+    ASSERT_EQ(image.z_m.size(), 64u * 48u);
+    std::size_t j = 0;
+    for (std::size_t i = 0; i < image.z_m.size(); ++i) {
+        if (i % 7 == 3) {
+            EXPECT_EQ(image.z_m[i], 0.0f) << i;
+            continue;
+        }
+        ASSERT_LT(j, scan.cloud.size());
+        ASSERT_EQ(scan.pixels[j], i);
+        EXPECT_NEAR(image.z_m[i], scan.cloud.positions[j].z() - origin.z(), 1e-6) << i;
+        const double u = static_cast<double>(i % 64), v = static_cast<double>(i / 64);
+        EXPECT_NEAR(image.z_m[i], 0.8 + 0.004 * u + 0.002 * v + 0.03 * std::sin(0.3 * u + 0.2 * v),
+                    1e-6)
+            << i;
+        ++j;
+    }
+    EXPECT_EQ(j, scan.cloud.size());
+    // The fitted camera projects each point back to its pixel.
+    for (std::size_t k = 0; k < scan.cloud.size(); k += 97) {
+        const std::optional<Eigen::Vector2d> px =
+            sensor.project(scan.cloud.positions[k].cast<double>());
+        ASSERT_TRUE(px.has_value());
+        EXPECT_NEAR(px->x(), scan.pixels[k] % 64, 1e-3);
+        EXPECT_NEAR(px->y(), scan.pixels[k] / 64, 1e-3);
+    }
+}
+
+TEST(FitOrganisedCamera, RefusesAGridThatIsNotAPinholeImage) {
+    TempDir dir;
+    // The same grid size, points at random positions in front of the sensor.
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> xy(-0.5f, 0.5f), depth(1.0f, 2.0f);
+    pcl::PointCloud<pcl::PointXYZ> random(64, 48);
+    for (std::size_t i = 0; i < random.size(); ++i)
+        random[i] = pcl::PointXYZ(xy(rng), xy(rng), depth(rng));
+    random.sensor_origin_ = Eigen::Vector4f(0.0f, 0.0f, -0.1f, 0.0f);
+    const std::string path = dir.path("random.pcd");
+    save_pcd(path, random, PcdFormat::kBinary);
+    Scan scan = load_scan(path);
+    ASSERT_EQ(scan.cloud.sensors.size(), 1u);
+    DepthImage image;
+    EXPECT_FALSE(fit_organised_camera(scan, &image));
+    EXPECT_FALSE(scan.cloud.sensors.front().intrinsics.has_value());
+    EXPECT_FALSE(scan.cloud.sensors.front().has_axis);
+    EXPECT_EQ(scan.cloud.sensors.front().image_width, 0u);
+    EXPECT_EQ(image.width, 0u);
+    EXPECT_TRUE(image.z_m.empty());
+
+    // A pinhole frame is refused too without its one sensor (no VIEWPOINT, no pose).
+    const std::string no_viewpoint = dir.path("no_viewpoint.pcd");
+    save_pcd(no_viewpoint, pinhole_frame(Eigen::Vector3f::Zero()), PcdFormat::kBinary);
+    Scan unposed = load_scan(no_viewpoint);
+    ASSERT_FALSE(unposed.cloud.has_sensors());
+    EXPECT_FALSE(fit_organised_camera(unposed, nullptr));
+    // ... and fitted with its sensor at the origin given by a pose.
+    ScanParams posed;
+    posed.T_world_scan = Eigen::Isometry3d::Identity();
+    Scan with_pose = load_scan(no_viewpoint, posed);
+    ASSERT_TRUE(fit_organised_camera(with_pose, nullptr));
+    EXPECT_NEAR(with_pose.cloud.sensors.front().intrinsics->fx, 60.0, 1e-3);
+}
+
+// ---------------------------------------------------------------------------------------------
 // read_scan_header
 
 TEST(ReadScanHeader, ReportsNormalsViewpointAndOrganisation) {
