@@ -115,21 +115,6 @@ class Silhouette {
     std::vector<std::uint8_t> inside_;
 };
 
-/// Median distance from a point to its nearest neighbour, over a sample of the points.
-double point_spacing(const std::vector<Eigen::Vector3f>& points) {
-    if (points.size() < 2) return 0.0;
-    const KnnTree tree(points);
-    std::vector<double> d;
-    std::vector<KnnTree::Neighbour> nn;
-    const std::size_t stride = std::max<std::size_t>(1, points.size() / 500);
-    for (std::size_t i = 0; i < points.size(); i += stride) {
-        tree.nearest_sorted(points[i], 2, nn);
-        if (nn.size() == 2) d.push_back(std::sqrt(static_cast<double>(nn[1].first)));
-    }
-    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-    return d[d.size() / 2];
-}
-
 class Scorer {
   public:
     Scorer(const CompleteSymmetryParams& params, const RangeBuffer& view,
@@ -405,7 +390,7 @@ StageOutput CompleteSymmetry::compute(const Cloud& in, PipelineContext& context,
     const std::size_t stride =
         std::max<std::size_t>(1, in.size() / static_cast<std::size_t>(params_.evaluation_points));
     for (std::size_t i = 0; i < in.size(); i += stride) sample.push_back(in.positions[i]);
-    const double spacing = point_spacing(in.positions);
+    const double spacing = median_spacing(in.positions);
     std::optional<Silhouette> silhouette;
     if (from_image && params_.max_outside_silhouette < 1.0)
         silhouette.emplace(sensor, in.positions, spacing, params_.silhouette_margin_px);
@@ -573,7 +558,8 @@ StageOutput CompleteSymmetry::compute(const Cloud& in, PipelineContext& context,
                         -tol)
                     continue;
                 const RangeBuffer::Seen seen = view.classify(q, tol);
-                if (seen == RangeBuffer::Seen::kSeenThrough || seen == RangeBuffer::Seen::kOnSurface)
+                if (seen == RangeBuffer::Seen::kSeenThrough ||
+                    seen == RangeBuffer::Seen::kOnSurface)
                     continue;
                 if (!occupied.insert(key(q)).second) {
                     ++thinned;
@@ -607,9 +593,10 @@ StageOutput CompleteSymmetry::compute(const Cloud& in, PipelineContext& context,
         share = 1.0;
     }
     if (share > params_.max_inferred_share)
-        return leave("every acceptable hypothesis would infer more of the object than one view "
-                     "supports (max_inferred_share = " +
-                     number_text(100.0 * params_.max_inferred_share) + "%): " + refused);
+        return leave(
+            "every acceptable hypothesis would infer more of the object than one view "
+            "supports (max_inferred_share = " +
+            number_text(100.0 * params_.max_inferred_share) + "%): " + refused);
     report.add("thinned_points", static_cast<double>(thinned));
     report.add("inferred_point_share", share);
     report.add("outside_silhouette_share", best->outside_share);

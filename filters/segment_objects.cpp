@@ -69,21 +69,6 @@ bool within_hull(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d
     return true;
 }
 
-/// Median distance from a point to its nearest neighbour, over a sample of the points.
-double point_spacing(const std::vector<Eigen::Vector3f>& points) {
-    if (points.size() < 2) return 0.0;
-    const KnnTree tree(points);
-    std::vector<double> d;
-    std::vector<KnnTree::Neighbour> nn;
-    const std::size_t stride = std::max<std::size_t>(1, points.size() / 500);
-    for (std::size_t i = 0; i < points.size(); i += stride) {
-        tree.nearest_sorted(points[i], 2, nn);
-        if (nn.size() == 2) d.push_back(std::sqrt(static_cast<double>(nn[1].first)));
-    }
-    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-    return d[d.size() / 2];
-}
-
 /// The part of the image that has depth: per row its first and last valid column, per column its
 /// first and last valid row. A depth camera's frame often has a margin without readings (a
 /// Kinect's right-hand columns), so an object there is cut by the border of what was measured.
@@ -219,10 +204,10 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
                                     StageReport& report) const {
     const std::size_t n = in.size();
     std::vector<Dropped> dropped(n, Dropped::kKept);
-    const Sensor* camera = in.has_sensors() && in.sensors.front().intrinsics &&
-                                   !context.depth_images.empty()
-                               ? &in.sensors.front()
-                               : nullptr;
+    const Sensor* camera =
+        in.has_sensors() && in.sensors.front().intrinsics && !context.depth_images.empty()
+            ? &in.sensors.front()
+            : nullptr;
     // 1. What cannot belong to an object standing on the support.
     std::size_t below = 0, high = 0, beyond = 0;
     std::vector<Eigen::Vector2d> support_hull;
@@ -314,8 +299,7 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
         return parts;
     };
     if (context.object_mask) {
-        if (!camera)
-            throw InputError(kName, "an object mask needs the camera of a depth image");
+        if (!camera) throw InputError(kName, "an object mask needs the camera of a depth image");
         const LabelImage& mask = *context.object_mask;
         for (const std::uint32_t i : candidates) {
             const auto px = camera->project(in.positions[i].cast<double>());
@@ -332,7 +316,7 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
         points.reserve(candidates.size());
         for (const std::uint32_t i : candidates) points.push_back(in.positions[i]);
         // A sparse scan's neighbours are farther apart than the tolerance: link at 2.5 spacings.
-        const double link = std::max(params_.tolerance, 2.5 * point_spacing(points));
+        const double link = std::max(params_.tolerance, 2.5 * median_spacing(points));
         report.add("link_distance", link);
         const EuclideanClusters clusters = euclidean_clusters(points, link, kName);
         std::vector<std::vector<std::uint32_t>> of_cluster(clusters.sizes.size());
@@ -409,7 +393,8 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
                 for (const std::uint32_t i : cluster) dropped[i] = why;
                 continue;
             }
-            if (params_.split_touching && cluster.size() >= 2 * static_cast<std::size_t>(params_.min_points)) {
+            if (params_.split_touching &&
+                cluster.size() >= 2 * static_cast<std::size_t>(params_.min_points)) {
                 std::vector<std::vector<std::uint32_t>> parts = split_touching(in, cluster);
                 split += parts.size() - 1;
                 for (auto& part : parts) kept.push_back(std::move(part));
@@ -445,20 +430,19 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
             }
         }
         if (best > params_.pick_distance || id == kNoObject) {
-            std::string why = best > params_.pick_distance
-                                  ? "no point of the scene (after the earlier stages) is within "
-                                    "pick_distance = " +
-                                        number_text(params_.pick_distance) + " m of it"
-                                  : std::string("its nearest point is ") +
-                                        dropped_text(dropped[nearest]);
+            std::string why =
+                best > params_.pick_distance
+                    ? "no point of the scene (after the earlier stages) is within "
+                      "pick_distance = " +
+                          number_text(params_.pick_distance) + " m of it"
+                    : std::string("its nearest point is ") + dropped_text(dropped[nearest]);
             throw InputError(kName, what + " " + vector_text(q) + " m is on no object: " + why);
         }
         return id;
     };
     std::optional<std::uint32_t> picked;
     if (params_.pick == ObjectPick::kPoint) {
-        picked = object_near({params_.point[0], params_.point[1], params_.point[2]},
-                             "pick point");
+        picked = object_near({params_.point[0], params_.point[1], params_.point[2]}, "pick point");
     } else if (params_.pick == ObjectPick::kPixel) {
         const std::string what = "pick pixel " + pixel_text(params_.pixel[0], params_.pixel[1]);
         if (!camera)
@@ -473,10 +457,9 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
         const float z = image.z_m[static_cast<std::size_t>(v) * image.width + u];
         if (!(z > 0.0f))
             throw InputError(kName, what + " is a hole of the depth image (no reading)");
-        const Eigen::Vector3d q = camera->back_project(static_cast<double>(u),
-                                                       static_cast<double>(v), z);
-        if (support &&
-            std::abs(PlaneFrame(*support).height(q)) < 0.5 * params_.tolerance + 0.01)
+        const Eigen::Vector3d q =
+            camera->back_project(static_cast<double>(u), static_cast<double>(v), z);
+        if (support && std::abs(PlaneFrame(*support).height(q)) < 0.5 * params_.tolerance + 0.01)
             throw InputError(kName, what + " at " + vector_text(q) +
                                         " m is on the support plane (the table), not an object");
         picked = object_near(q, what + " at");
@@ -525,7 +508,7 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
     }
     std::vector<Eigen::Vector3f> kept_points;
     for (const std::uint32_t i : keep) kept_points.push_back(in.positions[i]);
-    const double spacing = point_spacing(kept_points);
+    const double spacing = median_spacing(kept_points);
     std::vector<float> claimed(labels ? labels->labels.size() : 0,
                                std::numeric_limits<float>::infinity());
     for (const std::uint32_t id : ids) {
@@ -549,8 +532,7 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
                 const Eigen::Vector3d c = T_sensor_world * in.positions[i].cast<double>();
                 if (!(c.z() > 0.0)) continue;
                 const auto px = camera->project(in.positions[i].cast<double>());
-                const int r = static_cast<int>(
-                    std::ceil(spacing * camera->intrinsics->fx / c.z()));
+                const int r = static_cast<int>(std::ceil(spacing * camera->intrinsics->fx / c.z()));
                 const long u0 = std::lround(px->x()), v0 = std::lround(px->y());
                 const float tol = static_cast<float>(std::max(0.01, 2.0 * spacing));
                 for (long v = v0 - r; v <= v0 + r; ++v) {
@@ -572,9 +554,11 @@ StageOutput SegmentObjects::compute(const Cloud& in, PipelineContext& context,
         std::map<std::uint32_t, std::array<int, 4>> boxes;
         for (std::uint32_t v = 0; v < labels->height; ++v)
             for (std::uint32_t u = 0; u < labels->width; ++u) {
-                const std::uint16_t l = labels->labels[static_cast<std::size_t>(v) * labels->width + u];
+                const std::uint16_t l =
+                    labels->labels[static_cast<std::size_t>(v) * labels->width + u];
                 if (l == 0) continue;
-                auto [it, added] = boxes.emplace(l, std::array<int, 4>{int(u), int(v), int(u), int(v)});
+                auto [it, added] =
+                    boxes.emplace(l, std::array<int, 4>{int(u), int(v), int(u), int(v)});
                 if (added) continue;
                 auto& b = it->second;
                 b = {std::min(b[0], int(u)), std::min(b[1], int(v)), std::max(b[2], int(u)),

@@ -24,7 +24,7 @@ struct SegmentObjectsParams {
     /// Link distance between points of one object, metres, > 0; 2.5 times the points' median
     /// spacing when that is larger (a sparse scan).
     double tolerance = 0.01;
-    int min_points = 40;      ///< smaller clusters are noise, not objects, points, >= 1
+    int min_points = 40;  ///< smaller clusters are noise, not objects, points, >= 1
     /// An object reaches at most this high above the support plane; a cluster reaching higher is
     /// part of something tall (a chair, a wall, a person) and dropped. Metres, > 0.
     double max_height = 0.35;
@@ -46,9 +46,9 @@ struct SegmentObjectsParams {
     /// Split a cluster into its large locally convex parts (objects touching meet at concave
     /// creases; filters/convex_parts.hpp), each of >= 15% of it and min_points.
     bool split_touching = false;
-    ObjectPick pick = ObjectPick::kAll;        ///< all | pixel | point
-    std::array<double, 2> pixel = {-1, -1};    ///< [u, v] = (column, row) for pick = pixel
-    std::array<double, 3> point = {0, 0, 0};   ///< world point for pick = point, metres
+    ObjectPick pick = ObjectPick::kAll;       ///< all | pixel | point
+    std::array<double, 2> pixel = {-1, -1};   ///< [u, v] = (column, row) for pick = pixel
+    std::array<double, 3> point = {0, 0, 0};  ///< world point for pick = point, metres
     double pick_distance = 0.02;  ///< a picked point or pixel at most this from its object, m
     /// Throws InputError("segment_objects", ...) naming the parameter.
     void validate() const;

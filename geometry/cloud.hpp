@@ -80,8 +80,8 @@ inline constexpr const char* kObjectField = "object";
 
 /// One object segment_objects found, as the grasps document reports it.
 struct ObjectInfo {
-    std::uint32_t id = 0;        ///< the `object` field's value, >= 1
-    std::size_t points = 0;      ///< its seen points when segmented (after downsampling)
+    std::uint32_t id = 0;    ///< the `object` field's value, >= 1
+    std::size_t points = 0;  ///< its seen points when segmented (after downsampling)
     Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< world, metres
     Eigen::Vector3d extent = Eigen::Vector3d::Zero();    ///< world axis-aligned box size, metres
     /// Its box in the sensor's image, [u_min, v_min, u_max, v_max] pixels, when it has one.

@@ -1,6 +1,7 @@
 #include "geometry/knn_tree.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 namespace fcgrasp {
@@ -128,6 +129,22 @@ void KnnTree::search_within(std::int32_t id, const Eigen::Vector3f& q, float r2,
     const float diff = q[node.axis] - node.split;
     search_within(diff < 0.0f ? node.left : node.right, q, r2, out);
     if (diff * diff <= r2) search_within(diff < 0.0f ? node.right : node.left, q, r2, out);
+}
+
+double median_spacing(const std::vector<Eigen::Vector3f>& points, std::size_t samples) {
+    if (points.size() < 2) return 0.0;
+    const KnnTree tree(points);
+    std::vector<double> d;
+    std::vector<KnnTree::Neighbour> nn;
+    const std::size_t stride =
+        std::max<std::size_t>(1, points.size() / std::max<std::size_t>(1, samples));
+    for (std::size_t i = 0; i < points.size(); i += stride) {
+        tree.nearest_sorted(points[i], 2, nn);
+        if (nn.size() == 2) d.push_back(std::sqrt(static_cast<double>(nn[1].first)));
+    }
+    if (d.empty()) return 0.0;
+    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+    return d[d.size() / 2];
 }
 
 }  // namespace fcgrasp

@@ -59,4 +59,8 @@ class KnnTree {
     std::vector<Node> nodes_;
 };
 
+/// The median distance from a point of `points` to its nearest other point, over an even sample of
+/// about `samples` of them (the spacing of a scan or a voxel grid), metres; 0 for fewer than 2.
+double median_spacing(const std::vector<Eigen::Vector3f>& points, std::size_t samples = 500);
+
 }  // namespace fcgrasp

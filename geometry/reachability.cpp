@@ -9,26 +9,6 @@
 #include "grasp/error.hpp"
 
 namespace fcgrasp {
-namespace {
-
-/// The median nearest-neighbour distance of up to 2000 evenly strided points of `points`.
-double median_spacing(const std::vector<Eigen::Vector3f>& points) {
-    if (points.size() < 2) return 0.0;
-    const KnnTree tree(points);
-    const std::size_t stride = std::max<std::size_t>(1, points.size() / 2000);
-    std::vector<double> d;
-    std::vector<KnnTree::Neighbour> nn;
-    for (std::size_t i = 0; i < points.size(); i += stride) {
-        tree.nearest_sorted(points[i], 2, nn);
-        if (nn.size() == 2) d.push_back(std::sqrt(static_cast<double>(nn[1].first)));
-    }
-    if (d.empty()) return 0.0;
-    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-    return d[d.size() / 2];
-}
-
-}  // namespace
-
 void ReachabilityParams::validate() const {
     if (!(finger_length > 0.0) || !std::isfinite(finger_length))
         throw InputError("grasp.finger_length",
@@ -80,8 +60,9 @@ std::vector<std::uint8_t> contact_reachability(const std::vector<Eigen::Vector3d
     // Three nearest-neighbour distances: for points spread at random with density ρ per m² the
     // median neighbour distance is about 0.47/√ρ, so spheres of 1.4/√ρ leave e^(−πρr²) ≈ 0.2% of
     // the surface uncovered, and a finger ray does not slip between them.
-    rep.obstacle_radius = params.obstacle_radius > 0.0 ? params.obstacle_radius
-                                                       : 3.0 * median_spacing(obstacle_points);
+    rep.obstacle_radius = params.obstacle_radius > 0.0
+                              ? params.obstacle_radius
+                              : 3.0 * median_spacing(obstacle_points, 2000);
     if (!(rep.obstacle_radius > 0.0)) return ok;  // a single obstacle point: nothing to hit
     RaycastScene scene;
     scene.add_spheres(obstacle_points, rep.obstacle_radius);

@@ -325,11 +325,11 @@ nlohmann::json merge_object_documents(
     std::uint64_t found = 0;
     for (ObjectDocument& o : objects) {
         json& d = o.doc;
-        json e = {{"id", o.id},
-                  {"torque_reference", d.contains("torque_reference") ? d["torque_reference"]
-                                                                      : json()},
-                  {"stats", d["stats"]},
-                  {"grasps_written", d["grasps"].size()}};
+        json e = {
+            {"id", o.id},
+            {"torque_reference", d.contains("torque_reference") ? d["torque_reference"] : json()},
+            {"stats", d["stats"]},
+            {"grasps_written", d["grasps"].size()}};
         if (d.contains("reason")) {
             e["reason"] = d["reason"];
             reasons += (reasons.empty() ? "" : "; ") + std::string("object ") +

@@ -16,9 +16,10 @@ namespace fcgrasp {
 /// ("point 17 has a non-finite normal"), a normal of length < 1e-6, or fewer than 4 points.
 /// With `fields`, also the per-point fields `fcgrasp run` writes to points.pcd that the search
 /// uses, when the file has them: orientation_confidence, observed and object (a non-finite value
-/// reads as 0); one of those names that is not one float32 is an InputError. With `file_normals`, also the
-/// normals as the file holds them (float32, before normalising): the Python module keeps those,
-/// and normalises them in double as this reader does, so both give the search the same values.
+/// reads as 0); one of those names that is not one float32 is an InputError. With `file_normals`,
+/// also the normals as the file holds them (float32, before normalising): the Python module keeps
+/// those, and normalises them in double as this reader does, so both give the search the same
+/// values.
 SurfacePoints read_surface_points_pcd(const std::string& path,
                                       std::vector<PointField>* fields = nullptr,
                                       std::vector<Eigen::Vector3f>* file_normals = nullptr);

@@ -30,7 +30,8 @@ void resolve_key(YAML::Node node, const char* key, const std::string& base) {
 }
 
 void resolve_source_paths(YAML::Node source, const std::string& base) {
-    for (const char* key : {"path", "depth", "mask", "object_mask", "intrinsics", "trajectory", "conf"})
+    for (const char* key :
+         {"path", "depth", "mask", "object_mask", "intrinsics", "trajectory", "conf"})
         resolve_key(source, key, base);
     for (const char* list : {"scans", "frames"})
         if (source[list] && source[list].IsSequence())

@@ -188,7 +188,8 @@ DefaultPipeline default_pipeline(const std::string& scan_path,
             d.kind = "single view";
             d.note = "a single view (" + why +
                      "): treated like a depth image: up to 3 m from the sensor, table removed, "
-                     "the objects on it found and grasped one by one, normals oriented away from the sensor" +
+                     "the objects on it found and grasped one by one, normals oriented away from "
+                     "the sensor" +
                      std::string(options.complete ? ", the unseen side completed by symmetry"
                                                   : " (--no-complete: not completed)") +
                      units_note;
@@ -283,6 +284,8 @@ namespace {
 std::vector<double> numbers_of(const std::string& option, const std::string& text,
                                std::size_t count, const char* form) {
     std::vector<double> v;
+    if (!text.empty() && text.back() == ',')
+        throw InputError(option, "'" + text + "' must be " + form);
     std::stringstream ss(text);
     for (std::string part; std::getline(ss, part, ',');) {
         char* end = nullptr;
@@ -304,11 +307,13 @@ std::vector<std::string> object_choice_overrides(const ObjectChoice& c) {
     if (!c.pick_pixel.empty()) {
         const auto v =
             numbers_of("--pick-pixel", c.pick_pixel, 2, "U,V (column, row), e.g. 365,322");
-        if (v[0] < 0 || v[1] < 0 || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
+        if (v[0] < 0 || v[1] < 0 || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]) ||
+            v[0] > 1e9 || v[1] > 1e9)
             throw InputError("--pick-pixel",
                              "'" + c.pick_pixel + "' must be whole pixels U,V >= 0 (column, row)");
         o.push_back("stages.segment_objects.pick=pixel");
-        o.push_back("stages.segment_objects.pixel=[" + number(v[0]) + ", " + number(v[1]) + "]");
+        o.push_back("stages.segment_objects.pixel=[" + std::to_string(std::llround(v[0])) + ", " +
+                    std::to_string(std::llround(v[1])) + "]");
     }
     if (!c.pick_point.empty()) {
         const auto v =

@@ -178,7 +178,7 @@ class Run {
         say("grasp", points.size(),
             "grasp: searching " + std::to_string(points.size()) + " points" +
                 (per_object_ ? " of " + std::to_string(object_ids().size()) + " objects" : ""));
-        nlohmann::json doc = per_object_           ? search_objects(points)
+        nlohmann::json doc = per_object_          ? search_objects(points)
                              : points.size() >= 4 ? search(points, plan_for_run(), cloud_)
                                                   : empty_document(points);
         check_cancel();
@@ -201,13 +201,6 @@ class Run {
                                  points.normals, doc, ReportOptions{}, inferred_mask());
             };
             if (write_optional_output("report.png", picture, warnings)) written += ", report.png";
-            if (context_.object_labels) {
-                const auto labels = [&] {
-                    write_label_png((staging() / "objects.png").string(), *context_.object_labels);
-                };
-                if (write_optional_output("objects.png", labels, warnings))
-                    written += ", objects.png";
-            }
         }
         doc["warnings"] = warnings;
         if (write_) {
@@ -226,6 +219,9 @@ class Run {
         if (write_) {
             write_cloud_pcd((staging() / "points.pcd").string(), cloud_,
                             "fcgrasp run_id " + run_id_);
+            // The objects' pixels, also without the search (--no-grasp, --until).
+            if (context_.object_labels)
+                write_label_png((staging() / "objects.png").string(), *context_.object_labels);
             {
                 std::ofstream yaml(staging() / "config.resolved.yaml");
                 yaml << "# fcgrasp run_id " << run_id_ << "\n";
@@ -327,8 +323,7 @@ class Run {
         }
         // One object: its report is the stage's, as without objects.
         if (rec.per_object.size() == 1) rec.report = object_reports_[stage.name()].begin()->second;
-        if (parts.empty())
-            throw EmptyResultError(stage.name(), "removed every object's points");
+        if (parts.empty()) throw EmptyResultError(stage.name(), "removed every object's points");
         cloud_ = merge_objects(std::move(parts));
     }
 
@@ -400,9 +395,8 @@ class Run {
                 "object " + std::to_string(od.id) + ": " + std::to_string(points.size()) +
                     " points (" + std::to_string(o_inferred(part)) + " inferred), " +
                     std::to_string(od.doc["grasps"].size()) + " grasps" +
-                    (od.doc.contains("reason")
-                         ? " (" + od.doc["reason"].get<std::string>() + ")"
-                         : ""));
+                    (od.doc.contains("reason") ? " (" + od.doc["reason"].get<std::string>() + ")"
+                                               : ""));
             docs.push_back(std::move(od));
         }
         // Objects dropped before the search (their completion or sampling emptied them).
@@ -415,7 +409,8 @@ class Run {
         for (std::size_t k = 0; k < entries.size(); ++k)
             for (auto& [key, value] : entries[k].items()) doc["objects"][k][key] = value;
         doc["stats"]["total_s"] = seconds_since(t0);
-        if (doc["objects"].size() == 1) doc["stats"]["completion"] = doc["objects"][0]["completion"];
+        if (doc["objects"].size() == 1)
+            doc["stats"]["completion"] = doc["objects"][0]["completion"];
         return doc;
     }
 

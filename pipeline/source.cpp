@@ -94,10 +94,11 @@ SourceResult mesh(const YAML::Node& s, double scale, const std::string& type) {
 /// Throws InputError(path, ...) unless the mask has the depth image's size.
 void check_mask_size(const std::string& path, const LabelImage& mask, const DepthImage& image) {
     if (mask.width != image.width || mask.height != image.height)
-        throw InputError(path, "is " + std::to_string(mask.width) + " x " +
-                                   std::to_string(mask.height) + "; the object mask must have "
-                                   "the depth image's size, " + std::to_string(image.width) +
-                                   " x " + std::to_string(image.height));
+        throw InputError(path,
+                         "is " + std::to_string(mask.width) + " x " + std::to_string(mask.height) +
+                             "; the object mask must have "
+                             "the depth image's size, " +
+                             std::to_string(image.width) + " x " + std::to_string(image.height));
 }
 
 SourceResult scans(const YAML::Node& s, double scale) {
@@ -181,10 +182,9 @@ SourceResult scans(const YAML::Node& s, double scale) {
 }
 
 SourceResult depth(const YAML::Node& s, double scale_units, const SourceOptions& options) {
-    check_keys(
-        s, "source",
-        {"depth", "mask", "object_mask", "pose", "frames", "trajectory", "intrinsics",
-         "depth_scale", "units"});
+    check_keys(s, "source",
+               {"depth", "mask", "object_mask", "pose", "frames", "trajectory", "intrinsics",
+                "depth_scale", "units"});
     if (!s["intrinsics"])
         throw InputError("source.intrinsics",
                          "missing: give {fx, fy, cx, cy} or a CameraInfo YAML / JSON file");
@@ -290,8 +290,8 @@ void check_source_values(const YAML::Node& source) {
         const YAML::Node& v = kv.second;
         if (key == "type") {
             yaml_scalar<std::string>(v, where, kSourceTypes);
-        } else if (key == "path" || key == "depth" || key == "mask" || key == "object_mask" || key == "trajectory" ||
-                   key == "conf") {
+        } else if (key == "path" || key == "depth" || key == "mask" || key == "object_mask" ||
+                   key == "trajectory" || key == "conf") {
             yaml_path(v, where);
         } else if (key == "units") {
             yaml_scalar<std::string>(v, where, "m or mm");

@@ -491,6 +491,9 @@ def main():
                     help="extra truth surface(s) for the 'rests on a real surface' check")
     ap.add_argument("--data", default="/work/shared/data", help="data root (for the duck mesh)")
     ap.add_argument("--top", type=int, default=10)
+    ap.add_argument("--object", default="auto",
+                    help="for a document of several objects: the object whose grasps are "
+                         "evaluated (an id, 'auto' = the one on the truth, 'all')")
     ap.add_argument("--cone-edges", type=int, default=16)
     ap.add_argument("--mosd", help="mOSD scene .pcd with the label field")
     ap.add_argument("--objects", help="fcgrasp's objects.png (16-bit labels, 0 = none)")
@@ -515,6 +518,32 @@ def main():
         truth = Truth(a.truth, a.data)
         surfaces = [Truth(p, a.data) for p in a.surface]
         s, rows = eval_grasps(doc, truth, surfaces, a.top, a.cone_edges)
+        # A document of several objects (fcgrasp.grasps/2) ranks each object's grasps apart: the
+        # top grasps are the truth's object's (the object whose centroid is nearest the truth's
+        # centre, within its radius + 3 cm), with its own torque reference; "rests on a real
+        # surface" stays over every grasp written.
+        if doc.get("objects") and a.object != "all":
+            if a.object == "auto":
+                best, pick = None, None
+                for o in doc["objects"]:
+                    if "centroid" not in o:
+                        continue
+                    dist = float(np.linalg.norm(np.array(o["centroid"], float) - truth.center))
+                    if dist <= truth.radius + 0.03 and (best is None or dist < best):
+                        best, pick = dist, o
+            else:
+                pick = next((o for o in doc["objects"] if str(o["id"]) == a.object), None)
+            sub = dict(doc, grasps=[g for g in doc["grasps"]
+                                    if pick is not None and g.get("object") == pick["id"]])
+            if pick is not None and pick.get("torque_reference"):
+                sub["torque_reference"] = pick["torque_reference"]
+            s_obj, rows = eval_grasps(sub, truth, surfaces, a.top, a.cone_edges)
+            for key in ("rests_on_surface", "worst_rest_distance", "num_grasps"):
+                s_obj["all_" + key] = s[key]
+            s_obj["object"] = None if pick is None else pick["id"]
+            s = s_obj
+            print("object on the truth: %s (%d of its grasps; %d grasps in the file)" %
+                  (s["object"], s["num_grasps"], s["all_num_grasps"]))
         if a.mosd:
             print()
         print_grasp_table(s, rows)

@@ -73,7 +73,8 @@ class RunTest : public ::testing::Test {
         EXPECT_TRUE(stages["source"]["points"].get<int>() > 0);
         const auto grasps = read_json((out / "grasps.json").string());
         // Version 2 when segment_objects found objects: each grasp names one of them.
-        EXPECT_TRUE(grasps["format"] == "fcgrasp.grasps/1" || grasps["format"] == "fcgrasp.grasps/2")
+        EXPECT_TRUE(grasps["format"] == "fcgrasp.grasps/1" ||
+                    grasps["format"] == "fcgrasp.grasps/2")
             << grasps["format"];
         if (grasps["format"] == "fcgrasp.grasps/2") {
             std::set<int> ids;
