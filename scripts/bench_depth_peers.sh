@@ -91,13 +91,15 @@ import json, os, re, statistics, sys
 tmp, runs, load_before, load_after, nproc, cpu, o3d_version, commit = sys.argv[1:]
 runs = int(runs)
 # The fcgrasp stages that make up the peers' steps, in order; the source is read + back_project.
-FC_STAGES = ["depth_range", "remove_plane", "voxel_downsample", "select_cluster",
+FC_STAGES = ["depth_range", "remove_plane", "voxel_downsample", "segment_objects",
              "estimate_normals", "orient_normals"]
 STEPS = [("read + back-projection", ["read", "back_project"], ["source"]),
          ("z range (PassThrough)", ["passthrough"], ["depth_range"]),
          ("plane removed (RANSAC)", ["plane"], ["remove_plane"]),
          ("voxel grid 4 mm", ["voxel"], ["voxel_downsample"]),
-         ("largest cluster 2 cm", ["cluster"], ["select_cluster"]),
+         # fcgrasp segments the objects on the floor (and picks the box); the peers keep their
+         # largest Euclidean cluster.
+         ("objects (fcgrasp) / largest cluster 2 cm (peers)", ["cluster"], ["segment_objects"]),
          ("normals k = 20, to the camera", ["normals"], ["estimate_normals", "orient_normals"])]
 
 
