@@ -11,8 +11,15 @@ foreach(source ${FCGRASP_TEST_SOURCES})
         FCGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         FCGRASP_BINARY="$<TARGET_FILE:fcgrasp>")
     fcgrasp_set_warnings(${name})
-    # Each test carries its executable's name as a label (`ctest -L test_search`).
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${name})
+    # Each test carries its executable's name as a label (`ctest -L test_search`). The Ctrl-C
+    # tests time the exit after SIGINT against a limit: they run alone (`ctest -j` would share
+    # the cores with another test's search; a CI run once saw 2 s where an idle machine gives 1).
+    set(serial FALSE)
+    if(name STREQUAL "test_interrupt")
+        set(serial TRUE)
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                         PROPERTIES TIMEOUT 900 LABELS ${name} RUN_SERIAL ${serial})
 endforeach()
 
 # tests/python/test_*.py: the Python module's pytest suites, one ctest test each (when built).
@@ -22,7 +29,11 @@ if(TARGET _fcgrasp)
         get_filename_component(name ${source} NAME_WE)
         add_test(NAME python_${name}
                  COMMAND ${FCGRASP_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${source})
-        set_tests_properties(python_${name} PROPERTIES TIMEOUT 900 LABELS python
+        set(serial FALSE)
+        if(name STREQUAL "test_interrupt")
+            set(serial TRUE)
+        endif()
+        set_tests_properties(python_${name} PROPERTIES TIMEOUT 900 LABELS python RUN_SERIAL ${serial}
             ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;FCGRASP_BIN=$<TARGET_FILE:fcgrasp>;FCGRASP_SOURCE=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
     endforeach()
 endif()
