@@ -285,6 +285,11 @@ Command add_bench_command(CLI::App& app) {
                         points = sample_mesh_surface(duck, mp);
                     }
                     PlanParams plan;
+                    // The paper's search, every grasp found ("full #grasps"): no work bound and
+                    // no pruning, whose skipped grasps would not be counted (README, "Bounded
+                    // work"; BENCHMARKS.md has the bounded default beside it).
+                    plan.search.max_sample_members = 0;
+                    plan.prune = false;
                     plan.search.threads = o->threads;
                     plan.search.seed = run;
                     plan.search.cancel = &g_interrupted;

@@ -20,7 +20,7 @@ Command add_grasp_command(CLI::App& app) {
         PlanParams plan;
         bool quiet = false;
         bool no_diversity = false;
-        bool no_refine = false, no_stream = false;
+        bool no_refine = false, no_stream = false, no_prune = false;
     };
     auto o = std::make_shared<Options>();
     SearchParams& s = o->plan.search;
@@ -58,6 +58,10 @@ Command add_grasp_command(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--max-grasps-in-memory", s.max_grasps_in_memory,
                     "memory guard: stop (\"grasp_limit\") at this many grasps held")
+        ->capture_default_str();
+    cmd->add_option("--max-sample-members", s.max_sample_members,
+                    "enumerate at most this many members of a sample point (a reproducible random "
+                    "subset where many axes meet), 0 = all")
         ->capture_default_str();
     cmd->add_option("--max-tests", o->plan.max_tests, "random method: 4-sets to test")
         ->capture_default_str();
@@ -106,6 +110,10 @@ Command add_grasp_command(CLI::App& app) {
                   "collect every grasp before ranking, in the canonical order (by default the "
                   "grasps are ranked as they are found, best cells first, in bounded memory, "
                   "when the run has a time budget or more than 1500 points)");
+    cmd->add_flag("--no-prune", o->no_prune,
+                  "enumerate every cell and sample point of the streaming search (by default "
+                  "those whose proven bound is below the output's threshold are skipped; the "
+                  "output is the same)");
     cmd->add_flag("-q,--quiet", o->quiet, "no summary on stderr");
 
     return [o, mu]() {
@@ -118,6 +126,7 @@ Command add_grasp_command(CLI::App& app) {
         if (o->no_diversity) plan.hand.diversity = false;
         if (o->no_refine) plan.refine.enabled = false;
         if (o->no_stream) plan.stream = PlanParams::Stream::kNever;
+        if (o->no_prune) plan.prune = false;
         plan.method = parse_search_method(o->method);
         plan.search.enumeration = parse_enumeration_method(o->enumeration);
         plan.search.cancel = &g_interrupted;

@@ -32,7 +32,8 @@ Command add_run_command(CLI::App& app) {
         std::vector<std::string> overrides;
         std::string until;
         bool dump_stages = false, quiet = false, json_progress = false, no_grasp = false;
-        bool no_diversity = false, no_refine = false, no_stream = false, no_complete = false;
+        bool no_diversity = false, no_refine = false, no_stream = false, no_prune = false,
+             no_complete = false;
         ObjectChoice objects;
     };
     auto o = std::make_shared<Options>();
@@ -56,6 +57,9 @@ Command add_run_command(CLI::App& app) {
                   "write near-duplicate grasps too (the same as --set grasp.diversity=false)");
     cmd->add_flag("--no-stream", o->no_stream,
                   "collect every grasp before ranking (the same as --set grasp.stream=false)");
+    cmd->add_flag(
+        "--no-prune", o->no_prune,
+        "enumerate what the proven bound would skip (the same as --set grasp.prune=false)");
     cmd->add_flag("--no-complete", o->no_complete,
                   "leave the unseen side of a single view as it is: no complete_symmetry stage "
                   "in the default pipeline (and none in a config's)");
@@ -94,6 +98,7 @@ Command add_run_command(CLI::App& app) {
         if (o->no_diversity) o->overrides.push_back("grasp.diversity=false");
         if (o->no_refine) o->overrides.push_back("grasp.refine=false");
         if (o->no_stream) o->overrides.push_back("grasp.stream=false");
+        if (o->no_prune) o->overrides.push_back("grasp.prune=false");
         for (std::string& a : object_choice_overrides(o->objects))
             o->overrides.push_back(std::move(a));
         RunInput in;

@@ -6,6 +6,7 @@
 
 #include "apps/commands.hpp"
 #include "grasp/error.hpp"
+#include "pipeline/provenance.hpp"
 
 namespace fcgrasp {
 std::atomic<bool> g_interrupted{false};
@@ -26,7 +27,7 @@ int main(int argc, char** argv) {
     CLI::App app{
         "fcgrasp: 4-fingered force-closure grasps from surface points (Niparnan & Sudsang)"};
     app.require_subcommand(1);
-    app.set_version_flag("--version", "fcgrasp 0.1.0");
+    app.set_version_flag("--version", std::string("fcgrasp ") + fcgrasp::program_version());
     std::map<CLI::App*, fcgrasp::Command> commands;
     for (auto add :
          {fcgrasp::add_grasp_command, fcgrasp::add_verify_command, fcgrasp::add_bench_command,

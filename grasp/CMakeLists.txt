@@ -16,6 +16,7 @@ add_library(grasp
     streaming_search.cpp
     ranking.cpp
     streaming.cpp
+    set_bound.cpp
 )
 add_library(fcgrasp::grasp ALIAS grasp)
 target_include_directories(grasp PUBLIC

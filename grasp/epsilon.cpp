@@ -460,6 +460,13 @@ InradiusOutcome hull_inradius_expanding(const double* w, int m, const double* hi
     return out;  // more steps than points: round-off trouble
 }
 
+double circular_contact_support(const double* arm, const double* normal, double cos_theta,
+                                double sin_theta, const double* u) {
+    std::array<double, kDim> dir;
+    std::copy(u, u + kDim, dir.begin());
+    return contact_support(arm, normal, cos_theta, sin_theta, dir, nullptr);
+}
+
 double circular_support_bound(const double* arms, const double* normals, double cos_theta,
                               double sin_theta, int descent_steps, double* direction) {
     // Axial wrench (n, a × n) of each contact.

@@ -38,6 +38,13 @@ InradiusOutcome hull_inradius_expanding(const double* w, int m, const double* hi
 double circular_support_bound(const double* arms, const double* normals, double cos_theta,
                               double sin_theta, int descent_steps, double* direction = nullptr);
 
+/// Support of one contact's CIRCULAR friction cone wrench set (unit forces f within θ of the unit
+/// inward normal n, wrenches (f, a × f)) in the direction u (6 doubles, any length): max f·g over
+/// the cone with g = u_f + u_τ × a, i.e. cos θ (g·n) + sin θ |g - (g·n) n|. Any 4 contacts' ε is
+/// at most the largest of their supports in any unit direction.
+double circular_contact_support(const double* arm, const double* normal, double cos_theta,
+                                double sin_theta, const double* u);
+
 /// A tighter and dearer upper bound of ε of any inscribed cones: the exact ε (by the expansion) of
 /// the cones CIRCUMSCRIBED about the circular ones with `edges` (3 to 8) edges, whose wrench hull
 /// contains that of every inscribed cone. On the grasps of a 400-point torus the median bound / ε

@@ -19,6 +19,7 @@
 #include "grasp/random_baseline.hpp"
 #include "grasp/ranking.hpp"
 #include "grasp/refine.hpp"
+#include "grasp/set_bound.hpp"
 #include "grasp/streaming.hpp"
 #include "grasp/wrenches.hpp"
 
@@ -408,12 +409,12 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     search.timed_from = start;
     if (params.auto_time_budget && search.time_budget_s == 0.0)
         search.time_budget_s = auto_time_budget_s(points.size());
-    const bool streaming =
-        params.method == SearchMethod::kPaper && params.output_grasps > 0 &&
-        params.search.max_grasps == 0 &&
-        (params.stream == PlanParams::Stream::kAlways ||
-         (params.stream == PlanParams::Stream::kAuto &&
-          (search.time_budget_s > 0.0 || points.size() > PlanParams::kStreamAbovePoints)));
+    const bool streaming = params.method == SearchMethod::kPaper && params.output_grasps > 0 &&
+                           params.search.max_grasps == 0 &&
+                           (params.stream == PlanParams::Stream::kAlways ||
+                            (params.stream == PlanParams::Stream::kAuto &&
+                             (params.prune || search.time_budget_s > 0.0 ||
+                              points.size() > PlanParams::kStreamAbovePoints)));
     stats.time_budget_s = search.time_budget_s;
     if (search.time_budget_s > 0.0) {
         stop.timed = true;
@@ -438,6 +439,18 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
         detail::StreamingPool pool(points, params, result.frame, filter, ranker, candidates, stats,
                                    cos_theta, want);
         StreamingSearch streaming_search(points, search);
+        std::optional<SetBound> set_bound;
+        if (params.prune) {
+            std::vector<std::uint8_t> usable(points.size()), observed(points.size());
+            for (std::uint32_t i = 0; i < points.size(); ++i) {
+                usable[i] = filter.point_usable(i);
+                observed[i] = filter.point_observed(i);
+            }
+            set_bound.emplace(points, result.frame, params.search.half_angle_deg, std::move(usable),
+                              std::move(observed), hand.inferred_weight,
+                              hand.min_observed_contacts);
+            streaming_search.set_bound(&*set_bound);
+        }
         if (search.time_budget_s > 0.0)
             pool.set_deadline(start + std::chrono::duration_cast<Clock::duration>(
                                           std::chrono::duration<double>(search.time_budget_s)));
@@ -480,7 +493,9 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
             settle();
         // 4. Refinement past concurrency: the selection's contacts moved while ε grows; the moved
         // grasps join the candidates, so the final selection is the greedy one of both.
-        if (params.refine.enabled && !stop()) {
+        // As the collecting plan: no refinement (nor random seeds) when the search found nothing,
+        // so that an input with no concurrent grasp gets its reason.
+        if (params.refine.enabled && !stop() && !pool.selection().empty()) {
             std::vector<PlannedGrasp> seeds = pool.selection();
             if (seeds.size() > static_cast<std::size_t>(params.refine.seeds))
                 seeds.resize(static_cast<std::size_t>(params.refine.seeds));
@@ -561,6 +576,8 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     if (cancelled(params)) stats.stopped_early = "interrupted";
     if (stop() && stats.stopped_early.empty()) stats.stopped_early = stop.reason();
 
+    stats.top_n_proven = stats.ranking_exact && stats.stopped_early.empty() &&
+                         stats.search.samples_capped == 0 && params.method == SearchMethod::kPaper;
     // 5. What each written grasp is: its equilibrium forces and, if it has one, a concurrency
     // point (the certificate's when it holds for the inscribed cones).
     result.descriptions = describe_grasps(points, params, grasps);

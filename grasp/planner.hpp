@@ -66,7 +66,19 @@ double edge_limit(double max_surface_variation, std::vector<float> variation);
 
 struct PlanParams {
     SearchMethod method = SearchMethod::kPaper;
-    SearchParams search;  ///< θ, seed, threads, time budget, max_grasps apply to both methods
+    /// The work bound of a run (issue 26): at most this many members of a sample point are
+    /// enumerated (SearchParams::max_sample_members; 0 = all, the paper's search). Where many axes
+    /// meet, a point has hundreds of members and millions of nearly equal grasps; 24 of them keep
+    /// ε100 within 3% of the unbounded run's on the duck, the paper's torus and a concave waist,
+    /// at a tenth to a fortieth of the time and memory (BENCHMARKS.md, "Bounded work"). The same
+    /// on every machine and thread count, unlike a time budget.
+    static constexpr int kDefaultMaxSampleMembers = 24;
+    static SearchParams default_search() {
+        SearchParams s;
+        s.max_sample_members = kDefaultMaxSampleMembers;
+        return s;
+    }
+    SearchParams search = default_search();  ///< θ, seed, threads, time budget, max_grasps: both
     std::uint64_t max_tests = 0;  ///< random method: 4-sets to test (0 = until the time budget)
     /// How many of the best grasps (by ε) to return, 0 = all. Only they need the exact test and ε.
     std::uint64_t output_grasps = 1000;
@@ -87,6 +99,11 @@ struct PlanParams {
     /// Past it the lower half by bound is removed; the items they came from are visited again at
     /// the end if one of them could still be written, so the output stays exact.
     std::size_t max_candidates = std::size_t{1} << 20;
+    /// Streaming: skip the cells and sample points of the search whose grasps provably cannot be
+    /// written (SetBound below the pool's threshold; grasp/set_bound.hpp). The output is the same
+    /// as without (the skipped items are visited again if the threshold falls below their bound);
+    /// false visits and enumerates everything, for comparisons.
+    bool prune = true;
     /// Resolve a zero search.time_budget_s from the point count (auto_time_budget_s); the
     /// default of `fcgrasp run` (grasp.time_budget_s: auto).
     bool auto_time_budget = false;
@@ -186,6 +203,11 @@ struct PlanStats {
     /// True if the output is the exact top N by ε (the greedy diverse top N with diversity) of
     /// the grasps found; false only when the ranking was interrupted.
     bool ranking_exact = true;
+    /// True if the output is the exact top N over every grasp the paper's (canonical) search
+    /// finds, not only over those this run found: the search ran to its end, no sample point
+    /// was capped (SearchParams::max_sample_members), and the ranking was exact. Cells skipped by
+    /// the proven bound (SetBound) do not matter: what they hold could not be written.
+    bool top_n_proven = false;
     double first_grasp_s = -1.0, search_s = 0.0, verify_s = 0.0, rank_s = 0.0, total_s = 0.0;
     double time_budget_s = 0.0;  ///< the budget used (auto resolved), 0 = none
     bool streamed = false;       ///< the streaming search ran (PlanParams::stream)

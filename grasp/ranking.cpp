@@ -107,6 +107,17 @@ double HandFilter::weight(const ContactIndices& q) const {
     return w;
 }
 
+bool HandFilter::point_usable(std::uint32_t i) const {
+    if (!flags_.empty() &&
+        (flags_[i] & (kPointFacingSensor | kPointDoubtfulOrientation | kPointOnEdge)))
+        return false;
+    return !(hand_.require_reachable && !reachable_.empty() && !reachable_[i]);
+}
+
+bool HandFilter::point_observed(std::uint32_t i) const {
+    return flags_.empty() || !(flags_[i] & kPointInferred);
+}
+
 std::uint64_t PlanStats::*HandFilter::counter(Verdict v) {
     switch (v) {
         case kFacingSensor:

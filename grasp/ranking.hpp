@@ -95,6 +95,11 @@ class HandFilter {
     std::optional<std::array<bool, 4>> reachability(const ContactIndices& q) const;
     /// hand.inferred_weight^(inferred contacts of q): PlannedGrasp::weight.
     double weight(const ContactIndices& q) const;
+    /// Whether a kept grasp may have point i as a contact: false if a filter of the point alone
+    /// (facing the sensor, doubtful orientation, edge, unreachable when required) removes every
+    /// grasp with it. And whether it was observed (not kPointInferred).
+    bool point_usable(std::uint32_t i) const;
+    bool point_observed(std::uint32_t i) const;
     /// The PlanStats counter of a filter.
     static std::uint64_t PlanStats::*counter(Verdict v);
 

@@ -91,6 +91,9 @@ void SearchParams::validate() const {
     if (certificate_cone_edges < 3)
         throw InputError("certificate_cone_edges",
                          "= " + std::to_string(certificate_cone_edges) + " must be >= 3");
+    if (max_sample_members != 0 && max_sample_members < 4)
+        throw InputError("max_sample_members",
+                         "= " + std::to_string(max_sample_members) + " must be 0 (all) or >= 4");
     if (samples_per_cell < 1)
         throw InputError("samples_per_cell",
                          "= " + std::to_string(samples_per_cell) + " must be >= 1");
@@ -383,6 +386,7 @@ SearchResult fc_grasp_search(const SurfacePoints& input, const SearchParams& par
     stats.raw_found = ctx.raw_found;
     stats.cells_searched = ctx.cells_searched;
     stats.cells_pruned = ctx.cells_pruned;
+    stats.samples_capped = ctx.samples_capped;
     stats.first_grasp_s = ctx.first_grasp_ns >= 0 ? ctx.first_grasp_ns * 1e-9 : -1.0;
     stats.search_s = std::chrono::duration<double>(Clock::now() - ctx.start).count();
     progress.maybe(true, stats.search_s);

@@ -45,6 +45,14 @@ struct SearchParams {
     std::uint64_t max_grasps =
         0;  ///< stop after the first N grasps of the canonical order, 0 = all
     EnumerationMethod enumeration = EnumerationMethod::kDirect;  ///< find_equilibrium_grasps
+    /// At most this many members of a sample point p (the points whose cones contain p) are
+    /// enumerated, 0 = all (the paper's search), else >= 4. Where many axes meet (a sphere's
+    /// centre, a torus' core circle, a concave waist) a p has hundreds of members and its 4-sets
+    /// grow with the fourth power of them: millions of grasps of nearly the same quality, most of
+    /// a run's time and memory. The members kept are a random subset, drawn from a hash of the
+    /// cell's path, the sample and the point, so the search stays reproducible on every machine
+    /// and thread count. The planner's default bounds the work of a run (PlanParams).
+    int max_sample_members = 0;
     /// Memory guard, >= 1: at most this many distinct grasps are kept (the first ones of the
     /// canonical order, like max_grasps), and the run also stops if the repeats waiting to be
     /// merged exceed max(it, 2^20). Either way stats.stopped_early = "grasp_limit". The search
@@ -81,6 +89,12 @@ struct SearchStats {
     std::uint64_t cells_searched = 0;   ///< cells with >= 4 axes whose normals positively span
     std::uint64_t cells_pruned = 0;     ///< cells with >= 4 axes whose normals do not
     std::uint64_t cells_completed = 0;  ///< top-level cells in the finished prefix (of m^3)
+    /// StreamingSearch with a proven bound: spanning cells and sample points skipped because no
+    /// grasp of theirs could be written (SetBound, GraspSink::threshold).
+    std::uint64_t cells_bounded = 0, samples_bounded = 0;
+    /// Sample points with more members than SearchParams::max_sample_members, of which a subset
+    /// was enumerated: when 0 the search found every grasp the paper's search finds.
+    std::uint64_t samples_capped = 0;
     /// StreamingSearch: work items created and finished.
     std::uint64_t work_items = 0, work_items_done = 0;
     std::uint64_t top_level_cells = 0;  ///< m^3

@@ -22,6 +22,7 @@
 #include "grasp/grasp_keys.hpp"
 #include "grasp/numeric.hpp"
 #include "grasp/search.hpp"
+#include "grasp/set_bound.hpp"
 #include "grasp/spanning.hpp"
 #include "grasp/streaming_search.hpp"
 
@@ -71,6 +72,23 @@ struct Output {
     GraspSink* sink = nullptr;
     int worker = 0;
     std::uint32_t item = 0;  ///< streaming: the work item the grasps are found in
+    /// Streaming with a proven bound (SetBound): true if no grasp of these points can reach the
+    /// sink's threshold (GraspSink::threshold), which is then told (GraspSink::pruned) so that the
+    /// item is visited again should the threshold fall below the bound; the caller skips them.
+    bool pruned(const SetBound* bound, const std::uint32_t* members, std::size_t count,
+                const Eigen::Vector3d& centre) const {
+        if (!bound || !sink) return false;
+        const double threshold = sink->threshold();
+        if (!(threshold > 0.0)) return false;
+        const double b = (*bound)(members, count, &centre);
+        if (b >= threshold) return false;
+        sink->pruned(worker, item, b);
+        return true;
+    }
+    bool pruned(const SetBound* bound, const std::vector<std::uint32_t>& members,
+                const Eigen::Vector3d& centre) const {
+        return pruned(bound, members.data(), members.size(), centre);
+    }
     /// The grasps found at sample `sample` of the cell with path `path`.
     void emit(const GraspList& batch, std::uint64_t path, int sample) {
         if (list)
@@ -97,6 +115,10 @@ struct Context {
     std::atomic<bool> found_any{false};
     std::atomic<std::int64_t> first_grasp_ns{-1};
     std::atomic<std::uint64_t> raw_found{0}, cells_searched{0}, cells_pruned{0};
+    /// Streaming: the proven bound of what a set of points can yield (none: no pruning), and the
+    /// cells and sample points it skipped.
+    const SetBound* set_bound = nullptr;
+    std::atomic<std::uint64_t> cells_bounded{0}, samples_bounded{0}, samples_capped{0};
     // Grasps held: raw ones (repeats included) merged and freed, and distinct ones kept.
     std::atomic<std::uint64_t> raw_released{0}, merged{0};
 
@@ -173,7 +195,7 @@ struct Workspace {
     std::vector<Eigen::Vector3d> normals, directions;
     std::vector<std::uint32_t> members;
     std::vector<SpanningQuad> quads;
-    std::vector<std::pair<std::uint64_t, std::size_t>> found_order;
+    std::vector<std::pair<std::uint64_t, std::size_t>> found_order, ranked;
     GraspList batch;
     EnumerationWorkspace enumeration;
 };
@@ -413,6 +435,37 @@ inline bool spanning_cell(Context& ctx, Workspace& ws, const CellPoints& cell) {
     return spans;
 }
 
+/// SearchParams::max_sample_members: keeps the `cap` members of a sample with the smallest hashes
+/// of (cell path, sample, point), in their ascending order, with their directions.
+inline void keep_random_members(Workspace& ws, std::size_t cap, std::uint64_t path, int sample) {
+    const std::uint64_t salt = splitmix64(path ^ (0xA24BAED4963EE407ull * (sample + 1)));
+    ws.ranked.clear();
+    for (std::size_t k = 0; k < ws.members.size(); ++k)
+        ws.ranked.emplace_back(splitmix64(salt ^ ws.members[k]), k);
+    std::nth_element(ws.ranked.begin(), ws.ranked.begin() + static_cast<std::ptrdiff_t>(cap),
+                     ws.ranked.end());
+    ws.ranked.resize(cap);
+    std::sort(ws.ranked.begin(), ws.ranked.end(),
+              [](const auto& a, const auto& b) { return a.second < b.second; });
+    for (std::size_t k = 0; k < cap; ++k) {
+        ws.members[k] = ws.members[ws.ranked[k].second];
+        ws.directions[k] = ws.directions[ws.ranked[k].second];
+    }
+    ws.members.resize(cap);
+    ws.directions.resize(cap);
+}
+
+/// Sample points with fewer members than this are enumerated without the proven bound.
+inline constexpr std::size_t kBoundMembers = 8;
+
+/// Streaming with a proven bound: a cell none of whose grasps can reach the sink's threshold.
+inline bool bounded_cell(Context& ctx, const Output& out, const CellPoints& cell,
+                         const Cube& cube) {
+    if (!out.pruned(ctx.set_bound, cell.points, cube.center())) return false;
+    ctx.cells_bounded.fetch_add(1, std::memory_order_relaxed);
+    return true;
+}
+
 /// Lines 6-10: K random points p in the cell, M = the points whose double cones contain p, and
 /// every positively spanning 4-set of M (Section III-C) as a certified grasp. False if the run
 /// was stopped before the cell's samples were done.
@@ -437,6 +490,16 @@ inline bool sample_cell(Context& ctx, Workspace& ws, const CellPoints& cell, con
             ws.directions.push_back((along >= 0.0 ? d : Eigen::Vector3d(-d)) / length);
         }
         if (ws.members.size() < 4) continue;
+        const auto cap = static_cast<std::size_t>(ctx.params.max_sample_members);
+        if (cap > 0 && ws.members.size() > cap) {
+            keep_random_members(ws, cap, path, i);
+            ctx.samples_capped.fetch_add(1, std::memory_order_relaxed);
+        }
+        // Small sets are cheaper to enumerate than to bound (the pool bounds their grasps).
+        if (ws.members.size() >= kBoundMembers && out.pruned(ctx.set_bound, ws.members, p)) {
+            ctx.samples_bounded.fetch_add(1, std::memory_order_relaxed);
+            continue;
+        }
         ws.quads.clear();
         find_equilibrium_grasps(ws.directions, ctx.params.enumeration, ws.enumeration, ws.quads);
         // The enumeration polls should_stop on large sets and may have returned part of them.
@@ -470,8 +533,8 @@ inline bool search_cube(Context& ctx, Workspace& ws, const std::vector<std::uint
     if (depth > ctx.params.depth) return true;
     for (const CellPoints& cell : partition(ctx, ws, points, cube)) {
         if (ctx.should_stop()) return false;
-        if (!spanning_cell(ctx, ws, cell)) continue;
         const Cube sub = cube.cell(cell.index, ctx.params.subdivision);
+        if (!spanning_cell(ctx, ws, cell) || bounded_cell(ctx, out, cell, sub)) continue;
         const std::uint64_t sub_path = child_path(path, cell.index);
         if (!sample_cell(ctx, ws, cell, sub, sub_path, out)) return false;
         if (!search_cube(ctx, ws, cell.points, sub, depth + 1, sub_path, out)) return false;

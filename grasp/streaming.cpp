@@ -44,6 +44,15 @@ void StreamingPool::note_removed(std::uint32_t item, double bound) {
     removed_max_[item] = std::max(removed_max_[item], bound);
 }
 
+void StreamingPool::pruned(int worker, std::uint32_t item, double bound) {
+    if (!(bound > 0.0)) return;  // no grasp of them could be written at all
+    auto& pruned = buffers_[static_cast<std::size_t>(worker)].pruned;
+    if (!pruned.empty() && pruned.back().first == item)
+        pruned.back().second = std::max(pruned.back().second, bound);
+    else
+        pruned.emplace_back(item, bound);
+}
+
 void StreamingPool::found(int worker, const FoundGrasp* grasps, std::size_t count,
                           std::uint32_t item, std::uint64_t order) {
     Buffer& b = buffers_[static_cast<std::size_t>(worker)];
@@ -243,7 +252,13 @@ double StreamingPool::tighten_locked(std::size_t cap, std::size_t probe) {
 }
 
 void StreamingPool::end_pass() {
-    for (Buffer& b : buffers_) flush(b, true);
+    for (Buffer& b : buffers_) {
+        flush(b, true);
+        // What the search skipped after the buffer's last grasps.
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (const auto& [item, bound] : b.pruned) note_removed(item, bound);
+        b.pruned.clear();
+    }
 }
 
 double StreamingPool::unsettled_items(std::vector<std::uint32_t>& items) {

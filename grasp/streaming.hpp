@@ -34,6 +34,10 @@ class StreamingPool final : public GraspSink {
     void found(int worker, const FoundGrasp* grasps, std::size_t count, std::uint32_t item,
                std::uint64_t order) override;
     std::uint64_t distinct() const override { return fresh_.load(std::memory_order_relaxed); }
+    /// The proven threshold of the moment (Ranker::tighten; φ while visiting again): the search
+    /// skips what cannot reach it, and its skips are noted as removed grasps are.
+    double threshold() const override { return tau_.load(std::memory_order_relaxed); }
+    void pruned(int worker, std::uint32_t item, double bound) override;
 
     /// After a pass of the search: hands on what the workers still buffer.
     void end_pass();

@@ -83,7 +83,7 @@ struct StreamingSearch::Impl {
                  Apart&& apart) {
         const CellPoints cell{0, job.points};
         if (job.samples_only) return sample_cell(ctx, ws, cell, job.cube, job.path, out);
-        if (!spanning_cell(ctx, ws, cell)) return true;
+        if (!spanning_cell(ctx, ws, cell) || bounded_cell(ctx, out, cell, job.cube)) return true;
         // The samples of a cell crossed by many axes are costly (their 4-sets grow with the
         // fourth power of the axes) and no better: they wait apart, after every other item.
         if (job.points.size() >= kApartPoints)
@@ -98,7 +98,7 @@ struct StreamingSearch::Impl {
             const Cube sub = job.cube.cell(child.index, params.subdivision);
             const std::uint64_t sub_path = child_path(job.path, child.index);
             if (ctx.should_stop()) return false;
-            if (!spanning_cell(ctx, ws, child)) continue;
+            if (!spanning_cell(ctx, ws, child) || bounded_cell(ctx, out, child, sub)) continue;
             if (!sample_cell(ctx, ws, child, sub, sub_path, out)) return false;
             if (!search_cube(ctx, ws, child.points, sub, job.depth + 2, sub_path, out))
                 return false;
@@ -107,14 +107,17 @@ struct StreamingSearch::Impl {
     }
 
     SearchParams budgeted;  // params with the time budget of the pass running
+    const SetBound* set_bound = nullptr;
     std::unique_ptr<Context> context(double time_budget_s) {
         budgeted = params;
         budgeted.time_budget_s = time_budget_s;
         // Nothing waits to be merged: the grasp-limit guard of the canonical search is off.
-        return std::unique_ptr<Context>(new Context{
+        auto ctx = std::unique_ptr<Context>(new Context{
             points, budgeted,
             certificate_cos_half_angle(params.half_angle_deg, params.certificate_cone_edges),
             Clock::now(), std::numeric_limits<std::uint64_t>::max()});
+        ctx->set_bound = set_bound;
+        return ctx;
     }
 
     SearchStats stats_of(const Context& ctx, std::uint64_t done, std::uint64_t wanted) const {
@@ -126,6 +129,9 @@ struct StreamingSearch::Impl {
         st.raw_found = ctx.raw_found;
         st.cells_searched = ctx.cells_searched;
         st.cells_pruned = ctx.cells_pruned;
+        st.cells_bounded = ctx.cells_bounded;
+        st.samples_bounded = ctx.samples_bounded;
+        st.samples_capped = ctx.samples_capped;
         st.first_grasp_s = ctx.first_grasp_ns >= 0 ? ctx.first_grasp_ns * 1e-9 : -1.0;
         st.search_s = std::chrono::duration<double>(Clock::now() - ctx.start).count();
         st.work_items = item_cells.size();
@@ -157,6 +163,8 @@ StreamingSearch::StreamingSearch(const SurfacePoints& input, const SearchParams&
 }
 
 StreamingSearch::~StreamingSearch() = default;
+
+void StreamingSearch::set_bound(const SetBound* bound) { impl_->set_bound = bound; }
 
 SearchStats StreamingSearch::run(GraspSink& sink) {
     Impl& im = *impl_;

@@ -11,6 +11,7 @@
 namespace fcgrasp {
 
 struct FoundGrasp;
+class SetBound;
 
 /// Receives the grasps of a streaming search (StreamingSearch) as they are found, so that the
 /// search holds none of them: memory stays with what the receiver keeps.
@@ -27,6 +28,13 @@ class GraspSink {
                        std::uint64_t order) = 0;
     /// Distinct grasps received so far, for progress lines (may be an estimate).
     virtual std::uint64_t distinct() const = 0;
+    /// A score no grasp below which can be written as things stand (0: none yet). With a
+    /// SetBound (StreamingSearch::set_bound) the search skips the cells and sample points whose
+    /// proven bound is below it, and tells the sink through pruned(). Called concurrently.
+    virtual double threshold() const { return 0.0; }
+    /// Grasps of work item `item` were skipped unfound: none of them scores above `bound`
+    /// (< threshold()). As found(), `worker` is the caller's slot.
+    virtual void pruned(int /*worker*/, std::uint32_t /*item*/, double /*bound*/) {}
 };
 
 /// The streaming search. The work is split into items: a cell's own K samples together with
@@ -56,6 +64,9 @@ class StreamingSearch {
     StreamingSearch(const StreamingSearch&) = delete;
     StreamingSearch& operator=(const StreamingSearch&) = delete;
 
+    /// The proven bound by which cells and sample points are skipped when it is below the sink's
+    /// threshold (none by default); it must outlive the runs.
+    void set_bound(const SetBound* bound);
     /// Visits every cell, best first, until done or stopped (params' time budget from this
     /// call, cancel). SearchStats::num_grasps stays 0: the sink counts.
     SearchStats run(GraspSink& sink);

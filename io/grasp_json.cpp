@@ -168,9 +168,11 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
                          {"max_candidates", params.max_candidates},
                          {"max_grasps", sp.max_grasps},
                          {"max_grasps_in_memory", sp.max_grasps_in_memory},
+                         {"max_sample_members", sp.max_sample_members},
                          {"max_tests", params.max_tests},
                          {"output_grasps", params.output_grasps},
                          {"stream", to_string(params.stream)},
+                         {"prune", params.prune},
                          {"cone_edges", params.cone_edges},
                          {"certificate_cone_edges", sp.certificate_cone_edges},
                          {"refine", params.refine.enabled},
@@ -196,6 +198,7 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
         {"rank_s", st.rank_s},
         {"total_s", st.total_s},
         {"ranking_exact", st.ranking_exact},
+        {"top_n_proven", st.top_n_proven},
         {"refine",
          {{"seeds", st.refine.seeds},
           {"random_tests", st.refine.random_tests},
@@ -243,6 +246,9 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
     if (params.method == SearchMethod::kPaper) {
         stats["cells_searched"] = st.search.cells_searched;
         stats["cells_pruned"] = st.search.cells_pruned;
+        stats["cells_bounded"] = st.search.cells_bounded;
+        stats["samples_bounded"] = st.search.samples_bounded;
+        stats["samples_capped"] = st.search.samples_capped;
         stats["cells_completed"] = st.search.cells_completed;
         stats["top_level_cells"] = st.search.top_level_cells;
         stats["raw_found"] = st.search.raw_found;

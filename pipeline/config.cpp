@@ -124,6 +124,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.max_candidates = yaml_scalar<std::size_t>(v, where, "an integer");
         } else if (key == "max_grasps") {
             s.max_grasps = yaml_scalar<std::uint64_t>(v, where, "an integer");
+        } else if (key == "max_sample_members") {
+            s.max_sample_members = yaml_scalar<int>(v, where, "an integer, 0 = all");
         } else if (key == "max_grasps_in_memory") {
             s.max_grasps_in_memory = yaml_scalar<std::uint64_t>(v, where, "an integer");
         } else if (key == "enumeration") {
@@ -157,6 +159,8 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.hand.min_orientation_confidence = yaml_scalar<double>(v, where, "a number in [0, 1]");
         } else if (key == "stream") {
             p.stream = parse_stream(yaml_scalar<std::string>(v, where, "auto, true or false"));
+        } else if (key == "prune") {
+            p.prune = yaml_scalar<bool>(v, where, "true or false");
         } else if (key == "cone_edges") {
             p.cone_edges = yaml_scalar<int>(v, where, "an integer");
         } else if (key == "refine") {
@@ -174,8 +178,9 @@ PlanParams parse_grasp(const YAML::Node& g) {
                 where,
                 "unknown key; known keys: half_angle_deg, mu, depth, "
                 "subdivision, samples_per_cell, cube_scale, seed, threads, "
-                "time_budget_s, max_grasps, max_grasps_in_memory, enumeration, method, max_tests, "
-                "output_grasps, stream, max_candidates, cone_edges, min_contact_separation, "
+                "time_budget_s, max_grasps, max_grasps_in_memory, max_sample_members, enumeration, "
+                "method, max_tests, "
+                "output_grasps, stream, max_candidates, prune, cone_edges, min_contact_separation, "
                 "max_span, require_reachable, "
                 "finger_length, diversity, diversity_distance, min_orientation_confidence, "
                 "min_observed_contacts, inferred_weight, max_surface_variation, refine, "
@@ -203,12 +208,14 @@ YAML::Node resolved_grasp(const PlanParams& p) {
         g["time_budget_s"] = yaml_number(p.search.time_budget_s);
     g["max_grasps"] = p.search.max_grasps;
     g["max_grasps_in_memory"] = p.search.max_grasps_in_memory;
+    g["max_sample_members"] = p.search.max_sample_members;
     g["enumeration"] = to_string(p.search.enumeration);
     g["method"] = to_string(p.method);
     g["max_tests"] = p.max_tests;
     g["output_grasps"] = p.output_grasps;
     g["stream"] = to_string(p.stream);
     g["max_candidates"] = p.max_candidates;
+    g["prune"] = p.prune;
     g["cone_edges"] = p.cone_edges;
     g["refine"] = p.refine.enabled;
     g["refine_seeds"] = p.refine.seeds;

@@ -506,21 +506,21 @@ class Run {
     /// grasp.min_orientation_confidence; kPointInferred where its `observed` field is 0 (e.g.
     /// completed by complete_symmetry); kPointOnEdge where its surface_variation is above
     /// grasp.max_surface_variation (as resolved by search()).
-    std::vector<std::uint8_t> point_flags(const PlanParams& plan, const Cloud& cloud_) const {
+    std::vector<std::uint8_t> point_flags(const PlanParams& plan, const Cloud& points) const {
         std::vector<std::uint8_t> flags;
-        if (!cloud_.has_normals()) return flags;
-        const std::vector<float>* confidence = cloud_.field(kOrientationConfidenceField);
+        if (!points.has_normals()) return flags;
+        const std::vector<float>* confidence = points.field(kOrientationConfidenceField);
         const float min_confidence = static_cast<float>(plan.hand.min_orientation_confidence);
-        const std::vector<float>* observed = cloud_.field("observed");
+        const std::vector<float>* observed = points.field("observed");
         const bool edges =
-            cloud_.field(kSurfaceVariationField) && plan.hand.max_surface_variation > 0.0;
-        if (!cloud_.has_sensors() && !observed && !(confidence && min_confidence > 0.0f) && !edges)
+            points.field(kSurfaceVariationField) && plan.hand.max_surface_variation > 0.0;
+        if (!points.has_sensors() && !observed && !(confidence && min_confidence > 0.0f) && !edges)
             return flags;
         const float grazing = static_cast<float>(std::sin(kSensorGrazingDeg * M_PI / 180.0));
-        flags.assign(cloud_.size(), 0);
-        const std::vector<float>* variation = cloud_.field(kSurfaceVariationField);
+        flags.assign(points.size(), 0);
+        const std::vector<float>* variation = points.field(kSurfaceVariationField);
         const float max_variation = static_cast<float>(plan.hand.max_surface_variation);
-        for (std::size_t i = 0; i < cloud_.size(); ++i) {
+        for (std::size_t i = 0; i < points.size(); ++i) {
             if (confidence && min_confidence > 0.0f && (*confidence)[i] < min_confidence)
                 flags[i] |= kPointDoubtfulOrientation;
             if (variation && max_variation > 0.0f && (*variation)[i] > max_variation)
@@ -529,12 +529,12 @@ class Run {
                 flags[i] |= kPointInferred;
                 continue;
             }
-            if (!cloud_.has_sensors()) continue;
-            if (!cloud_.sensor_of(i).position_known) continue;
+            if (!points.has_sensors()) continue;
+            if (!points.sensor_of(i).position_known) continue;
             // Beyond the grazing margin, as orient_normals' sensor rule (kSensorGrazingDeg).
-            const Eigen::Vector3f o = cloud_.sensor_of(i).origin().cast<float>();
+            const Eigen::Vector3f o = points.sensor_of(i).origin().cast<float>();
             const float c =
-                cloud_.normals[i].normalized().dot((cloud_.positions[i] - o).normalized());
+                points.normals[i].normalized().dot((points.positions[i] - o).normalized());
             if (c < -grazing) flags[i] |= kPointFacingSensor;
         }
         return flags;

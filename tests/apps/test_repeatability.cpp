@@ -94,7 +94,9 @@ nlohmann::json comparable(nlohmann::json doc) {
     // started past the stop: those counters depend on the scheduling (README, "Results follow
     // one canonical order"); the grasps do not.
     if (doc["stats"].contains("stopped_early") && !doc["stats"]["stopped_early"].is_null())
-        for (const char* k : {"cells_searched", "cells_pruned", "raw_found"}) doc["stats"].erase(k);
+        for (const char* k : {"cells_searched", "cells_pruned", "raw_found", "cells_bounded",
+                              "samples_bounded", "samples_capped"})
+            doc["stats"].erase(k);
     return doc;
 }
 

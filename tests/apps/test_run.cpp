@@ -316,11 +316,12 @@ TEST_P(SingleView, IsCompletedAndGivesGrasps) {
         EXPECT_LE(st["outside_silhouette_share"].get<double>(), 0.1);
     }
     EXPECT_TRUE(completed);
-    if (std::string(GetParam()) == "milk_carton.yaml")
+    if (std::string(GetParam()) == "milk_carton.yaml") {
         EXPECT_GT(grasps["grasps"].size(), 0u) << grasps["reason"];
-    else if (grasps["grasps"].empty())
+    } else if (grasps["grasps"].empty()) {
         EXPECT_NE(grasps["reason"].get<std::string>().find("half-space"), std::string::npos)
             << grasps["reason"];
+    }
     for (const auto& g : grasps["grasps"]) EXPECT_LT(g["num_inferred"].get<int>(), 4);
 }
 TEST_P(SingleView, WithoutCompletionGivesNoGraspAndSaysWhy) {

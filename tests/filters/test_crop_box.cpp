@@ -9,18 +9,12 @@
 #include "filters/crop_box.hpp"
 #include "filters/stages_common.hpp"
 #include "grasp/error.hpp"
+#include "tests/common/input_error.hpp"
 
 namespace fcgrasp {
 namespace {
 
-void expect_input_error(const std::function<void()>& f, const std::string& what) {
-    try {
-        f();
-        ADD_FAILURE() << "no InputError, expected: " << what;
-    } catch (const InputError& e) {
-        EXPECT_EQ(std::string(e.what()), what);
-    }
-}
+using test::expect_input_error;
 
 // The grid {-1, -0.75, ..., 1}^3: 729 points, exact in binary, with normals, a sensor per
 // x column (sensor i + 4 at (i, 0, 2)) and a named field holding each point's grid code.

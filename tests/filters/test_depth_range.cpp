@@ -9,18 +9,12 @@
 #include "filters/depth_range.hpp"
 #include "grasp/error.hpp"
 #include "pipeline/sources/depth.hpp"
+#include "tests/common/input_error.hpp"
 
 namespace fcgrasp {
 namespace {
 
-void expect_input_error(const std::function<void()>& f, const std::string& what) {
-    try {
-        f();
-        ADD_FAILURE() << "no InputError, expected: " << what;
-    } catch (const InputError& e) {
-        EXPECT_EQ(std::string(e.what()), what);
-    }
-}
+using test::expect_input_error;
 
 // Points at ranges 0.25, 0.5, ..., 3 m from two sensors (positions only), along different
 // directions.

@@ -11,18 +11,12 @@
 #include "filters/stages_common.hpp"
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
+#include "tests/common/input_error.hpp"
 
 namespace fcgrasp {
 namespace {
 
-void expect_input_error(const std::function<void()>& f, const std::string& what) {
-    try {
-        f();
-        ADD_FAILURE() << "no InputError, expected: " << what;
-    } catch (const InputError& e) {
-        EXPECT_EQ(std::string(e.what()), what);
-    }
-}
+using test::expect_input_error;
 
 const Eigen::Vector3d kPlaneNormal = Eigen::Vector3d(0.3, -0.4, 0.866).normalized();
 

@@ -9,18 +9,12 @@
 #include "filters/radius_outlier_removal.hpp"
 #include "filters/stages_common.hpp"
 #include "grasp/error.hpp"
+#include "tests/common/input_error.hpp"
 
 namespace fcgrasp {
 namespace {
 
-void expect_input_error(const std::function<void()>& f, const std::string& what) {
-    try {
-        f();
-        ADD_FAILURE() << "no InputError, expected: " << what;
-    } catch (const InputError& e) {
-        EXPECT_EQ(std::string(e.what()), what);
-    }
-}
+using test::expect_input_error;
 
 // A 1 cm grid of 30 x 30 points on z = 0 plus 10 isolated points 0.5 m above it.
 Cloud grid_with_isolated_points() {

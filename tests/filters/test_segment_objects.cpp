@@ -15,18 +15,12 @@
 
 #include "filters/segment_objects.hpp"
 #include "grasp/error.hpp"
+#include "tests/common/input_error.hpp"
 
 namespace fcgrasp {
 namespace {
 
-void expect_input_error(const std::function<void()>& f, const std::string& what) {
-    try {
-        f();
-        ADD_FAILURE() << "no InputError, expected: " << what;
-    } catch (const InputError& e) {
-        EXPECT_EQ(std::string(e.what()), what);
-    }
-}
+using test::expect_input_error;
 
 /// The InputError message of `f`, "" when it throws none.
 std::string error_of(const std::function<void()>& f) {

@@ -13,18 +13,12 @@
 #include "geometry/render_depth.hpp"
 #include "geometry/table_scene.hpp"
 #include "grasp/error.hpp"
+#include "tests/common/input_error.hpp"
 
 namespace fcgrasp {
 namespace {
 
-void expect_input_error(const std::function<void()>& f, const std::string& what) {
-    try {
-        f();
-        ADD_FAILURE() << "no InputError, expected: " << what;
-    } catch (const InputError& e) {
-        EXPECT_EQ(std::string(e.what()), what);
-    }
-}
+using test::expect_input_error;
 
 // Dense spheres of 1 cm radius at least 0.3 m apart: A (200 points) at x = 0, B (300) at x = 0.3
 // and C (5) at x = 0.6, interleaved in input order (drawn in double, stored as float).

@@ -9,18 +9,12 @@
 #include "filters/stages_common.hpp"
 #include "filters/statistical_outlier_removal.hpp"
 #include "grasp/error.hpp"
+#include "tests/common/input_error.hpp"
 
 namespace fcgrasp {
 namespace {
 
-void expect_input_error(const std::function<void()>& f, const std::string& what) {
-    try {
-        f();
-        ADD_FAILURE() << "no InputError, expected: " << what;
-    } catch (const InputError& e) {
-        EXPECT_EQ(std::string(e.what()), what);
-    }
-}
+using test::expect_input_error;
 
 // 3000 points on the unit sphere with 1 mm noise plus 30 outliers 0.2 .. 0.5 m off the surface
 // (drawn in double, stored as float).

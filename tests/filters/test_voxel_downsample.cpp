@@ -11,18 +11,12 @@
 #include "filters/stages_common.hpp"
 #include "filters/voxel_downsample.hpp"
 #include "grasp/error.hpp"
+#include "tests/common/input_error.hpp"
 
 namespace fcgrasp {
 namespace {
 
-void expect_input_error(const std::function<void()>& f, const std::string& what) {
-    try {
-        f();
-        ADD_FAILURE() << "no InputError, expected: " << what;
-    } catch (const InputError& e) {
-        EXPECT_EQ(std::string(e.what()), what);
-    }
-}
+using test::expect_input_error;
 
 Cloud random_box(int n, std::uint64_t seed) {
     std::mt19937_64 rng(seed);

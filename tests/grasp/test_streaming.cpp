@@ -113,7 +113,13 @@ void expect_same(const PlanResult& a, const PlanResult& b, const std::string& wh
         EXPECT_EQ(a.grasps[i].indices, b.grasps[i].indices) << what << " grasp " << i;
         EXPECT_EQ(a.grasps[i].epsilon, b.grasps[i].epsilon) << what << " grasp " << i;
     }
-    EXPECT_EQ(a.stats.num_grasps, b.stats.num_grasps) << what;
+    // A run that skipped cells by the proven bound finds fewer grasps (tests/grasp/test_set_bound).
+    const auto skipped = [](const PlanResult& r) {
+        return r.stats.search.cells_bounded + r.stats.search.samples_bounded;
+    };
+    if (skipped(a) == 0 && skipped(b) == 0) {
+        EXPECT_EQ(a.stats.num_grasps, b.stats.num_grasps) << what;
+    }
 }
 
 TEST(StreamingPlan, TopNEqualsTheCollectedRanking) {
@@ -201,7 +207,9 @@ TEST(StreamingPlan, AutoStreamsWithABudgetOrManyPoints) {
     const SurfacePoints pts = torus_points(300, 3);
     PlanParams p = base(true, 10, 0);
     p.stream = PlanParams::Stream::kAuto;
-    EXPECT_FALSE(plan_grasps(pts, p).stats.streamed);  // small, unbounded: collected
+    EXPECT_TRUE(plan_grasps(pts, p).stats.streamed);  // the proven bound's skips need the stream
+    p.prune = false;
+    EXPECT_FALSE(plan_grasps(pts, p).stats.streamed);  // small, unbounded, no pruning: collected
     p.search.time_budget_s = 30.0;
     const PlanResult bounded = plan_grasps(pts, p);
     EXPECT_TRUE(bounded.stats.streamed);
