@@ -57,13 +57,13 @@ class SetBound {
     }
 
   private:
-    std::vector<double> support_;       // per point, kDirections supports
-    std::vector<double> arms_, units_;  // per point, (x - c) / L and the unit normal
-    WrenchFrame frame_;
-    double cos_theta_, sin_theta_;
     std::vector<std::uint8_t> usable_, observed_;
     double inferred_weight_;
     int min_observed_;
+    WrenchFrame frame_;
+    std::vector<double> support_;       // per point, kDirections supports
+    std::vector<double> arms_, units_;  // per point, (x - c) / L and the unit normal
+    double cos_theta_ = 1.0, sin_theta_ = 0.0;
 };
 
 }  // namespace fcgrasp
