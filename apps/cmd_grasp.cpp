@@ -1,5 +1,6 @@
 // fcgrasp grasp IN.pcd -o OUT.json: the search, certification, exact verification and ranking.
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -15,7 +16,7 @@ namespace fcgrasp {
 
 Command add_grasp_command(CLI::App& app) {
     struct Options {
-        std::string input, output, method = "paper", enumeration = "direct";
+        std::string input, output, method = "paper", enumeration = "direct", time_budget = "0";
         double mu = 0.0;
         PlanParams plan;
         bool quiet = false;
@@ -51,7 +52,9 @@ Command add_grasp_command(CLI::App& app) {
     cmd->add_option("--enumeration", o->enumeration,
                     "find_equilibrium_grasps: direct, range-search or brute-force")
         ->capture_default_str();
-    cmd->add_option("--time-budget-s", s.time_budget_s, "stop after this many seconds, 0 = none")
+    cmd->add_option("--time-budget-s", o->time_budget,
+                    "stop after this many seconds, 0 = none; auto = none up to 2000 points and "
+                    "20 s above (fcgrasp run's default)")
         ->capture_default_str();
     cmd->add_option("--max-grasps", s.max_grasps,
                     "stop after the first N grasps of the canonical order, 0 = all")
@@ -109,7 +112,8 @@ Command add_grasp_command(CLI::App& app) {
     cmd->add_flag("--no-stream", o->no_stream,
                   "collect every grasp before ranking, in the canonical order (by default the "
                   "grasps are ranked as they are found, best cells first, in bounded memory, "
-                  "when the run has a time budget or more than 1500 points)");
+                  "unless --no-prune is given and the run has no time budget and at most 1500 "
+                  "points)");
     cmd->add_flag("--no-prune", o->no_prune,
                   "enumerate every cell and sample point of the streaming search (by default "
                   "those whose proven bound is below the output's threshold are skipped; the "
@@ -122,6 +126,17 @@ Command add_grasp_command(CLI::App& app) {
             if (!(o->mu > 0.0) || !std::isfinite(o->mu))
                 throw InputError("mu", "= " + std::to_string(o->mu) + " must be > 0");
             plan.search.half_angle_deg = std::atan(o->mu) * 180.0 / 3.14159265358979323846;
+        }
+        if (o->time_budget == "auto") {
+            plan.auto_time_budget = true;
+            plan.search.time_budget_s = 0.0;
+        } else {
+            char* end = nullptr;
+            const double t = std::strtod(o->time_budget.c_str(), &end);
+            if (o->time_budget.empty() || *end != '\0' || !std::isfinite(t) || t < 0.0)
+                throw InputError("time-budget-s", "'" + o->time_budget +
+                                                      "' is not a number of seconds >= 0 or auto");
+            plan.search.time_budget_s = t;
         }
         if (o->no_diversity) plan.hand.diversity = false;
         if (o->no_refine) plan.refine.enabled = false;

@@ -84,33 +84,43 @@ class Silhouette {
   public:
     Silhouette(const Sensor& sensor, const std::vector<Eigen::Vector3f>& points, double spacing_m,
                int margin_px)
-        : sensor_(sensor), width_(sensor.image_width), height_(sensor.image_height) {
+        : camera_from_world_(sensor.T_world_sensor.inverse()),
+          intrinsics_(*sensor.intrinsics),
+          width_(sensor.image_width),
+          height_(sensor.image_height) {
         inside_.assign(static_cast<std::size_t>(width_) * height_, 0);
-        const Eigen::Isometry3d T = sensor.T_world_sensor.inverse();
         for (const Eigen::Vector3f& p : points) {
-            const Eigen::Vector3d c = T * p.cast<double>();
-            const auto px = sensor.project(p.cast<double>());
-            if (!px) continue;
+            const Eigen::Vector3d c = camera_from_world_ * p.cast<double>();
+            if (!(c.z() > 0.0)) continue;
             const int r =
-                static_cast<int>(std::ceil(spacing_m * sensor.intrinsics->fx / c.z())) + margin_px;
-            const long u0 = std::lround(px->x()), v0 = std::lround(px->y());
+                static_cast<int>(std::ceil(spacing_m * intrinsics_.fx / c.z())) + margin_px;
+            const Eigen::Vector2d px = pixel(c);
+            const long u0 = std::lround(px.x()), v0 = std::lround(px.y());
             for (long v = std::max(0L, v0 - r); v <= std::min<long>(height_ - 1, v0 + r); ++v)
                 for (long u = std::max(0L, u0 - r); u <= std::min<long>(width_ - 1, u0 + r); ++u)
                     inside_[static_cast<std::size_t>(v) * width_ + u] = 1;
         }
     }
     /// True when `q` projects into the silhouette (a point outside the image is outside it).
+    /// Called for every point of every hypothesis: the camera's inverse pose is computed once.
     bool contains(const Eigen::Vector3f& q) const {
-        const auto px = sensor_.project(q.cast<double>());
-        if (!px) return false;
-        const long u = std::lround(px->x()), v = std::lround(px->y());
+        const Eigen::Vector3d c = camera_from_world_ * q.cast<double>();
+        if (!(c.z() > 0.0)) return false;
+        const Eigen::Vector2d px = pixel(c);
+        const long u = std::lround(px.x()), v = std::lround(px.y());
         if (u < 0 || v < 0 || u >= static_cast<long>(width_) || v >= static_cast<long>(height_))
             return false;
         return inside_[static_cast<std::size_t>(v) * width_ + u] != 0;
     }
 
   private:
-    const Sensor& sensor_;
+    /// Sensor::project's pinhole, for a point already in the camera's frame (z > 0).
+    Eigen::Vector2d pixel(const Eigen::Vector3d& c) const {
+        return Eigen::Vector2d(intrinsics_.fx * c.x() / c.z() + intrinsics_.cx,
+                               intrinsics_.fy * c.y() / c.z() + intrinsics_.cy);
+    }
+    Eigen::Isometry3d camera_from_world_;
+    Intrinsics intrinsics_;
     std::uint32_t width_, height_;
     std::vector<std::uint8_t> inside_;
 };

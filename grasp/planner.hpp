@@ -69,9 +69,9 @@ struct PlanParams {
     /// The work bound of a run (issue 26): at most this many members of a sample point are
     /// enumerated (SearchParams::max_sample_members; 0 = all, the paper's search). Where many axes
     /// meet, a point has hundreds of members and millions of nearly equal grasps; 24 of them keep
-    /// ε100 within 3% of the unbounded run's on the duck, the paper's torus and a concave waist,
-    /// at a tenth to a fortieth of the time and memory (BENCHMARKS.md, "Bounded work"). The same
-    /// on every machine and thread count, unlike a time budget.
+    /// 97% of the unbounded run's ε100 on the duck and the paper's torus (94% of a 120 s run's on a
+    /// concave waist) at a third to a fortieth of the time (BENCHMARKS.md, "Bounded work"). The
+    /// same on every machine and thread count, unlike a time budget.
     static constexpr int kDefaultMaxSampleMembers = 24;
     static SearchParams default_search() {
         SearchParams s;

@@ -179,7 +179,7 @@ class Run {
             "grasp: searching " + std::to_string(points.size()) + " points" +
                 (per_object_ ? " of " + std::to_string(object_ids().size()) + " objects" : ""));
         nlohmann::json doc = per_object_          ? search_objects(points)
-                             : points.size() >= 4 ? search(points, plan_for_run(), cloud_)
+                             : points.size() >= 4 ? search(points, config_.grasp, cloud_)
                                                   : empty_document(points);
         check_cancel();
         doc["run_id"] = run_id_;
@@ -275,18 +275,18 @@ class Run {
         write_cloud_pcd((staging() / "stages" / file.str()).string(), cloud_);
     }
 
-    /// The run's grasp parameters with its cancel flag and progress.
-    PlanParams plan_for_run() const { return config_.grasp; }
-
     /// The object ids of the cloud, in the order segment_objects listed them.
     std::vector<std::uint32_t> object_ids() const {
         std::vector<std::uint32_t> ids;
         const std::vector<float>* field = cloud_.field(kObjectField);
         if (!field) return ids;
-        std::vector<std::uint8_t> present(65536, 0);
-        for (const float f : *field) present[static_cast<std::uint32_t>(f)] = 1;
+        // The ids present: a sorted copy, not a table indexed by whatever value the field holds.
+        std::vector<float> present(field->begin(), field->end());
+        std::sort(present.begin(), present.end());
+        present.erase(std::unique(present.begin(), present.end()), present.end());
         for (const ObjectInfo& o : context_.objects)
-            if (present[o.id]) ids.push_back(o.id);
+            if (std::binary_search(present.begin(), present.end(), static_cast<float>(o.id)))
+                ids.push_back(o.id);
         return ids;
     }
 
@@ -368,7 +368,7 @@ class Run {
     /// of every object, as points.pcd).
     nlohmann::json search_objects(const SurfacePoints& all) {
         const std::vector<std::uint32_t> ids = object_ids();
-        const PlanParams base = plan_for_run();
+        const PlanParams base = config_.grasp;
         const double budget = base.search.time_budget_s;
         const auto t0 = Clock::now();
         std::vector<ObjectDocument> docs;

@@ -11,7 +11,8 @@ Shapes, with exact inward normals: the paper's torus (2000 points uniform by are
 r 20 mm; θ 10°, D 4, m 10, K 8: the defaults), a concave waist (two spheres of radius 30 mm with
 centres 40 mm apart, 500 points uniform on their union's surface), and the duck mesh through
 `fcgrasp sample` (1200 points). The default runs are repeated `--runs` times (their medians are
-quoted); the unbounded ones once (`--unbounded`; minutes each): their grasps are reproducible.
+quoted); the unbounded ones once (`--unbounded`; minutes each): their grasps are reproducible. The
+waist's unbounded reference is given 120 s (its complete search runs for many minutes).
 """
 import argparse
 import json
@@ -111,11 +112,17 @@ def main():
             ref = None
             rows = []
             if args.unbounded:
-                full = run(args.binary, pcd, out, "--max-sample-members", "0")
+                # The waist's complete search runs for many minutes: its reference is the
+                # issue's, a run of the paper's search given 120 s.
+                budget = ["--time-budget-s", "120"] if name.startswith("concave") else []
+                full = run(args.binary, pcd, out, "--max-sample-members", "0", *budget)
                 ref = full["eps100"]
-                rows.append(("unbounded, pruned", full))
-                rows.append(("unbounded, --no-prune",
-                             run(args.binary, pcd, out, "--max-sample-members", "0", "--no-prune")))
+                label = "unbounded, pruned" + (", 120 s budget" if budget else "")
+                rows.append((label, full))
+                if not budget:
+                    rows.append(("unbounded, --no-prune",
+                                 run(args.binary, pcd, out, "--max-sample-members", "0",
+                                     "--no-prune")))
             rnd = [run(args.binary, pcd, out, "--method", "random", "--time-budget-s",
                        f"{r['total_s']:.3f}") for r in default[:1]]
             rel = (lambda e: f"{e / ref * 100:.1f}%") if ref else (lambda e: "")

@@ -287,6 +287,21 @@ TEST_F(CliTest, MuIsTheTangentOfTheHalfAngle) {
                 std::atan(0.5) * 180 / M_PI, 1e-12);
 }
 
+TEST_F(CliTest, TimeBudgetAutoIsTheRunsDefaultAndBoundedWorkIsReproducible) {
+    // auto: no limit at 300 points (the default work bound, max_sample_members 24, bounds it).
+    const std::string common = " --depth 2 --output-grasps 10 -q --time-budget-s auto";
+    ASSERT_EQ(run_cli("grasp " + path("torus.pcd") + " -o " + path("a.json") + common).code, 0);
+    ASSERT_EQ(
+        run_cli("grasp " + path("torus.pcd") + " -o " + path("b.json") + common + " --threads 1")
+            .code,
+        0);
+    const auto a = read_json(path("a.json")), b = read_json(path("b.json"));
+    EXPECT_EQ(a["parameters"]["time_budget_auto"], true);
+    EXPECT_EQ(a["parameters"]["max_sample_members"], 24);
+    EXPECT_EQ(a["parameters"]["time_budget_s"], 0.0);
+    EXPECT_EQ(a["grasps"], b["grasps"]);  // the same on one thread as on all
+}
+
 struct BadCase {
     std::string args;      ///< with {dir} for the test folder
     std::string expected;  ///< part of the last stderr line
@@ -329,7 +344,11 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"grasp {dir}/torus.pcd --method random", "method"},
                       BadCase{"grasp {dir}/torus.pcd --enumeration foo", "enumeration"},
                       BadCase{"grasp {dir}/torus.pcd --mu 0.2 --half-angle-deg 10", "usage"},
-                      BadCase{"grasp {dir}/torus.pcd --depth x", "usage"}));
+                      BadCase{"grasp {dir}/torus.pcd --depth x", "usage"},
+                      BadCase{"grasp {dir}/torus.pcd --time-budget-s soon", "time-budget-s"},
+                      BadCase{"grasp {dir}/torus.pcd --time-budget-s -1", "time-budget-s"},
+                      BadCase{"grasp {dir}/torus.pcd --max-sample-members 3",
+                              "max_sample_members"}));
 
 }  // namespace
 }  // namespace fcgrasp
