@@ -42,7 +42,10 @@ find_package(Qhull REQUIRED)
 
 add_subdirectory(grasp)
 add_subdirectory(geometry)
+add_subdirectory(hand)
 add_subdirectory(io)
+# report.html's viewer (three.js, bundled with esbuild from npm) before report, which embeds it.
+add_subdirectory(viewer)
 add_subdirectory(filters)
 add_subdirectory(report)
 add_subdirectory(pipeline)

@@ -9,4 +9,6 @@ fcgrasp_set_warnings(apps)
 add_executable(fcgrasp main.cpp)
 target_link_libraries(fcgrasp PRIVATE apps)
 fcgrasp_set_warnings(fcgrasp)
+# report.html needs the viewer bundle at run time.
+add_dependencies(fcgrasp viewer_bundle)
 install(TARGETS fcgrasp RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -9,8 +9,10 @@
 #include "geometry/cloud.hpp"
 #include "grasp/error.hpp"
 #include "grasp/planner.hpp"
+#include "hand/hand_params.hpp"
 #include "io/grasp_json.hpp"
 #include "io/pcd.hpp"
+#include "pipeline/config.hpp"
 
 namespace fcgrasp {
 
@@ -22,6 +24,7 @@ Command add_grasp_command(CLI::App& app) {
         bool quiet = false;
         bool no_diversity = false;
         bool no_refine = false, no_stream = false, no_prune = false;
+        std::string hand, require_hand = "auto";
     };
     auto o = std::make_shared<Options>();
     SearchParams& s = o->plan.search;
@@ -118,6 +121,14 @@ Command add_grasp_command(CLI::App& app) {
                   "enumerate every cell and sample point of the streaming search (by default "
                   "those whose proven bound is below the output's threshold are skipped; the "
                   "output is the same)");
+    cmd->add_option("--hand", o->hand,
+                    "write only grasps this hand can make (allegro_right, or a URDF whose four "
+                    "leaf links are the tips), each with its palm pose and joints; the hand must "
+                    "not penetrate the file's points");
+    cmd->add_option("--require-hand-feasible", o->require_hand,
+                    "with --hand: auto or true (only feasible grasps) or false (the top grasps "
+                    "by epsilon, each with its placement)")
+        ->capture_default_str();
     cmd->add_flag("-q,--quiet", o->quiet, "no summary on stderr");
 
     return [o, mu]() {
@@ -150,6 +161,21 @@ Command add_grasp_command(CLI::App& app) {
         const SurfacePoints points = read_surface_points_pcd(o->input, &fields);
         const std::vector<std::uint8_t> flags =
             point_flags_from_fields(fields, points.size(), plan);
+        if (o->require_hand != "auto" && o->require_hand != "true" && o->require_hand != "false")
+            throw InputError("require-hand-feasible",
+                             "'" + o->require_hand + "' must be auto, true or false");
+        if (o->require_hand != "auto") plan.require_hand_feasible = o->require_hand == "true";
+        if (plan.require_hand_feasible.value_or(false) && o->hand.empty())
+            throw InputError("require-hand-feasible", "= true needs --hand");
+        if (!o->hand.empty()) {
+            // The model before the search: a bad URDF fails at once.
+            auto model = std::make_shared<const hand::HandModel>(
+                hand::HandModel::load(hand_spec(o->hand, ".", "hand")));
+            auto obstacles = std::make_shared<hand::Obstacles>();
+            obstacles->add_points(points.positions);
+            obstacles->finish();
+            hand::attach_hand(plan, model, std::move(obstacles));
+        }
         // The search names what is wrong with the points ("points: ..."); the user knows the file.
         const auto plan_for = [&](const SurfacePoints& p, const std::vector<std::uint8_t>& f) {
             try {

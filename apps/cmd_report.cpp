@@ -7,17 +7,19 @@
 
 #include "apps/commands.hpp"
 #include "grasp/error.hpp"
+#include "hand/hand_view.hpp"
 #include "io/grasp_json.hpp"
 #include "io/pcd.hpp"
 #include "report/grasps_document.hpp"
 #include "report/grasps_ply.hpp"
 #include "report/report.hpp"
+#include "report/report_html.hpp"
 
 namespace fcgrasp {
 
 Command add_report_command(CLI::App& app) {
     struct Options {
-        std::string grasps, output, points, ply;
+        std::string grasps, output, points, ply, html;
         int ply_best = 10;
         ReportOptions report;
         bool quiet = false;
@@ -31,7 +33,11 @@ Command add_report_command(CLI::App& app) {
             "two best grasps with contacts, friction cones and lines of force; with no grasps, "
             "the document's reason instead of (c) and (d)");
     cmd->add_option("grasps", o->grasps, "grasps file (fcgrasp.grasps/1 JSON)")->required();
-    cmd->add_option("-o,--output", o->output, "output PNG")->required();
+    cmd->add_option("-o,--output", o->output, "output PNG");
+    cmd->add_option("--html", o->html,
+                    "also (or only) write the 3D page report.html: one offline file (three.js) "
+                    "to turn the object, pick grasps and see contacts, cones, forces and the "
+                    "hand");
     cmd->add_option("--points", o->points,
                     "PCD of the points the grasps were planned on (default: points.pcd beside "
                     "the grasps file)");
@@ -55,8 +61,12 @@ Command add_report_command(CLI::App& app) {
         } catch (const InputError& e) {
             throw InputError(e.message().find("tilt") == 0 ? "--tilt" : "--turn", e.message());
         }
-        if (fs::path(o->output).extension() != ".png")
+        if (o->output.empty() && o->html.empty())
+            throw InputError("--output", "give -o OUT.png, --html OUT.html or both");
+        if (!o->output.empty() && fs::path(o->output).extension() != ".png")
             throw InputError("--output", "'" + o->output + "' must end in .png");
+        if (!o->html.empty() && fs::path(o->html).extension() != ".html")
+            throw InputError("--html", "'" + o->html + "' must end in .html");
         if (!o->ply.empty() && fs::path(o->ply).extension() != ".ply")
             throw InputError("--ply", "'" + o->ply + "' must end in .ply");
         if (o->ply_best < 0)
@@ -86,12 +96,36 @@ Command add_report_command(CLI::App& app) {
                 inferred.resize(points.size());
                 for (std::size_t i = 0; i < points.size(); ++i) inferred[i] = f.values[i] < 0.5f;
             }
-        write_report_png(o->output, points.positions, points.normals, doc, o->report, inferred);
+        if (!o->output.empty())
+            write_report_png(o->output, points.positions, points.normals, doc, o->report, inferred);
+        if (!o->html.empty()) {
+            HtmlReportInput in;
+            in.title = fs::path(o->grasps).parent_path().filename().string();
+            if (in.title.empty()) in.title = o->grasps;
+            in.document = &doc;
+            in.positions = &points.positions;
+            in.normals = &points.normals;
+            in.inferred = inferred;
+            if (doc.contains("hand") && doc["hand"].contains("urdf")) {
+                // The hand from the document's URDF, drawn at each grasp's joints.
+                hand::HandSpec spec;
+                spec.urdf = doc["hand"]["urdf"].get<std::string>();
+                spec.name = doc["hand"].value("name", "");
+                for (std::size_t i = 0; i < 4; ++i)
+                    spec.tips[i] = doc["hand"]["tips"].at(i).get<std::string>();
+                spec.tip_radius = doc["hand"].value("tip_radius", 0.0);
+                in.hand = hand::viewer_hand(hand::HandModel::load(spec), doc);
+            }
+            write_report_html(o->html, in);
+        }
         if (!o->ply.empty())
             write_grasps_ply(o->ply, points.positions, points.normals, doc, o->ply_best);
         if (!o->quiet)
             std::cerr << "fcgrasp render: " << doc["grasps"].size() << " grasps on "
-                      << points.size() << " points drawn to " << o->output
+                      << points.size() << " points drawn to "
+                      << (o->output.empty()
+                              ? o->html
+                              : o->output + (o->html.empty() ? "" : " and " + o->html))
                       << (o->ply.empty() ? "" : " and " + o->ply) << std::endl;
         return 0;
     };

@@ -30,7 +30,7 @@ Command add_run_command(CLI::App& app) {
         int count = 1200, threads = 0;
         double depth_scale = 0.0;
         std::vector<std::string> overrides;
-        std::string until;
+        std::string until, hand;
         bool dump_stages = false, quiet = false, json_progress = false, no_grasp = false;
         bool no_diversity = false, no_refine = false, no_stream = false, no_prune = false,
              no_complete = false;
@@ -91,6 +91,10 @@ Command add_run_command(CLI::App& app) {
                     "non-zero value is one object, grasped on its own");
     cmd->add_option("--max-objects", o->objects.max_objects,
                     "grasp the largest N objects of the frame (default 16)");
+    cmd->add_option("--hand", o->hand,
+                    "write only grasps this hand can make: allegro_right (shipped), or a URDF "
+                    "whose four leaf links are the tips (the config's `hand:` gives more); each "
+                    "grasp gets its palm pose and joint angles");
     cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
     cmd->add_flag("--json-progress", o->json_progress,
                   "progress on stderr as one JSON object per line");
@@ -110,7 +114,8 @@ Command add_run_command(CLI::App& app) {
         in.defaults.depth_units_per_m = o->depth_scale;
         in.defaults.complete = !o->no_complete;
         std::string note;
-        const PipelineConfig config = run_input_config(in, &note);
+        PipelineConfig config = run_input_config(in, &note);
+        if (!o->hand.empty()) set_hand(config, hand_spec(o->hand, ".", "hand"));
         if (!note.empty() && !o->quiet && !o->json_progress)
             std::cerr << "fcgrasp run: no config given; " << o->input << " is " << note
                       << " (the pipeline is written to config.resolved.yaml)" << std::endl;

@@ -7,12 +7,15 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace fcgrasp {
+
+struct TriangleMesh;  // geometry/triangle_mesh.hpp
 
 /// Pinhole intrinsics of a depth camera, pixels. Pixel (u, v) is (column, row), the centre of the
 /// top-left pixel is (0, 0); no skew, no distortion (the depth image is taken as rectified).
@@ -174,6 +177,8 @@ struct PipelineContext {
     /// The objects segment_objects kept, by id, and their pixels in the first sensor's image.
     std::vector<ObjectInfo> objects;
     std::optional<LabelImage> object_labels;
+    /// A mesh source's triangles (the hand's collision test collides with them, issue 27).
+    std::shared_ptr<const TriangleMesh> mesh;
     /// The run's cancel flag (Ctrl-C): long stages poll it and throw InputError("interrupted").
     const std::atomic<bool>* cancel = nullptr;
 };

@@ -194,6 +194,43 @@ std::vector<PlannedGrasp> refined_grasps(const SurfacePoints& points, const Wren
     return out;
 }
 
+/// The hand's placement of one grasp, counted in stats.hand.
+std::shared_ptr<const HandPlacement> check_hand(const SurfacePoints& points,
+                                                const PlanParams& params, const PlannedGrasp& g,
+                                                PlanStats& stats) {
+    const auto t0 = Clock::now();
+    auto placement = std::make_shared<const HandPlacement>(
+        params.hand_check(gather(points.positions, g.indices), gather(points.normals, g.indices)));
+    stats.hand_s += seconds_since(t0);
+    ++stats.hand_checked;
+    ++stats.hand[placement->cause];
+    return placement;
+}
+
+/// With require_hand_feasible false: every written grasp's placement, for information.
+void place_written(const SurfacePoints& points, const PlanParams& params,
+                   std::vector<PlannedGrasp>& grasps, PlanStats& stats) {
+    std::vector<double> seconds(grasps.size(), 0.0);
+    tbb::task_arena arena(params.search.threads > 0 ? params.search.threads
+                                                    : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(std::size_t{0}, grasps.size(), [&](std::size_t i) {
+            PlannedGrasp& g = grasps[i];
+            if (g.hand || cancelled(params)) return;
+            const auto t0 = Clock::now();
+            g.hand = std::make_shared<const HandPlacement>(params.hand_check(
+                gather(points.positions, g.indices), gather(points.normals, g.indices)));
+            seconds[i] = seconds_since(t0);
+        });
+    });
+    for (std::size_t i = 0; i < grasps.size(); ++i) {
+        if (!grasps[i].hand || seconds[i] == 0.0) continue;
+        ++stats.hand_checked;
+        ++stats.hand[grasps[i].hand->cause];
+        stats.hand_s += seconds[i];
+    }
+}
+
 /// Refines the best `refine_seeds` of `grasps` (ranked, best first) and merges the improved ones
 /// in: a refined grasp that the list already has is not added twice, and the merged list is the
 /// greedy diverse selection again.
@@ -222,11 +259,23 @@ void refine_best(const SurfacePoints& points, const WrenchFrame& frame, const Pl
     std::sort(merged.begin(), merged.end(), better);
     detail::DiversityIndex diversity(stats.diversity_distance);
     grasps.clear();
+    const bool need_hand = params.hand_required();
     for (PlannedGrasp& g : merged) {
         const auto x = gather(points.positions, g.indices);
         if (diversity.similar_to_selected(x)) {
             ++stats.removed_diversity;
             continue;
+        }
+        // Refined and random grasps did not pass the ranking's hand level: diversity holds
+        // among feasible grasps only, so the hand is asked before the grasp is taken.
+        if (need_hand && !g.hand) {
+            if (params.max_hand_checks > 0 && stats.hand_checked >= params.max_hand_checks) {
+                stats.hand_limit_reached = true;
+                stats.ranking_exact = false;
+                continue;
+            }
+            g.hand = check_hand(points, params, g, stats);
+            if (!g.hand->feasible()) continue;
         }
         diversity.add(x);
         grasps.push_back(std::move(g));
@@ -576,6 +625,9 @@ PlanResult plan_grasps(const SurfacePoints& points, const PlanParams& params,
     if (cancelled(params)) stats.stopped_early = "interrupted";
     if (stop() && stats.stopped_early.empty()) stats.stopped_early = stop.reason();
 
+    if (params.hand_check && !params.hand_required() && !cancelled(params))
+        place_written(points, params, grasps, stats);
+    if (stats.hand_limit_reached && stats.stopped_early.empty()) stats.stopped_early = "hand_limit";
     stats.top_n_proven = stats.ranking_exact && stats.stopped_early.empty() &&
                          stats.search.samples_capped == 0 && params.method == SearchMethod::kPaper;
     // 5. What each written grasp is: its equilibrium forces and, if it has one, a concurrency

@@ -2,11 +2,13 @@
 /// Search → certificate check → exact verification → Ferrari–Canny ranking: the grasp stage.
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "grasp/force_closure.hpp"
+#include "grasp/hand_check.hpp"
 #include "grasp/random_baseline.hpp"
 #include "grasp/refine.hpp"
 #include "grasp/search.hpp"
@@ -107,7 +109,24 @@ struct PlanParams {
     /// Resolve a zero search.time_budget_s from the point count (auto_time_budget_s); the
     /// default of `fcgrasp run` (grasp.time_budget_s: auto).
     bool auto_time_budget = false;
-    HandParams hand;        ///< filters a hand needs
+    HandParams hand;  ///< filters a hand needs
+    /// A real hand (issue 27; hand/ builds it from a URDF), or empty. The ranking asks it lazily,
+    /// for the grasps at the top of its exact order only (those it writes and the ones above
+    /// them it drops), so millions of found grasps never reach it.
+    HandCheck hand_check;
+    /// With hand_check: true (and auto, empty) writes feasible grasps only, the exact top N
+    /// among feasible grasps (diversity among feasible ones only); false writes the top N by ε as
+    /// without a hand, each with its placement (feasible or not) for information. True without a
+    /// hand is the caller's error to report (the runner: grasp.require_hand_feasible).
+    std::optional<bool> require_hand_feasible;
+    bool hand_required() const { return hand_check && require_hand_feasible.value_or(true); }
+    /// At most this many grasps are given to hand_check (0 = no limit). A hand that can make
+    /// none of an object's grasps (too small, too large) would otherwise be asked of every
+    /// candidate, at milliseconds each; past the limit the rest are dropped unchecked
+    /// (stats.hand_limit_reached, stopped_early "hand_limit", ranking_exact false).
+    std::uint64_t max_hand_checks = 20000;
+    /// The document's `hand` entry, set with hand_check.
+    std::shared_ptr<const HandInfo> hand_info;
     RefineParams refine;    ///< refinement of the best grasps past concurrency
     void validate() const;  ///< throws InputError naming the parameter
 };
@@ -141,6 +160,9 @@ struct PlannedGrasp {
     /// Per finger, whether it can approach its contact (when reachability was given).
     std::optional<std::array<bool, 4>> reachable;
     GraspOrigin origin = GraspOrigin::kSearch;
+    /// The hand's configuration (PlanParams::hand_check), for the grasps it was asked of: the
+    /// written ones and those the ranking reached above them.
+    std::shared_ptr<const HandPlacement> hand;
 };
 
 /// What plan_grasps says of each grasp it returns (kept apart from PlannedGrasp, which the
@@ -199,7 +221,8 @@ struct PlanStats {
     RefineStats refine;              ///< refinement's work and time (not in num_grasps)
     std::uint64_t random_tests = 0;  ///< random method: 4-sets tested
     double random_tests_per_s = 0.0;
-    std::string stopped_early;  ///< "", "max_grasps", "grasp_limit", "time_budget", "interrupted"
+    /// "", "max_grasps", "grasp_limit", "time_budget", "interrupted", "hand_limit"
+    std::string stopped_early;
     /// True if the output is the exact top N by ε (the greedy diverse top N with diversity) of
     /// the grasps found; false only when the ranking was interrupted.
     bool ranking_exact = true;
@@ -211,6 +234,13 @@ struct PlanStats {
     double first_grasp_s = -1.0, search_s = 0.0, verify_s = 0.0, rank_s = 0.0, total_s = 0.0;
     double time_budget_s = 0.0;  ///< the budget used (auto resolved), 0 = none
     bool streamed = false;       ///< the streaming search ran (PlanParams::stream)
+    /// The hand (PlanParams::hand_check): grasps given to it, and of those, the ones it refused
+    /// by cause, indexed by HandPlacement::Cause (reach, joint limits, collision, pre-grasp);
+    /// hand[0] counts the feasible ones. hand_s is the checks' summed time (all threads).
+    std::uint64_t hand_checked = 0;
+    std::array<std::uint64_t, HandPlacement::kCauses> hand{};
+    double hand_s = 0.0;
+    bool hand_limit_reached = false;  ///< PlanParams::max_hand_checks stopped the checks
 };
 
 struct PlanResult {

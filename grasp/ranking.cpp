@@ -141,6 +141,8 @@ std::uint64_t PlanStats::*HandFilter::counter(Verdict v) {
 
 namespace {
 constexpr std::size_t kBatch = 256;
+// Hand checks per batch (~1 ms each): enough for two cores' parallel work, few wasted at the end.
+constexpr std::size_t kHandBatch = 16;
 // Descent steps of the second bound (Ranker::kDescentSteps): 10 cut the circumscribed bounds of an
 // 800-point torus's ranking from 250,926 (5 steps) to 188,924; 30 and 60 steps cost more than
 // they saved.
@@ -148,7 +150,7 @@ constexpr std::size_t kBatch = 256;
 
 bool Ranker::Order::operator()(const Entry& a, const Entry& b) const {
     if (a.value != b.value) return a.value < b.value;
-    if ((a.level == kExact) != (b.level == kExact)) return a.level == kExact;
+    if ((a.level == final) != (b.level == final)) return a.level == final;
     return (*candidates)[a.candidate].indices > (*candidates)[b.candidate].indices;
 }
 
@@ -166,6 +168,7 @@ Ranker::Ranker(const SurfacePoints& points, const WrenchFrame& frame, const Plan
     fc_.cone_edges = params.cone_edges;
     qp_.half_angle_deg = params.search.half_angle_deg;
     qp_.cone_edges = params.cone_edges;
+    if (params.hand_required()) final_ = kHand;
 }
 
 void Ranker::add(PlannedGrasp candidate, double bound, bool descended) {
@@ -178,10 +181,14 @@ void Ranker::add(PlannedGrasp candidate, double bound, bool descended) {
 
 bool Ranker::refine_top(std::vector<Entry>& batch) {
     batch.clear();
-    while (!heap_.empty() && batch.size() < kBatch && heap_.front().level != kExact) {
+    // A hand's check costs a millisecond: a few at a time, as the top needs them.
+    std::size_t hands = 0;
+    while (!heap_.empty() && batch.size() < kBatch && heap_.front().level != final_) {
+        if (heap_.front().level == kExact && hands == kHandBatch) break;
         std::pop_heap(heap_.begin(), heap_.end(), order());
         const Entry e = heap_.back();
         heap_.pop_back();
+        if (e.level == kExact) ++hands;
         batch.push_back(Entry{e.value, static_cast<Level>(e.level + 1), e.candidate});
     }
     if (!evaluate(batch)) return false;
@@ -200,7 +207,7 @@ bool Ranker::fill(std::vector<PlannedGrasp>& selected, std::size_t want) {
     std::vector<Entry> batch;
     while (!heap_.empty() && selected.size() < want) {
         if (stop_()) return interrupted();
-        if (heap_.front().level == kExact) {
+        if (heap_.front().level == final_) {
             std::pop_heap(heap_.begin(), heap_.end(), order());
             const Entry e = heap_.back();
             heap_.pop_back();
@@ -233,7 +240,7 @@ void Ranker::fill_known(std::vector<PlannedGrasp>& selected, std::size_t want) {
     if (selected.size() >= want) return;
     finishing_ = true;  // only Ctrl-C stops this: a few exact ε more, past the deadline
     std::vector<std::uint32_t> ids;
-    estimate_selection(want, 4 * (want - selected.size()), ids, &selected);
+    estimate_selection(want, 4 * (want - selected.size()), ids, &selected, true);
     finishing_ = false;
     for (const std::uint32_t id : ids) selected.push_back(candidates_[id]);
     std::sort(selected.begin(), selected.end(), better);
@@ -241,7 +248,7 @@ void Ranker::fill_known(std::vector<PlannedGrasp>& selected, std::size_t want) {
 
 double Ranker::estimate_selection(std::size_t want, std::size_t probe,
                                   std::vector<std::uint32_t>& selected,
-                                  const std::vector<PlannedGrasp>* taken) {
+                                  const std::vector<PlannedGrasp>* taken, bool hand) {
     // Rounds of: the greedy diverse selection, in ε order, of the grasps whose exact ε is known;
     // then, while it is short, the exact ε of the next `probe` best bounds that are not similar
     // to a chosen grasp.
@@ -258,7 +265,7 @@ double Ranker::estimate_selection(std::size_t want, std::size_t probe,
     for (;;) {
         known.clear();
         for (const Entry& e : heap_)
-            if (e.level == kExact) known.push_back(e);
+            if (e.level == final_ || (!hand && e.level == kExact)) known.push_back(e);
         std::sort(known.begin(), known.end(),
                   [this](const Entry& a, const Entry& b) { return order()(b, a); });
         DiversityIndex chosen(stats_.diversity_distance);
@@ -278,14 +285,25 @@ double Ranker::estimate_selection(std::size_t want, std::size_t probe,
         slots.clear();
         while (cursor < by_bound.size() && batch.size() < probe) {
             const Entry& e = heap_[by_bound[cursor++]];
-            if (e.level == kExact || e.level == kDropped) continue;
+            if (e.level == final_ || (!hand && e.level == kExact) || e.level == kDropped) continue;
             if (chosen.similar_to_selected(
                     gather(points_.positions, candidates_[e.candidate].indices)))
                 continue;
-            batch.push_back(Entry{e.value, kExact, e.candidate});
+            batch.push_back(Entry{e.value, e.level == kExact ? kHand : kExact, e.candidate});
             slots.push_back(by_bound[cursor - 1]);
         }
         if (batch.empty() || !evaluate(batch)) break;
+        if (final_ == kHand && hand) {  // the exact ε, then the hand for those that passed
+            std::vector<Entry> hands;
+            std::vector<std::size_t> at;
+            for (std::size_t j = 0; j < batch.size(); ++j)
+                if (batch[j].level == kExact) {
+                    hands.push_back(Entry{batch[j].value, kHand, batch[j].candidate});
+                    at.push_back(j);
+                }
+            if (!hands.empty() && !evaluate(hands)) break;
+            for (std::size_t j = 0; j < hands.size(); ++j) batch[at[j]] = hands[j];
+        }
         for (std::size_t j = 0; j < batch.size(); ++j) heap_[slots[j]] = batch[j];
     }
     heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
@@ -316,7 +334,7 @@ double Ranker::tighten(std::size_t want, std::size_t cap, std::size_t probe,
             stopped = true;
             break;
         }
-        if (heap_.front().level == kExact) {
+        if (heap_.front().level == final_) {
             std::pop_heap(heap_.begin(), heap_.end(), order());
             const Entry e = heap_.back();
             heap_.pop_back();
@@ -401,6 +419,10 @@ bool Ranker::evaluate(std::vector<Entry>& entries) {
     const auto halt = [this] { return finishing_ ? cancelled(params_) : stop_(); };
     const auto t0 = Clock::now();
     std::vector<char> failed(entries.size(), 0);
+    std::vector<double> hand_seconds(entries.size(), 0.0);
+    // Past max_hand_checks the hand is not asked: those entries are dropped unchecked.
+    const bool hand_spent =
+        params_.max_hand_checks > 0 && stats_.hand_checked >= params_.max_hand_checks;
     const auto each = [&](std::size_t k) {
         if ((k & 1023) == 0 && halt()) return;
         Entry& e = entries[k];
@@ -415,7 +437,17 @@ bool Ranker::evaluate(std::vector<Entry>& entries) {
         }
         // Every value is a bound of the score, ε × weight (weight > 0 is known for each grasp).
         const double w = g.weight;
-        if (e.level == kSupport) {
+        if (e.level == kHand) {  // the value, the exact score, stays; the hand may refuse it
+            if (hand_spent) {
+                failed[k] = 9;
+                return;
+            }
+            const auto h0 = Clock::now();
+            auto placement = std::make_shared<HandPlacement>(params_.hand_check(x, n));
+            hand_seconds[k] = seconds_since(h0);
+            if (!placement->feasible()) failed[k] = static_cast<char>(10 + placement->cause);
+            g.hand = std::move(placement);
+        } else if (e.level == kSupport) {
             e.value = w * epsilon_upper_bound(x, n, frame_, qp_);
         } else if (e.level == kDescent) {
             e.value = std::min(e.value, w * epsilon_upper_bound(x, n, frame_, qp_, kDescentSteps));
@@ -453,6 +485,19 @@ bool Ranker::evaluate(std::vector<Entry>& entries) {
         }
         if (e.level == kDescent) ++stats_.ranking_descent;
         if (e.level == kCircumscribed) ++stats_.ranking_circumscribed;
+        if (e.level == kHand && failed[k] == 9) {
+            stats_.hand_limit_reached = true;
+            stats_.ranking_exact = false;
+            e.level = kDropped;
+            continue;
+        }
+        if (e.level == kHand) {
+            ++stats_.hand_checked;
+            stats_.hand_s += hand_seconds[k];
+            ++stats_.hand[failed[k] ? failed[k] - 10 : 0];
+            if (failed[k]) e.level = kDropped;
+            continue;
+        }
         if (e.level != kExact) continue;
         ++stats_.ranking_exact_epsilon;
         if (exact_test) ++stats_.verified;

@@ -177,7 +177,8 @@ class Ranker {
         kDescent = 1,
         kCircumscribed = 2,
         kExact = 3,
-        kDropped = 4
+        kHand = 4,  // the exact ε and the hand's placement (PlanParams::hand_check)
+        kDropped = 5
     };
     struct Entry {
         double value;  // an upper bound of ε, or ε itself at kExact
@@ -188,15 +189,20 @@ class Ranker {
     // the value), then smaller indices, so the final order is by ε, ties by indices.
     struct Order {
         const std::vector<PlannedGrasp>* candidates;
+        Level final;
         bool operator()(const Entry& a, const Entry& b) const;
     };
-    Order order() const { return Order{&candidates_}; }
+    Order order() const { return Order{&candidates_, final_}; }
 
     bool start(std::size_t want);
     /// The cheap selection of tighten(probe) and fill_known; `taken` grasps are already chosen.
+    /// With `hand` false (tighten's estimate) a hand's check is not asked: grasps whose exact ε
+    /// is known count unless the hand already refused them. The estimate can then be above the
+    /// feasible selection's value; the final exact check visits again what that removed.
+    /// fill_known writes its selection, so it asks the hand.
     double estimate_selection(std::size_t want, std::size_t probe,
                               std::vector<std::uint32_t>& selected,
-                              const std::vector<PlannedGrasp>* taken = nullptr);
+                              const std::vector<PlannedGrasp>* taken = nullptr, bool hand = false);
     /// The pruning and compaction of tighten().
     double prune(double phi, std::size_t cap, std::vector<std::uint32_t>& renumbered,
                  std::vector<std::pair<std::uint32_t, double>>& removed,
@@ -217,6 +223,10 @@ class Ranker {
     ForceClosureParams fc_;
     QualityParams qp_;
     std::vector<Entry> heap_;
+    /// The level at which a candidate is final: kExact, or kHand with a hand that must be
+    /// feasible (a grasp the hand cannot make is dropped there, so every selection, and so every
+    /// threshold the streaming pool prunes by, is over feasible grasps only).
+    Level final_ = kExact;
     bool started_ = false;
     bool parking_ = false;
     bool in_search_ = false;

@@ -68,6 +68,17 @@ std::string describe_empty(const SurfacePoints& points, const PlanResult& r,
                " points lie on one plane: their normals cannot positively span 3D space, so no "
                "force-closure grasp exists; a flat scan (a table, a wall, one face of a box) "
                "needs the rest of the object: fuse more views or remove the plane";
+    if (params.hand_required() && st.hand_checked > 0 && st.hand[HandPlacement::kFeasible] == 0) {
+        const std::string name = params.hand_info ? params.hand_info->name : "hand";
+        return "the hand " + name + " can make none of the " + std::to_string(st.hand_checked) +
+               " best grasps it was given (reach " +
+               std::to_string(st.hand[HandPlacement::kReach]) + ", joint limits " +
+               std::to_string(st.hand[HandPlacement::kJointLimits]) + ", collision " +
+               std::to_string(st.hand[HandPlacement::kCollision]) + ", pre-grasp " +
+               std::to_string(st.hand[HandPlacement::kPregrasp]) +
+               "); check the object's size and units against the hand's, or set "
+               "grasp.require_hand_feasible: false to see the grasps with their placements";
+    }
     if (st.num_grasps > 0 && st.num_output_candidates == 0) {
         // Name the filter that removed the most; each grasp is counted by its first failed filter.
         std::string name = "min_contact_separation", advice = "lower it (it is the finger width)";
@@ -139,6 +150,46 @@ std::string describe_empty(const SurfacePoints& points, const PlanResult& r,
     return "no 4 friction cones met at a sampled point with positively spanning forces in the " +
            std::to_string(s.cells_searched) +
            " cells searched; try more samples per cell, a larger half angle or more points";
+}
+
+nlohmann::json hand_entry(const HandInfo& info) {
+    return {{"name", info.name},
+            {"urdf", info.urdf},
+            {"joint_names", info.joint_names},
+            {"tips", info.tips},
+            {"tip_radius", info.tip_radius}};
+}
+
+const char* hand_cause_name(HandPlacement::Cause c) {
+    switch (c) {
+        case HandPlacement::kFeasible:
+            return "feasible";
+        case HandPlacement::kReach:
+            return "reach";
+        case HandPlacement::kJointLimits:
+            return "joint_limits";
+        case HandPlacement::kCollision:
+            return "collision";
+        case HandPlacement::kPregrasp:
+            return "pregrasp";
+    }
+    return "?";
+}
+
+nlohmann::json placement_entry(const HandPlacement& h, const HandInfo& info) {
+    nlohmann::json fingers = nlohmann::json::array();
+    for (const int f : h.fingers)
+        fingers.push_back(f >= 0 && f < 4 ? info.tips[static_cast<std::size_t>(f)] : "");
+    nlohmann::json e = {{"feasible", h.feasible()}, {"cause", hand_cause_name(h.cause)}};
+    if (h.joints.empty()) return e;  // not reached: no configuration to give
+    e["fingers"] = fingers;
+    e["palm_pose"] = h.palm_pose;
+    e["joints"] = h.joints;
+    e["pregrasp_joints"] =
+        h.pregrasp_joints.empty() ? nlohmann::json() : nlohmann::json(h.pregrasp_joints);
+    e["tip_error"] = h.tip_error;
+    e["clearance"] = h.clearance;
+    return e;
 }
 
 }  // namespace
@@ -266,11 +317,33 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
             std::to_string(sp.max_grasps_in_memory) +
             " distinct grasps to bound memory; the grasps are the first of the canonical order: "
             "raise grasp.max_grasps_in_memory, or bound the run with max_grasps or time_budget_s";
+    else if (st.stopped_early == "hand_limit")
+        stats["stopped_early_note"] =
+            "the hand was given grasp.max_hand_checks = " + std::to_string(params.max_hand_checks) +
+            " grasps and the rest were dropped unchecked: the output is the best of those it "
+            "could make; raise max_hand_checks (0 = no limit), or check the hand's size against "
+            "the object's";
     else if (st.stopped_early == "time_budget")
         stats["stopped_early_note"] =
             "the time budget ran out: the result covers the finished top-level cells only and "
             "depends on the machine's speed (it is exempt from repeatability)";
+    if (params.hand_check) {
+        // What the hand refused, by cause, in HandPlacement::Cause order (README, "A real hand").
+        stats["hand"] = {{"checked", st.hand_checked},
+                         {"feasible", st.hand[HandPlacement::kFeasible]},
+                         {"reach", st.hand[HandPlacement::kReach]},
+                         {"joint_limits", st.hand[HandPlacement::kJointLimits]},
+                         {"collision", st.hand[HandPlacement::kCollision]},
+                         {"pregrasp", st.hand[HandPlacement::kPregrasp]},
+                         {"seconds", st.hand_s},
+                         {"required", params.hand_required()},
+                         {"max_checks", params.max_hand_checks},
+                         {"limit_reached", st.hand_limit_reached},
+                         {"min_contact_separation", params.hand.min_contact_separation},
+                         {"max_span", params.hand.max_span}};
+    }
     doc["stats"] = stats;
+    if (params.hand_info) doc["hand"] = hand_entry(*params.hand_info);
     doc["torque_reference"] = {{"center", vec(result.frame.center)},
                                {"length", result.frame.length}};
     const double cos_theta =
@@ -315,6 +388,7 @@ nlohmann::json grasps_document(const SurfacePoints& points, const PlanParams& pa
             const auto l = certificate_coefficients(points, g.indices, *g.certificate, cos_theta);
             if (l) entry["certificate_lambda"] = {(*l)[0], (*l)[1], (*l)[2], (*l)[3]};
         }
+        if (g.hand && params.hand_info) entry["hand"] = placement_entry(*g.hand, *params.hand_info);
         grasps.push_back(std::move(entry));
     }
     doc["grasps"] = std::move(grasps);
@@ -326,7 +400,7 @@ nlohmann::json merge_object_documents(
     std::vector<ObjectDocument> objects, std::size_t num_points,
     const std::vector<std::pair<std::uint32_t, std::string>>& extra_reasons) {
     using nlohmann::json;
-    json doc, grasps = json::array(), entries = json::array();
+    json doc, grasps = json::array(), entries = json::array(), hand_counts;
     std::string reasons;
     std::uint64_t found = 0;
     for (ObjectDocument& o : objects) {
@@ -342,6 +416,18 @@ nlohmann::json merge_object_documents(
                        std::to_string(o.id) + ": " + d["reason"].get<std::string>();
         }
         found += d["stats"].value("num_grasps", std::uint64_t{0});
+        if (d["stats"].contains("hand")) {  // the hand's counts, summed over the objects
+            if (!hand_counts.is_object()) {
+                hand_counts = d["stats"]["hand"];
+            } else {
+                for (const char* k :
+                     {"checked", "feasible", "reach", "joint_limits", "collision", "pregrasp"})
+                    hand_counts[k] = hand_counts[k].get<std::uint64_t>() +
+                                     d["stats"]["hand"][k].get<std::uint64_t>();
+                hand_counts["seconds"] = hand_counts["seconds"].get<double>() +
+                                         d["stats"]["hand"]["seconds"].get<double>();
+            }
+        }
         for (json& g : d["grasps"]) {
             for (auto& i : g["indices"]) i = o.indices.at(i.get<std::size_t>());
             g["object"] = o.id;
@@ -362,6 +448,7 @@ nlohmann::json merge_object_documents(
     doc["stats"]["num_grasps"] = found;
     doc["stats"]["num_output"] = grasps.size();
     doc["stats"]["num_objects"] = objects.size();
+    if (hand_counts.is_object()) doc["stats"]["hand"] = hand_counts;
     doc.erase("reason");
     if (grasps.empty()) doc["reason"] = reasons.empty() ? "no object got a grasp" : reasons;
     doc["grasps"] = std::move(grasps);

@@ -27,7 +27,7 @@ target_include_directories(pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 # filters for the stages and geometry's Cloud; io for the file formats; report for the picture
 # and grasps.ply; OpenCV is PUBLIC so that tests can write images with it.
 target_link_libraries(pipeline
-    PUBLIC grasp geometry io filters report opencv_core opencv_imgcodecs opencv_imgproc yaml-cpp
+    PUBLIC grasp geometry hand io filters report opencv_core opencv_imgcodecs opencv_imgproc yaml-cpp
            nlohmann_json::nlohmann_json)
 target_include_directories(pipeline SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(pipeline PRIVATE FCGRASP_VERSION="${PROJECT_VERSION}")

@@ -81,6 +81,13 @@ void check_node_count(const YAML::Node& node, std::size_t& count, const std::str
     }
 }
 
+std::string shipped_names() {
+    std::string names;
+    for (const std::string& n : hand::shipped_hand_names())
+        names += (names.empty() ? "" : ", ") + n;
+    return names;
+}
+
 PlanParams parse_grasp(const YAML::Node& g) {
     PlanParams p;
     p.auto_time_budget = true;  // a pipeline's default: time_budget_s: auto
@@ -161,6 +168,16 @@ PlanParams parse_grasp(const YAML::Node& g) {
             p.stream = parse_stream(yaml_scalar<std::string>(v, where, "auto, true or false"));
         } else if (key == "prune") {
             p.prune = yaml_scalar<bool>(v, where, "true or false");
+        } else if (key == "max_hand_checks") {
+            p.max_hand_checks = yaml_scalar<std::uint64_t>(v, where, "an integer >= 0");
+        } else if (key == "require_hand_feasible") {
+            const std::string r = yaml_scalar<std::string>(v, where, "auto, true or false");
+            if (r == "true")
+                p.require_hand_feasible = true;
+            else if (r == "false")
+                p.require_hand_feasible = false;
+            else if (r != "auto")
+                throw InputError(where, "'" + r + "' must be auto, true or false");
         } else if (key == "cone_edges") {
             p.cone_edges = yaml_scalar<int>(v, where, "an integer");
         } else if (key == "refine") {
@@ -180,7 +197,10 @@ PlanParams parse_grasp(const YAML::Node& g) {
                 "subdivision, samples_per_cell, cube_scale, seed, threads, "
                 "time_budget_s, max_grasps, max_grasps_in_memory, max_sample_members, enumeration, "
                 "method, max_tests, "
-                "output_grasps, stream, max_candidates, prune, cone_edges, min_contact_separation, "
+                "output_grasps, stream, max_candidates, prune, require_hand_feasible, "
+                "max_hand_checks, "
+                "cone_edges, "
+                "min_contact_separation, "
                 "max_span, require_reachable, "
                 "finger_length, diversity, diversity_distance, min_orientation_confidence, "
                 "min_observed_contacts, inferred_weight, max_surface_variation, refine, "
@@ -216,6 +236,9 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["stream"] = to_string(p.stream);
     g["max_candidates"] = p.max_candidates;
     g["prune"] = p.prune;
+    g["require_hand_feasible"] =
+        p.require_hand_feasible ? (*p.require_hand_feasible ? "true" : "false") : "auto";
+    g["max_hand_checks"] = p.max_hand_checks;
     g["cone_edges"] = p.cone_edges;
     g["refine"] = p.refine.enabled;
     g["refine_seeds"] = p.refine.seeds;
@@ -233,6 +256,67 @@ YAML::Node resolved_grasp(const PlanParams& p) {
     g["inferred_weight"] = yaml_number(p.hand.inferred_weight);
     g["max_surface_variation"] = yaml_number(p.hand.max_surface_variation);
     return g;
+}
+
+/// `hand:` (issue 27): a shipped hand's name or a URDF path, or a map of urdf, tips,
+/// tip_radius, package_dirs and name (a shipped name gives the defaults of the other keys).
+hand::HandSpec parse_hand_section(const YAML::Node& h, const std::string& base) {
+    if (h.IsScalar()) return hand_spec(h.Scalar(), base, "hand");
+    yaml_require_map(h, "hand",
+                     "a shipped hand's name, a URDF path, or a map like "
+                     "{urdf: hand.urdf, tips: [a, b, c, d]}");
+    hand::HandSpec spec;
+    if (h["name"]) {
+        const std::string name = yaml_scalar<std::string>(h["name"], "hand.name", "a name");
+        if (const auto shipped = hand::shipped_hand(name)) spec = *shipped;
+        spec.name = name;
+    }
+    for (const auto& kv : h) {
+        const std::string key = yaml_key(kv.first, "hand");
+        const std::string where = "hand." + key;
+        const YAML::Node& v = kv.second;
+        if (key == "name") {
+            continue;
+        } else if (key == "urdf") {
+            spec.urdf = resolve(base, yaml_path(v, where));
+            if (!h["package_dirs"]) spec.package_dirs.clear();
+        } else if (key == "tips") {
+            yaml_require_list(v, where, "four fingertip link names");
+            if (v.size() != 4)
+                throw InputError(where, "has " + std::to_string(v.size()) +
+                                            " links; give four fingertip link names");
+            for (std::size_t i = 0; i < 4; ++i)
+                spec.tips[i] = yaml_scalar<std::string>(v[i], where, "a link name");
+        } else if (key == "tip_radius") {
+            spec.tip_radius = yaml_scalar<double>(v, where, "a radius in metres");
+            if (!(spec.tip_radius > 0.0) || !std::isfinite(spec.tip_radius))
+                throw InputError(where,
+                                 "must be > 0 (metres); leave it out for the tip links' "
+                                 "collision spheres");
+        } else if (key == "package_dirs") {
+            yaml_require_list(v, where, "folders where package:// paths resolve");
+            spec.package_dirs.clear();
+            for (const auto& d : v) spec.package_dirs.push_back(resolve(base, yaml_path(d, where)));
+        } else {
+            throw InputError(where,
+                             "unknown key; known keys: name, urdf, tips, tip_radius, "
+                             "package_dirs");
+        }
+    }
+    if (spec.urdf.empty())
+        throw InputError(
+            "hand", "needs urdf: (a URDF path) or name: (a shipped hand: " + shipped_names() + ")");
+    return spec;
+}
+
+YAML::Node resolved_hand(const hand::HandSpec& spec) {
+    YAML::Node h;
+    h["name"] = spec.name;
+    h["urdf"] = spec.urdf;
+    for (const std::string& t : spec.tips) h["tips"].push_back(t);
+    if (spec.tip_radius > 0.0) h["tip_radius"] = yaml_number(spec.tip_radius);
+    for (const std::string& d : spec.package_dirs) h["package_dirs"].push_back(d);
+    return h;
 }
 
 /// `--set KEY=VALUE`: KEY is a dotted path; under `stages` the second part is a stage name (its
@@ -392,11 +476,13 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
                      const std::vector<std::string>& overrides) {
     if (!root.IsMap()) throw InputError(subject, "the config must be a YAML map");
     for (const auto& kv : root) {
-        const std::string key = yaml_key(kv.first, "top level", "source, stages, grasp or output");
-        if (key != "source" && key != "stages" && key != "grasp" && key != "output")
+        const std::string key =
+            yaml_key(kv.first, "top level", "source, stages, grasp, hand or output");
+        if (key != "source" && key != "stages" && key != "grasp" && key != "hand" &&
+            key != "output")
             throw InputError(subject, "line " + std::to_string(kv.first.Mark().line + 1) +
                                           ": unknown top-level key '" + key +
-                                          "'; known keys: source, stages, grasp, output");
+                                          "'; known keys: source, stages, grasp, hand, output");
     }
     for (const auto& o : overrides) apply_override(root, o);
 
@@ -446,6 +532,7 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
         }
     }
     c.grasp = at_grasp_key(root["grasp"], [&] { return parse_grasp(root["grasp"]); });
+    if (root["hand"] && !root["hand"].IsNull()) c.hand = parse_hand_section(root["hand"], base);
     if (root["output"]) {
         const YAML::Node out = root["output"];
         yaml_require_map(out, "output", "a map like {dir: out}");
@@ -470,6 +557,7 @@ PipelineConfig build(YAML::Node root, const std::string& subject, const std::str
     c.resolved["source"] = YAML::Clone(c.source);
     c.resolved["stages"] = resolved_stages;
     c.resolved["grasp"] = resolved_grasp(c.grasp);
+    if (c.hand) c.resolved["hand"] = resolved_hand(*c.hand);
     c.resolved["output"]["dir"] = c.output_dir;
     c.resolved["output"]["empty_result"] = c.empty_result_is_reason ? "reason" : "error";
     return c;
@@ -570,6 +658,25 @@ PipelineConfig parse_pipeline_config(const std::string& yaml_text, const std::st
         throw InputError(subject, "line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
     }
     return build_named(root, subject, base_dir, overrides);
+}
+
+hand::HandSpec hand_spec(const std::string& value, const std::string& base,
+                         const std::string& subject) {
+    if (const auto shipped = hand::shipped_hand(value)) return *shipped;
+    const std::string path = resolve(base, value);
+    std::error_code ec;
+    if (value.empty() || !std::filesystem::is_regular_file(path, ec))
+        throw InputError(subject, "'" + value + "' is neither a shipped hand (" + shipped_names() +
+                                      ") nor a URDF file");
+    hand::HandSpec spec;
+    spec.urdf = path;
+    spec.name = std::filesystem::path(path).stem().string();
+    return spec;
+}
+
+void set_hand(PipelineConfig& config, const hand::HandSpec& spec) {
+    config.hand = spec;
+    config.resolved["hand"] = resolved_hand(spec);
 }
 
 std::size_t drop_stage(PipelineConfig& config, const std::string& name) {

@@ -9,6 +9,7 @@
 
 #include "geometry/cloud.hpp"
 #include "grasp/planner.hpp"
+#include "hand/hand.hpp"
 #include "pipeline/registry.hpp"
 
 namespace fcgrasp {
@@ -20,6 +21,8 @@ struct PipelineConfig {
     YAML::Node source;     ///< the source map, paths resolved
     std::vector<std::unique_ptr<PipelineStage>> stages;  ///< built and validated, in order
     PlanParams grasp;                                    ///< from `grasp:` (defaults when absent)
+    /// `hand:` (issue 27), or `--hand`: the hand whose feasibility the run checks, if any.
+    std::optional<hand::HandSpec> hand;
     std::string output_dir = "out";
     /// `output.empty_result`: when a stage removes every point, "error" (exit 2 naming the stage)
     /// or "reason" (exit 0, no grasp, the stage's message as the reason; what the default
@@ -50,6 +53,14 @@ PipelineConfig parse_pipeline_config(const std::string& yaml_text, const std::st
 PlanParams parse_grasp_params(const YAML::Node& grasp);
 /// Every `grasp:` key with its value in `params` (config.resolved.yaml's `grasp:`).
 YAML::Node resolved_grasp_params(const PlanParams& params);
+
+/// A hand given by one word (`--hand`, `hand: NAME`): a shipped hand's name (allegro_right) or a
+/// URDF's path (relative to `base`), whose tips are then its four leaf links. Throws
+/// InputError(subject, ...) when it is neither.
+hand::HandSpec hand_spec(const std::string& value, const std::string& base,
+                         const std::string& subject);
+/// Sets the config's hand (`--hand`), in its resolved form too.
+void set_hand(PipelineConfig& config, const hand::HandSpec& spec);
 
 /// Removes every stage called `name` from the config and from its resolved form (e.g.
 /// `fcgrasp run --no-complete` drops complete_symmetry); returns how many were removed.

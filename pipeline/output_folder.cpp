@@ -21,9 +21,9 @@ namespace fs = std::filesystem;
 
 // What a run writes: an older fcgrasp's folder holds only these (and no marker).
 const std::set<std::string>& run_files() {
-    static const std::set<std::string> names = {
-        "grasps.json",          "grasps.ply",  "report.png", "points.pcd",
-        "config.resolved.yaml", "stages.json", "stages",     OutputFolder::kMarker};
+    static const std::set<std::string> names = {"grasps.json", "grasps.ply", "report.png",
+                                                "report.html", "points.pcd", "config.resolved.yaml",
+                                                "stages.json", "stages",     OutputFolder::kMarker};
     return names;
 }
 

@@ -13,7 +13,10 @@
 #include <sstream>
 
 #include "geometry/reachability.hpp"
+#include "geometry/triangle_mesh.hpp"
 #include "grasp/error.hpp"
+#include "hand/hand_params.hpp"
+#include "hand/hand_view.hpp"
 #include "io/cloud_pcd.hpp"
 #include "io/grasp_json.hpp"
 #include "pipeline/optional_output.hpp"
@@ -23,6 +26,7 @@
 #include "pipeline/sources/depth.hpp"
 #include "report/grasps_ply.hpp"
 #include "report/report.hpp"
+#include "report/report_html.hpp"
 
 namespace fcgrasp {
 namespace {
@@ -80,6 +84,13 @@ class Run {
                                     : (config.stages.empty() ? 0 : config.stages.size() - 1);
         search_ = options.grasp && !options.until;
         if (options.dump_stages) fs::create_directories(staging() / "stages");
+        // The hand before any data: a bad URDF fails in milliseconds, not after the search.
+        if (config.grasp.require_hand_feasible.value_or(false) && !config.hand)
+            throw InputError("grasp.require_hand_feasible",
+                             "= true needs a hand: give `hand:` in the config or --hand "
+                             "allegro_right|PATH.urdf");
+        if (config.hand && search_)
+            hand_ = std::make_shared<const hand::HandModel>(hand::HandModel::load(*config.hand));
     }
 
     /// The source, with a leading depth_range done at the pixel for depth images.
@@ -97,6 +108,7 @@ class Run {
         result_.source_seconds = seconds_since(t);
         cloud_ = std::move(source_.cloud);
         context_.depth_images = std::move(source_.depth_images);
+        context_.mesh = source_.mesh;
         context_.object_mask = std::move(source_.object_mask);
         context_.cancel = options_.cancel;
         std::size_t cut = 0;
@@ -201,6 +213,19 @@ class Run {
                                  points.normals, doc, ReportOptions{}, inferred_mask());
             };
             if (write_optional_output("report.png", picture, warnings)) written += ", report.png";
+            const auto page = [&] {
+                HtmlReportInput in;
+                in.title = config_.path.empty() ? std::string("fcgrasp run")
+                                                : fs::path(config_.path).filename().string();
+                in.document = &doc;
+                in.positions = &points.positions;
+                in.normals = &points.normals;
+                in.inferred = inferred_mask();
+                in.context = context_.dense_positions;
+                if (hand_) in.hand = hand::viewer_hand(*hand_, doc);
+                write_report_html((staging() / "report.html").string(), in);
+            };
+            if (write_optional_output("report.html", page, warnings)) written += ", report.html";
         }
         doc["warnings"] = warnings;
         if (write_) {
@@ -470,6 +495,7 @@ class Run {
             plan.hand.max_surface_variation =
                 edge_limit(plan.hand.max_surface_variation, *variation);
         const std::vector<std::uint8_t> flags = point_flags(plan, cloud);
+        if (hand_) attach_hand(plan, points);
         result_.grasps = plan_grasps(points, plan, reachable, flags);
         const PlanStats& st = result_.grasps->stats;
         say("grasp", points.size(),
@@ -477,6 +503,11 @@ class Run {
                 std::to_string(result_.grasps->grasps.size()) + " in the output" +
                 stopped_note(plan, st));
         nlohmann::json doc = grasps_document(points, plan, *result_.grasps, flags);
+        // The table the run found (remove_plane): n·x + d = 0, n towards the sensor side.
+        if (context_.support_plane)
+            doc["support_plane"] = {
+                context_.support_plane->normal.x(), context_.support_plane->normal.y(),
+                context_.support_plane->normal.z(), context_.support_plane->offset};
         // The completion the grasps rest on (issue 10): what complete_symmetry said of this view.
         for (const StageRecord& rec : result_.stages) {
             if (rec.name != "complete_symmetry") continue;
@@ -487,6 +518,31 @@ class Run {
             doc["stats"]["completion"] = std::move(completion);
         }
         return doc;
+    }
+
+    /// The hand's predicate for one search (issue 27): what it must not penetrate is the
+    /// searched points (seen and completed), the dense scene points and the support plane, or
+    /// for a mesh input the mesh's triangles. The hand filters' distances it implies
+    /// (hand::derived_hand_params) where the config left them 0.
+    void attach_hand(PlanParams& plan, const SurfacePoints& points) const {
+        auto obstacles = std::make_shared<hand::Obstacles>();
+        if (context_.mesh) {
+            obstacles->add_triangles(context_.mesh->vertices, context_.mesh->faces);
+        } else {
+            obstacles->add_points(points.positions);
+            if (!context_.dense_positions.empty()) {
+                std::vector<Eigen::Vector3d> dense(context_.dense_positions.size());
+                for (std::size_t i = 0; i < dense.size(); ++i)
+                    dense[i] = context_.dense_positions[i].cast<double>();
+                obstacles->add_points(dense);
+            }
+        }
+        if (context_.support_plane)
+            obstacles->set_table(Eigen::Vector4d(
+                context_.support_plane->normal.x(), context_.support_plane->normal.y(),
+                context_.support_plane->normal.z(), context_.support_plane->offset));
+        obstacles->finish();
+        hand::attach_hand(plan, hand_, std::move(obstacles));
     }
 
     /// Per point, 1 where its `observed` field is 0 (inferred); empty without the field.
@@ -610,6 +666,7 @@ class Run {
     }
 
     const PipelineConfig& config_;
+    std::shared_ptr<const hand::HandModel> hand_;  // config_.hand, loaded once
     const RunOptions& options_;
     const Clock::time_point start_;
     const std::string run_id_;

@@ -84,6 +84,7 @@ SourceResult mesh(const YAML::Node& s, double scale, const std::string& type) {
     SourceResult r;
     r.cloud = from_surface_points(sample.points);
     r.dropped_degenerate_faces = sample.dropped_faces;
+    r.mesh = std::make_shared<const TriangleMesh>(triangles);
     if (sample.points.size() == 0) {
         r.empty_reason = "all " + std::to_string(triangles.faces.size()) + " faces of " + path +
                          " have zero area";

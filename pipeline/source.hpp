@@ -31,6 +31,8 @@ struct SourceResult {
     /// Set when SourceOptions::depth_range_m was applied: what it dropped.
     std::optional<std::pair<std::size_t, std::size_t>> depth_range_dropped;  ///< near, far
     std::size_t dropped_degenerate_faces = 0;  ///< mesh faces of zero area, never sampled
+    /// A mesh source's triangles (metres), for the hand's collision test (issue 27).
+    std::shared_ptr<const TriangleMesh> mesh;
     /// Why the cloud is empty for a valid input (e.g. every mesh face has zero area), else "".
     std::string empty_reason;
 };

@@ -35,7 +35,7 @@ foreach(f ${FCGRASP_PY_FILES})
     list(APPEND copied ${FCGRASP_PYTHON_DIR}/${name})
 endforeach()
 add_custom_target(fcgrasp_python_files ALL DEPENDS ${copied})
-add_dependencies(_fcgrasp fcgrasp_python_files)
+add_dependencies(_fcgrasp fcgrasp_python_files viewer_bundle)
 
 set(FCGRASP_PYTHON_INSTALL_DIR
     "/usr/local/lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages" CACHE PATH

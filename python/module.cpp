@@ -25,6 +25,7 @@
 #include "grasp/force_closure.hpp"
 #include "grasp/planner.hpp"
 #include "grasp/quality.hpp"
+#include "hand/hand_params.hpp"
 #include "io/grasp_json.hpp"
 #include "io/pcd.hpp"
 #include "pipeline/config.hpp"
@@ -227,12 +228,64 @@ struct PyGrasps {
     Json summary;                      ///< the document without its grasps
     py::object indices, positions, normals, epsilon, score, forces, concurrency_points,
         has_concurrency_point, origin, observed, num_inferred, reachable;
+    /// With a hand (issue 27): per grasp, feasible, the tip index per contact, the palm pose,
+    /// the joints, the pre-grasp joints (NaN rows where there is none), tip error, clearance.
+    py::object hand_feasible, hand_fingers, hand_palm_pose, hand_joints, hand_pregrasp_joints,
+        hand_tip_error, hand_clearance;
     py::dict timings;
 
     Json document() const {
         return run_document ? *run_document : grasps_document(points, params, result, flags);
     }
 };
+
+void fill_hand_arrays(PyGrasps& g) {
+    const auto G = static_cast<py::ssize_t>(g.result.grasps.size());
+    const HandInfo* info = g.params.hand_info.get();
+    for (py::object* o : {&g.hand_feasible, &g.hand_fingers, &g.hand_palm_pose, &g.hand_joints,
+                          &g.hand_pregrasp_joints, &g.hand_tip_error, &g.hand_clearance})
+        *o = py::none();
+    // A run's grasps carry their placements; its PlanParams (the config's) have no hand_info.
+    py::ssize_t J = info ? static_cast<py::ssize_t>(info->joint_names.size()) : -1;
+    for (const PlannedGrasp& pg : g.result.grasps)
+        if (J < 0 && pg.hand && !pg.hand->joints.empty())
+            J = static_cast<py::ssize_t>(pg.hand->joints.size());
+    const bool any = info || std::any_of(g.result.grasps.begin(), g.result.grasps.end(),
+                                         [](const PlannedGrasp& pg) { return pg.hand != nullptr; });
+    if (!any) return;
+    if (J < 0) J = 0;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    py::array_t<bool> feasible({G});
+    py::array_t<std::int64_t> fingers({G, py::ssize_t{4}});
+    double *pose, *joints, *pre, *err, *clear;
+    py::array_t<double> palm = new_doubles({G, 7}, &pose);
+    py::array_t<double> q = new_doubles({G, J}, &joints);
+    py::array_t<double> q0 = new_doubles({G, J}, &pre);
+    py::array_t<double> tip_error = new_doubles({G}, &err);
+    py::array_t<double> clearance = new_doubles({G}, &clear);
+    for (py::ssize_t k = 0; k < G; ++k) {
+        const HandPlacement* h = g.result.grasps[static_cast<std::size_t>(k)].hand.get();
+        const bool has = h && static_cast<py::ssize_t>(h->joints.size()) == J;
+        feasible.mutable_data()[k] = h && h->feasible();
+        for (int i = 0; i < 4; ++i) fingers.mutable_data()[k * 4 + i] = has ? h->fingers[i] : -1;
+        for (int i = 0; i < 7; ++i) pose[k * 7 + i] = has ? h->palm_pose[i] : nan;
+        for (py::ssize_t j = 0; j < J; ++j) {
+            joints[k * J + j] = has ? h->joints[static_cast<std::size_t>(j)] : nan;
+            pre[k * J + j] = has && static_cast<py::ssize_t>(h->pregrasp_joints.size()) == J
+                                 ? h->pregrasp_joints[static_cast<std::size_t>(j)]
+                                 : nan;
+        }
+        err[k] = has ? h->tip_error : nan;
+        clear[k] = has ? h->clearance : nan;
+    }
+    g.hand_feasible = feasible;
+    g.hand_fingers = fingers;
+    g.hand_palm_pose = palm;
+    g.hand_joints = q;
+    g.hand_pregrasp_joints = q0;
+    g.hand_tip_error = tip_error;
+    g.hand_clearance = clearance;
+}
 
 void fill_arrays(PyGrasps& g) {
     const auto G = static_cast<py::ssize_t>(g.result.grasps.size());
@@ -302,15 +355,22 @@ void fill_arrays(PyGrasps& g) {
     g.observed = with_flags ? py::object(observed) : py::none();
     g.num_inferred = with_flags ? py::object(num_inferred) : py::none();
     g.reachable = with_reach ? py::object(reachable) : py::none();
+    fill_hand_arrays(g);
 }
 
 /// The grasp search of `fcgrasp grasp` on arrays: `params_json` holds `grasp:` keys.
 std::shared_ptr<PyGrasps> grasp_arrays(const py::object& positions, const py::object& normals,
                                        const py::object& fields, const std::string& params_json,
-                                       const py::object& progress) {
+                                       const py::object& progress, const std::string& hand) {
     auto g = std::make_shared<PyGrasps>();
     const auto t_in = Clock::now();
     g->params = parse_grasp_params(to_yaml(Json::parse(params_json)));
+    std::shared_ptr<const hand::HandModel> hand_model;
+    if (!hand.empty())
+        hand_model = std::make_shared<const hand::HandModel>(
+            hand::HandModel::load(hand_spec(hand, ".", "hand")));
+    else if (g->params.require_hand_feasible.value_or(false))
+        throw InputError("require_hand_feasible", "= true needs hand=");
     g->points.positions = read_rows3d(positions, "points", false);
     g->points.normals = read_rows3d(normals, "normals", false);
     if (g->points.normals.size() != g->points.size())
@@ -334,6 +394,12 @@ std::shared_ptr<PyGrasps> grasp_arrays(const py::object& positions, const py::ob
                 {name, read_values(kv.second, "fields['" + name + "']", g->points.size())});
         }
     g->flags = point_flags_from_fields(point_fields, g->points.size(), g->params);
+    if (hand_model) {  // the hand must not penetrate the points given
+        auto obstacles = std::make_shared<hand::Obstacles>();
+        obstacles->add_points(g->points.positions);
+        obstacles->finish();
+        hand::attach_hand(g->params, hand_model, std::move(obstacles));
+    }
     const double input_s = seconds_since(t_in);
     double plan_s = 0.0;
     g->result = run_released(
@@ -389,12 +455,13 @@ std::shared_ptr<PyRun> run_config(const std::string& input, bool is_text,
     in.defaults.units = d.value("units", std::string());
     in.defaults.count = d.value("count", 1200);
     in.defaults.depth_units_per_m = d.value("depth_scale", 0.0);
-    const PipelineConfig config = is_text ? [&] {
+    PipelineConfig config = is_text ? [&] {
         PipelineConfig c = parse_pipeline_config(input, base_dir, in.overrides, "config");
         if (!in.defaults.complete) drop_stage(c, "complete_symmetry");
         return c;
     }()
-                                          : run_input_config(in);
+                                    : run_input_config(in);
+    if (d.contains("hand")) set_hand(config, hand_spec(d["hand"].get<std::string>(), ".", "hand"));
     RunResult r = run_released(
         [&](const std::atomic<bool>& cancel, const Emit& emit) {
             RunOptions o;
@@ -649,6 +716,21 @@ document `fcgrasp grasp` writes.)doc")
         .def_readonly("num_inferred", &PyGrasps::num_inferred, "(G,) int64, or None")
         .def_readonly("reachable", &PyGrasps::reachable,
                       "(G, 4) bool per finger (runs with reachability), or None")
+        .def_readonly("hand_feasible", &PyGrasps::hand_feasible,
+                      "(G,) bool: the hand can make the grasp (runs with a hand), or None")
+        .def_readonly("hand_fingers", &PyGrasps::hand_fingers,
+                      "(G, 4) int64: per contact, the index of the tip (stats' hand tips) that "
+                      "takes it, -1 where there is no configuration; or None")
+        .def_readonly("hand_palm_pose", &PyGrasps::hand_palm_pose,
+                      "(G, 7) the URDF root's pose [tx, ty, tz, qx, qy, qz, qw], or None")
+        .def_readonly("hand_joints", &PyGrasps::hand_joints,
+                      "(G, J) joint angles (radians) in the hand's joint_names order, or None")
+        .def_readonly("hand_pregrasp_joints", &PyGrasps::hand_pregrasp_joints,
+                      "(G, J) the pre-grasp's joint angles (every tip 2 cm back), or None")
+        .def_readonly("hand_tip_error", &PyGrasps::hand_tip_error,
+                      "(G,) metres from each tip's centre to its target, the largest; or None")
+        .def_readonly("hand_clearance", &PyGrasps::hand_clearance,
+                      "(G,) metres from the hand's links to the obstacles, the least; or None")
         .def_property_readonly(
             "stats", [](const PyGrasps& g) { return to_python(g.summary["stats"]); },
             "grasps.json's stats, as a dict")
@@ -704,7 +786,7 @@ document `fcgrasp grasp` writes.)doc")
             "the output folder, or None when nothing was written");
 
     m.def("grasp", &grasp_arrays, py::arg("points"), py::arg("normals"), py::arg("fields"),
-          py::arg("params_json"), py::arg("progress"));
+          py::arg("params_json"), py::arg("progress"), py::arg("hand") = std::string());
     m.def("run", &run_config, py::arg("input"), py::arg("is_text"), py::arg("base_dir"),
           py::arg("overrides"), py::arg("output_dir"), py::arg("grasp"), py::arg("until"),
           py::arg("defaults_json"), py::arg("progress"));

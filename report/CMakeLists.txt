@@ -14,6 +14,7 @@ add_library(report
     grasp_panel.cpp
     report.cpp
     grasps_ply.cpp
+    report_html.cpp
 )
 target_include_directories(report PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(report SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
@@ -21,4 +22,8 @@ target_include_directories(report SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(report
     PUBLIC grasp opencv_core opencv_imgproc nlohmann_json::nlohmann_json
     PRIVATE opencv_imgcodecs io)
+# report.html's viewer (viewer/): the build tree's bundle, else the installed one.
+target_compile_definitions(report PRIVATE
+    FCGRASP_VIEWER_BUILD_DIR="${FCGRASP_VIEWER_DIR}"
+    FCGRASP_VIEWER_INSTALL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/fcgrasp/viewer")
 fcgrasp_set_warnings(report)

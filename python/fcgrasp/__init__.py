@@ -55,7 +55,8 @@ def _params_json(params: dict, what: str) -> str:
         raise ValueError(f"{what}: a value is not a number, string, bool or list ({e})") from None
 
 
-def grasp(points, normals=None, *, fields=None, progress=None, **params) -> GraspResult:
+def grasp(points, normals=None, *, fields=None, progress=None, hand=None,
+          **params) -> GraspResult:
     """Finds force-closure grasps of points with inward normals and ranks them (`fcgrasp grasp`).
 
     points: an (N, 3) array (float32 or float64, any layout; metres) or a Cloud, whose normals
@@ -66,6 +67,8 @@ def grasp(points, normals=None, *, fields=None, progress=None, **params) -> Gras
         `fcgrasp grasp points.pcd`.
     progress: optional callable, given a dict (step, points, grasps, cells_fraction, elapsed_s,
         message) about every 0.5 s of the search.
+    hand: a shipped hand's name (allegro_right) or a URDF path: only grasps it can make without
+        penetrating the points are returned, with its configuration (the hand_* arrays).
     **params: the `grasp:` keys of a pipeline config, with the same defaults (GRASP_DEFAULTS),
         e.g. half_angle_deg=10, depth=4, subdivision=10, samples_per_cell=8, output_grasps=100;
         mu=... instead of half_angle_deg.
@@ -85,13 +88,15 @@ def grasp(points, normals=None, *, fields=None, progress=None, **params) -> Gras
         raise TypeError(
             f"grasp() got unexpected keyword argument(s) {', '.join(unknown)}; "
             f"the grasp keys are: {', '.join(sorted(GRASP_DEFAULTS))}, mu")
-    return _core.grasp(points, normals, fields, _params_json(params, "grasp"), progress)
+    return _core.grasp(points, normals, fields, _params_json(params, "grasp"), progress,
+                       "" if hand is None else _os.fspath(hand))
 
 
 def _grasp_signature():
     P = _inspect.Parameter
     ps = [P("points", P.POSITIONAL_OR_KEYWORD), P("normals", P.POSITIONAL_OR_KEYWORD, default=None),
           P("fields", P.KEYWORD_ONLY, default=None), P("progress", P.KEYWORD_ONLY, default=None)]
+    ps.append(P("hand", P.KEYWORD_ONLY, default=None))
     ps += [P(k, P.KEYWORD_ONLY, default=v) for k, v in GRASP_DEFAULTS.items()]
     ps.append(P("mu", P.KEYWORD_ONLY, default=None))
     return _inspect.Signature(ps, return_annotation="GraspResult")
@@ -103,7 +108,7 @@ grasp.__signature__ = _grasp_signature()
 def run(config, base_dir=None, *, output_dir=None, overrides=None, grasp=True, until=None,
         complete=True, intrinsics=None, units=None, count=1200, depth_scale=None,
         pick_pixel=None, pick_point=None, object_mask=None, max_objects=None,
-        progress=None) -> RunResult:
+        hand=None, progress=None) -> RunResult:
     """Runs a pipeline in-process (`fcgrasp run`): source -> stages -> grasp search.
 
     config: a path to a pipeline YAML, or to a data file (scan, mesh, depth image: its default
@@ -121,6 +126,8 @@ def run(config, base_dir=None, *, output_dir=None, overrides=None, grasp=True, u
         that world point (metres); object_mask: a detector's label image, each non-zero value one
         object; max_objects: grasp the largest N (--pick-pixel, --pick-point, --object-mask,
         --max-objects).
+    hand: a shipped hand's name (allegro_right) or a URDF path (--hand): only grasps it can make
+        are written, each with its palm pose and joints (GraspResult.hand_*).
     progress: optional callable given a dict per step and about every 0.5 s of the search.
     """
     if isinstance(overrides, dict):
@@ -141,6 +148,8 @@ def run(config, base_dir=None, *, output_dir=None, overrides=None, grasp=True, u
         defaults["object_mask"] = _os.fspath(object_mask)
     if max_objects is not None:
         defaults["max_objects"] = int(max_objects)
+    if hand is not None:
+        defaults["hand"] = _os.fspath(hand)
     out = None if output_dir is None else _os.fspath(output_dir)
     until = None if until is None else str(until)
     if isinstance(config, dict):

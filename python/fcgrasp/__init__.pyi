@@ -93,6 +93,8 @@ def grasp(
     stream: str = 'auto',
     max_candidates: int = 1048576,
     prune: bool = True,
+    require_hand_feasible: int = 'auto',
+    max_hand_checks: int = 20000,
     cone_edges: int = 16,
     refine: bool = True,
     refine_seeds: int = 100,

@@ -350,5 +350,68 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"grasp {dir}/torus.pcd --max-sample-members 3",
                               "max_sample_members"}));
 
+// The Allegro hand (issue 27) end to end: `fcgrasp grasp --hand allegro_right` on a 6 cm sphere
+// writes only grasps with a feasible configuration, the document names the hand, and
+// `fcgrasp verify` re-checks every configuration (kinematics, limits, collisions with the points).
+TEST_F(CliTest, HandWritesFeasibleConfigurationsThatVerifyRechecks) {
+    EllipsoidParams sphere;
+    sphere.semi_axes_m = {0.03, 0.03, 0.03};
+    write_surface_points_pcd(path("points.pcd"), sample_ellipsoid(sphere, 600, 3));
+    const CliRun r = run_cli("grasp " + path("points.pcd") + " -o " + path("grasps.json") +
+                             " --hand allegro_right --output-grasps 10 --depth 3 -q");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json doc = read_json(path("grasps.json"));
+    EXPECT_EQ(doc["hand"]["name"], "allegro_right");
+    EXPECT_EQ(doc["hand"]["joint_names"].size(), 16u);
+    EXPECT_EQ(doc["hand"]["tips"][3], "link_15.0_tip");
+    ASSERT_EQ(doc["grasps"].size(), 10u);
+    for (const auto& g : doc["grasps"]) {
+        EXPECT_TRUE(g["hand"]["feasible"].get<bool>());
+        EXPECT_EQ(g["hand"]["joints"].size(), 16u);
+        EXPECT_EQ(g["hand"]["palm_pose"].size(), 7u);
+        EXPECT_LE(g["hand"]["tip_error"].get<double>(), 1e-3);
+    }
+    EXPECT_GE(doc["stats"]["hand"]["feasible"].get<int>(), 10);
+    EXPECT_GT(doc["stats"]["hand"]["max_span"].get<double>(), 0.1);  // derived from the hand
+    const CliRun v = run_cli("verify " + path("grasps.json"));
+    EXPECT_EQ(v.code, 0) << v.err;
+    // A configuration moved by 5 mm is caught.
+    nlohmann::json bad = doc;
+    bad["grasps"][0]["hand"]["palm_pose"][0] =
+        bad["grasps"][0]["hand"]["palm_pose"][0].get<double>() + 0.005;
+    write_json_atomically(path("grasps.json"), bad);
+    const CliRun w = run_cli("verify " + path("grasps.json"));
+    EXPECT_EQ(w.code, 3) << w.err;
+    EXPECT_NE(w.last_line().find("grasps[0].hand fails its re-check"), std::string::npos)
+        << w.last_line();
+}
+
+TEST_F(CliTest, BadHandsAreRefusedNamingTheHand) {
+    const CliRun a =
+        run_cli("grasp " + path("torus.pcd") + " -o " + path("out.json") + " --hand no_such_hand");
+    EXPECT_EQ(a.code, 2);
+    EXPECT_NE(a.last_line().find("hand: 'no_such_hand' is neither a shipped hand (allegro_right)"),
+              std::string::npos)
+        << a.last_line();
+    const CliRun b = run_cli("grasp " + path("torus.pcd") + " -o " + path("out.json") +
+                             " --require-hand-feasible true");
+    EXPECT_EQ(b.code, 2);
+    EXPECT_NE(b.last_line().find("require-hand-feasible: = true needs --hand"), std::string::npos)
+        << b.last_line();
+    write("bad.yaml", "source: {type: pcd, path: torus.pcd}\nhand: {urdf: missing.urdf}\n");
+    const CliRun c = run_cli("run " + path("bad.yaml") + " -o " + path("out"));
+    EXPECT_EQ(c.code, 2);
+    EXPECT_NE(c.last_line().find("missing.urdf"), std::string::npos) << c.last_line();
+    write("tips.yaml",
+          "source: {type: pcd, path: torus.pcd}\nhand: {name: allegro_right, tips: [a, b]}\n");
+    const CliRun d = run_cli("run " + path("tips.yaml") + " -o " + path("out"));
+    EXPECT_EQ(d.code, 2);
+    EXPECT_NE(d.last_line().find("hand.tips: has 2 links; give four fingertip link names"),
+              std::string::npos)
+        << d.last_line();
+    EXPECT_FALSE(fs::exists(path("out.json")));
+    EXPECT_FALSE(fs::exists(path("out")));
+}
+
 }  // namespace
 }  // namespace fcgrasp

@@ -20,7 +20,7 @@ def test_stub_is_generated_from_the_module():
 def test_grasp_keywords_are_the_config_keys_with_their_defaults():
     sig = inspect.signature(fcgrasp.grasp)
     keys = [p for p in sig.parameters.values() if p.kind == p.KEYWORD_ONLY]
-    named = {p.name: p.default for p in keys if p.name not in ("fields", "progress", "mu")}
+    named = {p.name: p.default for p in keys if p.name not in ("fields", "progress", "mu", "hand")}
     assert named == fcgrasp.GRASP_DEFAULTS
     # The documented defaults of the example and of README's grasp: table.
     assert (named["half_angle_deg"], named["depth"], named["subdivision"],
