@@ -98,7 +98,9 @@ class App {
     side.addScaledVector(up, -side.dot(up)).normalize();
     const side2 = new Vector3().crossVectors(up, side);
     const dir = side.multiplyScalar(0.62).addScaledVector(side2, 0.62).addScaledVector(up, 0.48).normalize();
-    const dist = (this.scale / Math.sin(((this.camera.fov / 2) * Math.PI) / 180)) * 1.15;
+    // With a hand the view takes it in too: the Allegro is about twice a small object's size.
+    const room = this.payload.hand ? 2.4 : 1.15;
+    const dist = (this.scale / Math.sin(((this.camera.fov / 2) * Math.PI) / 180)) * room;
     this.camera.up.copy(up);
     this.camera.position.copy(c).addScaledVector(dir, dist);
     this.camera.lookAt(c);
