@@ -38,7 +38,7 @@ python: build
 # an hour, these targets about a third of that.
 SANITIZE_TESTS ?= test_bad_inputs test_degenerate_inputs test_cli test_pcd_io test_depth \
 	test_scan test_triangle_mesh test_source_ply test_traversal test_spanning test_enumeration \
-	test_certificate test_force_closure test_search test_search_limits test_property
+	test_certificate test_force_closure test_search test_search_limits test_property test_hand
 test-sanitize: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DFCGRASP_SANITIZE=ON \
 		-DFCGRASP_BUILD_BENCHMARKS=OFF
