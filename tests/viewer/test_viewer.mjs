@@ -107,7 +107,9 @@ function colourNear(img, x, y, c, rad = 3, tol = 3) {
 }
 
 // ------------------------------------------------------------------ the run
-const CONTACT = ['#e41a1c', '#377eb8', '#4daf4a', '#984ea3'].map(hex);
+// report.png's finger colours (report/colours.cpp, finger_colour_rgb).
+const CONTACT_HEX = ['#dc1e28', '#1e5adc', '#14a03c', '#f58c00'];
+const CONTACT = CONTACT_HEX.map(hex);
 const W = 1280, H = 800;
 let browser;
 const problems = [];
@@ -179,7 +181,7 @@ async function main() {
       const crowd = [i, ...[0, 1, 2, 3].filter((j) => j !== i && Math.hypot(px[j][0] - x, px[j][1] - y) < 14)];
       if (!crowd.some((j) => colourNear(img, x, y, CONTACT[j]))) {
         const got = pixel(img, Math.round(x), Math.round(y));
-        fail(`grasp ${k} contact ${i + 1}: colour ${['#e41a1c', '#377eb8', '#4daf4a', '#984ea3'][i]} not found near (${x.toFixed(1)}, ${y.toFixed(1)}) (pixel there: rgb(${got.join(',')})); see ${path.join(out, `grasp_${k}.png`)}`);
+        fail(`grasp ${k} contact ${i + 1}: colour ${CONTACT_HEX[i]} not found near (${x.toFixed(1)}, ${y.toFixed(1)}) (pixel there: rgb(${got.join(',')})); see ${path.join(out, `grasp_${k}.png`)}`);
       }
     }
     const rowSel = await page.evaluate(() => { const r = document.querySelector('#grasp-list .row.selected'); return r ? Number(r.dataset.index) : -1; });

@@ -2,9 +2,11 @@
 import { Matrix4 } from 'three';
 
 // The contact colours of report.png (contact 1..4).
-export const CONTACT_COLOURS = ['#e41a1c', '#377eb8', '#4daf4a', '#984ea3'];
+// report.png's finger colours (report/colours.cpp, finger_colour_rgb) and its lavender for
+// inferred points (inferred_bgr), so that a contact is the same colour in both.
+export const CONTACT_COLOURS = ['#dc1e28', '#1e5adc', '#14a03c', '#f58c00'];
 export const OBSERVED_COLOUR = '#8c8c8c';
-export const INFERRED_COLOUR = '#b4a7d6';
+export const INFERRED_COLOUR = '#aa82c8';
 export const CONTEXT_COLOUR = '#d5dbe0';
 
 // A column-major 4x4 (16 numbers) as a Matrix4; identity when absent or malformed.
