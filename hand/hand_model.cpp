@@ -33,16 +33,20 @@ Eigen::Isometry3d to_iso(const urdf::Pose& p) {
 
 // The joints' names in the order they appear in the file: urdfdom keeps joints in a std::map
 // (sorted by name: "joint_10.0" before "joint_2.0"), but q's order is the URDF's, as documented.
-std::vector<std::string> joint_order_in_file(const std::string& text) {
+std::vector<std::string> element_order_in_file(const std::string& text, const std::string& tag) {
     std::vector<std::string> names;
     // Drop comments first: a commented-out joint is not a joint.
     static const std::regex comment("<!--[\\s\\S]*?-->");
     const std::string clean = std::regex_replace(text, comment, "");
-    static const std::regex joint_re("<joint\\b[^>]*?\\bname\\s*=\\s*\"([^\"]*)\"");
+    const std::regex joint_re("<" + tag + "\\b[^>]*?\\bname\\s*=\\s*\"([^\"]*)\"");
     for (auto it = std::sregex_iterator(clean.begin(), clean.end(), joint_re);
          it != std::sregex_iterator(); ++it)
         names.push_back((*it)[1].str());
     return names;
+}
+
+std::vector<std::string> joint_order_in_file(const std::string& text) {
+    return element_order_in_file(text, "joint");
 }
 
 // `package://NAME/rest`: DIR/NAME/rest, then DIR/rest (the package's first component stripped),
@@ -200,13 +204,38 @@ HandModel HandModel::load(const HandSpec& spec) {
         m.upper_[j.variable] = j.upper;
     }
 
-    // Tips.
+    // Tips. None given (`--hand PATH.urdf`): the tree's leaf links, when there are four, in URDF
+    // (parents before children) order.
     std::string all_links;
     for (const auto& l : m.links_) all_links += (all_links.empty() ? "" : ", ") + l.name;
+    std::array<std::string, 4> tips = spec.tips;
+    if (std::all_of(tips.begin(), tips.end(), [](const std::string& t) { return t.empty(); })) {
+        std::vector<std::string> leaves;
+        for (std::size_t l = 0; l < m.links_.size(); ++l) {
+            bool parent = false;
+            for (const auto& j : m.joints_) parent = parent || j.parent_link == static_cast<int>(l);
+            if (!parent) leaves.push_back(m.links_[l].name);
+        }
+        std::string names;
+        for (const std::string& n : leaves) names += (names.empty() ? "" : ", ") + n;
+        // In the file's order of <link> elements (the tree's order is depth first).
+        const std::vector<std::string> in_file = element_order_in_file(text, "link");
+        const auto at = [&](const std::string& n) {
+            return std::find(in_file.begin(), in_file.end(), n) - in_file.begin();
+        };
+        std::stable_sort(leaves.begin(), leaves.end(),
+                         [&](const std::string& a, const std::string& b) { return at(a) < at(b); });
+        if (leaves.size() != 4)
+            throw InputError(path, "has " + std::to_string(leaves.size()) + " leaf links (" +
+                                       names +
+                                       "), not four, so its tips cannot be guessed; name them in "
+                                       "the config: hand: {urdf: ..., tips: [a, b, c, d]}");
+        for (int t = 0; t < 4; ++t) tips[t] = leaves[t];
+    }
     for (int t = 0; t < 4; ++t) {
-        const std::string& tip = spec.tips[t];
+        const std::string& tip = tips[t];
         for (int u = 0; u < t; ++u)
-            if (spec.tips[u] == tip)
+            if (tips[u] == tip)
                 throw InputError(path, "tip link '" + tip +
                                            "' is given twice; the four tips must "
                                            "be four distinct links");

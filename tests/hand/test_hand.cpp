@@ -375,6 +375,18 @@ TEST(HandModel, ShippedHand) {
     EXPECT_EQ(shipped_hand_names(), std::vector<std::string>{"allegro_right"});
 }
 
+TEST(HandModel, AURDFWithoutTipsTakesItsFourLeafLinks) {
+    HandSpec spec;
+    spec.urdf = shipped_hand("allegro_right")->urdf;  // `--hand PATH.urdf`: no tips given
+    const HandModel m = HandModel::load(spec);
+    EXPECT_EQ(m.tips(), (std::array<std::string, 4>{"link_3.0_tip", "link_7.0_tip", "link_11.0_tip",
+                                                    "link_15.0_tip"}));
+    EXPECT_DOUBLE_EQ(m.tip_radius(), 0.012);
+    // Meshes resolve against the URDF's folder by default.
+    EXPECT_TRUE(std::ifstream(m.links()[m.tip_links()[0]].mesh).good())
+        << m.links()[m.tip_links()[0]].mesh;
+}
+
 TEST(HandModel, ForwardKinematicsByHand) {
     const auto& m = *allegro();
     Eigen::VectorXd q = Eigen::VectorXd::Zero(16);
